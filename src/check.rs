@@ -1,0 +1,141 @@
+//! GPU (or fast CPU) samples against the f64 reference, with a scale-aware tolerance.
+
+use crate::curves::Curves;
+use crate::error::Result;
+use crate::samples::Samples;
+
+/// Largest accepted error of an f32 sample, relative to the magnitude of its segment's
+/// control data (`max |p0|, |p1|, |h m0|, |h m1|`; divided by `h` for derivatives).
+/// Not zero because the f32 paths round the control data, the bases and seven
+/// multiply-adds (each at most 2^-24 relative, about 6e-8); the sum of the bases'
+/// magnitudes is at most about 1.3 (1.5 for derivatives), so the worst case is near 1e-6:
+/// this leaves a margin of four.
+pub const F32_TOLERANCE: f64 = 4e-6;
+
+/// How far samples are from the reference.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Comparison {
+    /// Samples compared (positions, plus derivatives when present).
+    pub samples: usize,
+    /// Largest absolute error.
+    pub max_abs: f64,
+    /// Largest error relative to the segment's scale.
+    pub max_rel: f64,
+    /// Spline with the largest relative error.
+    pub worst_spline: usize,
+    /// Samples outside [`F32_TOLERANCE`].
+    pub failures: usize,
+}
+
+impl Comparison {
+    /// Whether every sample is within tolerance.
+    pub fn passed(&self) -> bool {
+        self.failures == 0
+    }
+
+    /// Folds another comparison into this one (`offset` is added to its spline indices).
+    pub fn merge(&mut self, other: &Comparison, offset: usize) {
+        self.samples += other.samples;
+        self.failures += other.failures;
+        self.max_abs = self.max_abs.max(other.max_abs);
+        if other.max_rel > self.max_rel || self.samples == other.samples {
+            self.max_rel = other.max_rel;
+            self.worst_spline = other.worst_spline + offset;
+        }
+    }
+}
+
+/// Compares `samples` with the f64 reference of `curves`.
+pub fn compare(curves: &Curves, samples_per_segment: u32, samples: &Samples) -> Result<Comparison> {
+    let derivatives = samples.derivatives.is_some();
+    let (offsets, reference, reference_d) =
+        crate::cpu::reference(curves, samples_per_segment, derivatives)?;
+    let dim = curves.dim();
+    let per = samples_per_segment as usize;
+    let mut c = Comparison::default();
+    for s in 0..curves.len() {
+        let (x, p, m) = (curves.knots(s), curves.points(s), curves.slopes(s));
+        for i in 0..offsets[s + 1] - offsets[s] {
+            let k = (i / per).min(x.len() - 2);
+            let h = x[k + 1] - x[k];
+            let scale = (0..dim)
+                .flat_map(|j| {
+                    [
+                        p[k * dim + j],
+                        p[(k + 1) * dim + j],
+                        h * m[k * dim + j],
+                        h * m[(k + 1) * dim + j],
+                    ]
+                })
+                .fold(f64::MIN_POSITIVE, |a, v| a.max(v.abs()));
+            let at = (offsets[s] + i) * dim;
+            let mut pairs: Vec<(f64, f64, f64)> = (0..dim)
+                .map(|j| (f64::from(samples.points[at + j]), reference[at + j], scale))
+                .collect();
+            if let (Some(got), Some(want)) = (&samples.derivatives, &reference_d) {
+                pairs.extend((0..dim).map(|j| (f64::from(got[at + j]), want[at + j], scale / h)));
+            }
+            c.samples += 1;
+            let mut bad = false;
+            for (got, want, scale) in pairs {
+                let abs = (got - want).abs();
+                let rel = if abs.is_nan() {
+                    f64::INFINITY
+                } else {
+                    abs / scale
+                };
+                c.max_abs = c.max_abs.max(abs);
+                if rel > c.max_rel {
+                    c.max_rel = rel;
+                    c.worst_spline = s;
+                }
+                bad |= rel > F32_TOLERANCE;
+            }
+            c.failures += usize::from(bad);
+        }
+    }
+    Ok(c)
+}
+
+/// The result of `hermite check`: one [`Comparison`] per dimension.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// The adapter that evaluated.
+    pub adapter: String,
+    /// Per dimension 1 to 4: the comparison.
+    pub dims: Vec<Comparison>,
+    /// All dimensions together.
+    pub total: Comparison,
+}
+
+/// Evaluates a random mixed batch (see [`crate::random::mixed`]) of `splines` splines,
+/// split over dimensions 1 to 4, with `evaluate`, and compares it with the f64 reference.
+pub fn check(
+    adapter: &str,
+    splines: usize,
+    seed: u64,
+    samples_per_segment: u32,
+    mut evaluate: impl FnMut(&Curves) -> Result<Samples>,
+) -> Result<Report> {
+    let mut dims = Vec::new();
+    let mut total = Comparison::default();
+    let mut offset = 0;
+    for dim in 1..=4 {
+        let count = splines / 4 + usize::from(dim <= splines % 4);
+        let curves = crate::solve(crate::random::mixed(
+            dim,
+            count,
+            seed.wrapping_add(dim as u64),
+        ));
+        let samples = evaluate(&curves)?;
+        let c = compare(&curves, samples_per_segment, &samples)?;
+        total.merge(&c, offset);
+        offset += count;
+        dims.push(c);
+    }
+    Ok(Report {
+        adapter: adapter.to_owned(),
+        dims,
+        total,
+    })
+}

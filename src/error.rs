@@ -1,0 +1,154 @@
+//! The one error type of the library: bad input, files, and GPU faults.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in `hermite`. Every message is one line.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// One spline of the input is invalid; `spline` is its index in input order.
+    #[error("spline {spline}: {problem}")]
+    Spline {
+        /// Index of the spline in the batch (input order).
+        spline: usize,
+        /// What is wrong with it.
+        problem: Problem,
+    },
+    /// The input file could not be parsed (the message names the line, and column where known).
+    #[error("{0}")]
+    Parse(String),
+    /// An argument or option has a value the library cannot use.
+    #[error("{0}")]
+    Invalid(String),
+    /// The output would not fit in memory (or in the address space); refused before allocating.
+    #[error("output too large: {what} needs {bytes} bytes")]
+    TooLarge {
+        /// What was being sized.
+        what: String,
+        /// How many bytes it would need.
+        bytes: u128,
+    },
+    /// Reading or writing a file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file concerned.
+        path: PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// No GPU adapter could be found (`--backend gpu`).
+    #[error(
+        "no GPU adapter found{0}; install a Vulkan driver (for a software one: apt-get install mesa-vulkan-drivers) or use --backend cpu"
+    )]
+    NoAdapter(String),
+    /// The GPU reported an error (validation, out of memory, device lost, a wait past its bound).
+    #[error("GPU: {0}")]
+    Gpu(String),
+}
+
+/// What is wrong with one spline (see [`Error::Spline`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Problem {
+    /// Fewer points than the end condition needs.
+    #[error("{found} points, but {end} needs at least {min}")]
+    TooFewPoints {
+        /// Points given.
+        found: usize,
+        /// Points needed.
+        min: usize,
+        /// The end condition that needs them.
+        end: &'static str,
+    },
+    /// A point has a dimension other than the batch's, or outside 1 to 4.
+    #[error("point {point} has {found} coordinates, expected {expected}")]
+    Dimension {
+        /// Index of the point.
+        point: usize,
+        /// Its coordinate count.
+        found: usize,
+        /// The batch's dimension (or "1 to 4").
+        expected: String,
+    },
+    /// A NaN or infinite number.
+    #[error("{what} {index} is not finite ({value})")]
+    NotFinite {
+        /// "point", "tangent", "knot", "start_tangent", "end_tangent".
+        what: &'static str,
+        /// Its index.
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
+    /// Explicit knots that do not increase strictly.
+    #[error("knots not increasing: knot {index} ({value}) <= knot {prev} ({prev_value})", prev = index - 1)]
+    KnotsNotIncreasing {
+        /// Index of the knot that fails to increase.
+        index: usize,
+        /// Its value.
+        value: f64,
+        /// The value before it.
+        prev_value: f64,
+    },
+    /// Two knots so close that the solve would lose all precision.
+    #[error("knots {index} and {next} are too close ({gap:e} apart, span {span:e})", next = index + 1)]
+    KnotsTooClose {
+        /// Index of the first knot.
+        index: usize,
+        /// Their distance.
+        gap: f64,
+        /// The spline's whole knot span.
+        span: f64,
+    },
+    /// Coincident consecutive points with chordal or centripetal knots.
+    #[error("points {index} and {next} coincide, so {knots} knots are undefined", next = index + 1)]
+    ZeroChord {
+        /// Index of the first point (for the closing chord of a periodic spline, the last point).
+        index: usize,
+        /// "chordal" or "centripetal".
+        knots: &'static str,
+    },
+    /// Wrong number of explicit knots.
+    #[error("{found} knots given, expected {expected}")]
+    KnotCount {
+        /// Knots given.
+        found: usize,
+        /// Knots needed (points, or points + 1 for periodic).
+        expected: usize,
+    },
+    /// Wrong number of explicit tangents.
+    #[error("{found} tangents given for {expected} points")]
+    TangentCount {
+        /// Tangents given.
+        found: usize,
+        /// Points in the spline.
+        expected: usize,
+    },
+    /// An `end` name the library does not know.
+    #[error("unknown end '{0}' (expected natural, clamped, not-a-knot, periodic or catmull-rom)")]
+    UnknownEnd(String),
+    /// A `knots` name the library does not know.
+    #[error("unknown knots '{0}' (expected uniform, chordal, centripetal or an array)")]
+    UnknownKnots(String),
+    /// Keys that cannot go together.
+    #[error("{0}")]
+    Conflict(String),
+}
+
+/// The library's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// An error about spline `spline`.
+    pub fn spline(spline: usize, problem: Problem) -> Self {
+        Error::Spline { spline, problem }
+    }
+
+    /// An I/O error on `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}

@@ -1,0 +1,704 @@
+//! GPU evaluation: the pipelines, chunking past the device's limits, dispatch, and
+//! readback into the caller's memory, two chunks in flight.
+
+use std::collections::HashMap;
+use std::sync::Mutex;
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use super::device::{Gpu, one_line};
+use super::layout::{Chunk, LAST_SEGMENT, Params, TILE, node_stride, pack, plan};
+use crate::basis::table;
+use crate::curves::Curves;
+use crate::error::{Error, Result};
+use crate::samples::{Samples, sample_offsets};
+
+/// The kernel source (`shaders/eval.wgsl`).
+pub const SHADER: &str = include_str!("../../shaders/eval.wgsl");
+
+/// Which kernel of `shaders/eval.wgsl` to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Kernel {
+    /// `eval`: the Hermite evaluation.
+    Eval,
+    /// `store_only`: the same stores with no loads or arithmetic (a ceiling for benchmarks).
+    StoreOnly,
+}
+
+/// The shader module, its layout, and one pipeline per (kernel, dim, S, derivatives),
+/// made on first use.
+pub(crate) struct Kernels {
+    module: wgpu::ShaderModule,
+    layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+    pipelines: Mutex<HashMap<(Kernel, usize, u32, bool), wgpu::ComputePipeline>>,
+    slots: Mutex<Vec<Slot>>,
+}
+
+impl Kernels {
+    pub(crate) fn new(device: &wgpu::Device) -> Result<Self> {
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("eval.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+        });
+        let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let storage = |read_only| wgpu::BufferBindingType::Storage { read_only };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("eval"),
+            entries: &[
+                entry(0, wgpu::BufferBindingType::Uniform),
+                entry(1, storage(true)),
+                entry(2, storage(true)),
+                entry(3, storage(true)),
+                entry(4, storage(false)),
+                entry(5, storage(false)),
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("eval"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(format!("shaders/eval.wgsl: {}", one_line(e))));
+        }
+        Ok(Kernels {
+            module,
+            layout,
+            pipeline_layout,
+            pipelines: Mutex::default(),
+            slots: Mutex::default(),
+        })
+    }
+}
+
+/// One chunk's buffers on the device, reused from call to call.
+struct Slot {
+    params: wgpu::Buffer,
+    nodes: Buffer,
+    segments: Buffer,
+    points: Buffer,
+    derivatives: Buffer,
+    /// Readback copies, when storage buffers cannot be mapped directly.
+    staging: Option<(Buffer, Buffer)>,
+    packed_nodes: Vec<f32>,
+    packed_segments: Vec<u32>,
+}
+
+/// A buffer that grows to the largest size asked of it.
+#[derive(Default)]
+struct Buffer(Option<wgpu::Buffer>);
+
+impl Buffer {
+    fn at_least(
+        &mut self,
+        device: &wgpu::Device,
+        bytes: u64,
+        usage: wgpu::BufferUsages,
+        label: &str,
+    ) -> &wgpu::Buffer {
+        let bytes = bytes.max(16).next_multiple_of(16);
+        if self
+            .0
+            .as_ref()
+            .is_none_or(|b| b.size() < bytes || b.usage() != usage)
+        {
+            self.0 = Some(device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes,
+                usage,
+                mapped_at_creation: false,
+            }));
+        }
+        self.0.as_ref().expect("just made")
+    }
+
+    fn get(&self) -> &wgpu::Buffer {
+        self.0.as_ref().expect("sized before use")
+    }
+}
+
+/// One chunk's results, handed to the caller in order.
+pub struct ChunkOut<'a> {
+    /// The chunk's range of the batch's samples.
+    pub samples: std::ops::Range<usize>,
+    /// Positions, `dim` per sample.
+    pub points: &'a [f32],
+    /// Derivatives, when asked for.
+    pub derivatives: Option<&'a [f32]>,
+}
+
+/// Where the time of a GPU evaluation went (CPU-side wall time of each phase; with two
+/// chunks in flight the device works while the CPU packs and copies).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Timings {
+    /// Packing control data into f32 tables.
+    pub pack: Duration,
+    /// Handing the tables to the queue.
+    pub upload: Duration,
+    /// Waiting for the device to finish.
+    pub wait: Duration,
+    /// Reading mapped results into the caller's memory.
+    pub readback: Duration,
+    /// Chunks dispatched.
+    pub chunks: usize,
+}
+
+/// A chunk submitted and not yet read back.
+struct InFlight {
+    chunk: Chunk,
+    submission: wgpu::SubmissionIndex,
+    mapped: mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
+    bytes: u64,
+}
+
+impl Gpu {
+    /// Limits the bytes of one output binding (and so the chunk size) below the device's,
+    /// to exercise chunking with small batches. `None` restores the device's limit.
+    pub fn set_max_chunk_bytes(&mut self, bytes: Option<u64>) {
+        self.max_chunk_bytes = bytes;
+    }
+
+    /// The per-chunk budgets: (samples, nodes, segments).
+    fn budgets(&self, dim: usize) -> (usize, usize, usize) {
+        let binding = self
+            .limits
+            .max_storage_buffer_binding_size
+            .min(self.limits.max_buffer_size)
+            .min(u64::from(u32::MAX))
+            .min(self.max_chunk_bytes.unwrap_or(u64::MAX));
+        let samples = binding / (4 * dim as u64);
+        let nodes = binding / (4 * node_stride(dim) as u64);
+        let segments = (u64::from(self.limits.max_compute_workgroups_per_dimension)
+            * u64::from(TILE))
+        .min(binding / 4);
+        (samples as usize, nodes as usize, segments as usize)
+    }
+
+    fn pipeline(
+        &self,
+        kernel: Kernel,
+        dim: usize,
+        per: u32,
+        derivatives: bool,
+    ) -> Result<wgpu::ComputePipeline> {
+        let mut cache = self
+            .kernels
+            .pipelines
+            .lock()
+            .unwrap_or_else(|p| p.into_inner());
+        if let Some(p) = cache.get(&(kernel, dim, per, derivatives)) {
+            return Ok(p.clone());
+        }
+        let constants = [
+            ("DIM", dim as f64),
+            ("SAMPLES", f64::from(per)),
+            ("DERIVATIVES", f64::from(u8::from(derivatives))),
+        ];
+        let pipeline = self.scoped("creating the pipeline", || {
+            Ok(self
+                .device
+                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some("eval"),
+                    layout: Some(&self.kernels.pipeline_layout),
+                    module: &self.kernels.module,
+                    entry_point: Some(match kernel {
+                        Kernel::Eval => "eval",
+                        Kernel::StoreOnly => "store_only",
+                    }),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &constants,
+                        zero_initialize_workgroup_memory: false,
+                    },
+                    cache: None,
+                }))
+        })?;
+        cache.insert((kernel, dim, per, derivatives), pipeline.clone());
+        Ok(pipeline)
+    }
+
+    /// Samples every spline on the GPU into memory laid out as the CPU path's.
+    pub fn evaluate(
+        &self,
+        curves: &Curves,
+        samples_per_segment: u32,
+        derivatives: bool,
+    ) -> Result<Samples> {
+        let mut out = Samples::zeroed(curves, samples_per_segment, derivatives)?;
+        let dim = curves.dim();
+        let (points, derivs) = (&mut out.points, &mut out.derivatives);
+        self.evaluate_chunks(
+            curves,
+            samples_per_segment,
+            derivatives,
+            Kernel::Eval,
+            |c| {
+                let range = c.samples.start * dim..c.samples.end * dim;
+                points[range.clone()].copy_from_slice(c.points);
+                if let (Some(d), Some(src)) = (derivs.as_mut(), c.derivatives) {
+                    d[range].copy_from_slice(src);
+                }
+                Ok(())
+            },
+        )?;
+        Ok(out)
+    }
+
+    /// Samples every spline on the GPU, handing each chunk's results to `sink` in order,
+    /// so that memory stays bounded by the chunk size whatever the total.
+    pub fn evaluate_chunks(
+        &self,
+        curves: &Curves,
+        samples_per_segment: u32,
+        derivatives: bool,
+        kernel: Kernel,
+        mut sink: impl FnMut(ChunkOut<'_>) -> Result<()>,
+    ) -> Result<Timings> {
+        let dim = curves.dim();
+        let offsets = sample_offsets(curves, samples_per_segment)?;
+        let (max_samples, max_nodes, max_segments) = self.budgets(dim);
+        let per = samples_per_segment as usize;
+        if per + 1 > max_samples
+            || table_bytes(samples_per_segment) > max_samples as u64 * 4 * dim as u64
+        {
+            return Err(Error::Invalid(format!(
+                "{samples_per_segment} samples per segment do not fit one GPU buffer of {} bytes",
+                max_samples * 4 * dim
+            )));
+        }
+        let chunks = plan(curves, per, &offsets, max_samples, max_nodes, max_segments);
+        let mut timings = Timings {
+            chunks: chunks.len(),
+            ..Timings::default()
+        };
+        if chunks.is_empty() {
+            return Ok(timings);
+        }
+        let pipeline = self.pipeline(kernel, dim, samples_per_segment, derivatives)?;
+        let largest = |f: fn(&Chunk) -> usize| chunks.iter().map(f).max().unwrap_or(0) as u64;
+        let out_bytes = largest(|c| c.samples.len()) * 4 * dim as u64;
+        let node_bytes = largest(|c| c.nodes.len()) * 4 * node_stride(dim) as u64;
+        let segment_bytes = largest(|c| c.segments) * 4;
+        let mut slots = self.take_slots();
+        let result = self.scoped("evaluating", || {
+            let table_buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("bases"),
+                size: table_bytes(samples_per_segment),
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            self.queue.write_buffer(
+                &table_buffer,
+                0,
+                bytemuck::cast_slice(&table(samples_per_segment)),
+            );
+            let groups: Vec<wgpu::BindGroup> = slots
+                .iter_mut()
+                .map(|slot| {
+                    self.prepare(
+                        slot,
+                        &table_buffer,
+                        node_bytes,
+                        segment_bytes,
+                        out_bytes,
+                        derivatives,
+                    )
+                })
+                .collect();
+            let mut in_flight: [Option<InFlight>; 2] = [None, None];
+            for (i, chunk) in chunks.into_iter().enumerate() {
+                let at = i % 2;
+                if let Some(f) = in_flight[at].take() {
+                    self.finish(&slots[at], f, derivatives, dim, &mut timings, &mut sink)?;
+                }
+                let f = self.submit(
+                    &mut slots[at],
+                    &groups[at],
+                    &pipeline,
+                    chunk,
+                    curves,
+                    derivatives,
+                    dim,
+                    &mut timings,
+                );
+                in_flight[at] = Some(f);
+            }
+            for at in [chunks_order(&in_flight), 1 - chunks_order(&in_flight)] {
+                if let Some(f) = in_flight[at].take() {
+                    self.finish(&slots[at], f, derivatives, dim, &mut timings, &mut sink)?;
+                }
+            }
+            Ok(())
+        });
+        self.return_slots(slots, result.is_ok());
+        result.map(|()| timings)
+    }
+
+    fn take_slots(&self) -> Vec<Slot> {
+        let mut pool = self.kernels.slots.lock().unwrap_or_else(|p| p.into_inner());
+        let mut slots: Vec<Slot> = (0..2).filter_map(|_| pool.pop()).collect();
+        while slots.len() < 2 {
+            slots.push(Slot {
+                params: self.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("params"),
+                    size: size_of::<Params>() as u64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }),
+                nodes: Buffer::default(),
+                segments: Buffer::default(),
+                points: Buffer::default(),
+                derivatives: Buffer::default(),
+                staging: None,
+                packed_nodes: Vec::new(),
+                packed_segments: Vec::new(),
+            });
+        }
+        slots
+    }
+
+    /// Slots go back to the pool for the next call, unless the call failed (their
+    /// buffers may still be mapped or in use).
+    fn return_slots(&self, slots: Vec<Slot>, ok: bool) {
+        if ok {
+            self.kernels
+                .slots
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .extend(slots);
+        }
+    }
+
+    /// Sizes a slot's buffers for this call and binds them.
+    fn prepare(
+        &self,
+        slot: &mut Slot,
+        table: &wgpu::Buffer,
+        node_bytes: u64,
+        segment_bytes: u64,
+        out_bytes: u64,
+        derivatives: bool,
+    ) -> wgpu::BindGroup {
+        use wgpu::BufferUsages as U;
+        let d = &self.device;
+        let read = U::STORAGE | U::COPY_DST;
+        let out = if self.mappable_storage {
+            U::STORAGE | U::MAP_READ
+        } else {
+            U::STORAGE | U::COPY_SRC
+        };
+        slot.nodes.at_least(d, node_bytes, read, "nodes");
+        slot.segments.at_least(d, segment_bytes, read, "segments");
+        slot.points.at_least(d, out_bytes, out, "points");
+        slot.derivatives.at_least(
+            d,
+            if derivatives { out_bytes } else { 16 },
+            out,
+            "derivatives",
+        );
+        if self.mappable_storage {
+            slot.staging = None;
+        } else {
+            let (a, b) = slot.staging.get_or_insert_with(Default::default);
+            a.at_least(d, out_bytes, U::MAP_READ | U::COPY_DST, "points readback");
+            b.at_least(
+                d,
+                if derivatives { out_bytes } else { 16 },
+                U::MAP_READ | U::COPY_DST,
+                "derivatives readback",
+            );
+        }
+        d.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("eval"),
+            layout: &self.kernels.layout,
+            entries: &[
+                bind(0, &slot.params),
+                bind(1, slot.nodes.get()),
+                bind(2, slot.segments.get()),
+                bind(3, table),
+                bind(4, slot.points.get()),
+                bind(5, slot.derivatives.get()),
+            ],
+        })
+    }
+
+    /// Packs, uploads and dispatches one chunk, then asks for its results to be mapped.
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "one chunk's whole context; private"
+    )]
+    fn submit(
+        &self,
+        slot: &mut Slot,
+        group: &wgpu::BindGroup,
+        pipeline: &wgpu::ComputePipeline,
+        chunk: Chunk,
+        curves: &Curves,
+        derivatives: bool,
+        dim: usize,
+        timings: &mut Timings,
+    ) -> InFlight {
+        let t = Instant::now();
+        pack(
+            curves,
+            &chunk,
+            &mut slot.packed_nodes,
+            &mut slot.packed_segments,
+        );
+        timings.pack += t.elapsed();
+        let t = Instant::now();
+        let params = Params {
+            segments: chunk.segments as u32,
+            _pad: [0; 3],
+        };
+        self.queue
+            .write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
+        self.queue.write_buffer(
+            slot.nodes.get(),
+            0,
+            bytemuck::cast_slice(&slot.packed_nodes),
+        );
+        self.queue.write_buffer(
+            slot.segments.get(),
+            0,
+            bytemuck::cast_slice(&slot.packed_segments),
+        );
+        timings.upload += t.elapsed();
+        let bytes = (chunk.samples.len() * dim * 4) as u64;
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("eval"),
+            });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("eval"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, group, &[]);
+            pass.dispatch_workgroups((chunk.segments as u32).div_ceil(TILE), 1, 1);
+        }
+        if let Some((a, b)) = &slot.staging {
+            encoder.copy_buffer_to_buffer(slot.points.get(), 0, a.get(), 0, bytes);
+            if derivatives {
+                encoder.copy_buffer_to_buffer(slot.derivatives.get(), 0, b.get(), 0, bytes);
+            }
+        }
+        let submission = self.queue.submit([encoder.finish()]);
+        let (tx, rx) = mpsc::channel();
+        let (points, derivs) = readback(slot);
+        let count = if derivatives { 2 } else { 1 };
+        for buffer in [points, derivs].into_iter().take(count) {
+            let tx = tx.clone();
+            buffer.map_async(wgpu::MapMode::Read, ..bytes, move |r| {
+                let _ = tx.send(r);
+            });
+        }
+        InFlight {
+            chunk,
+            submission,
+            mapped: rx,
+            bytes,
+        }
+    }
+
+    /// Waits for a chunk, hands its mapped results to `sink`, and unmaps.
+    fn finish(
+        &self,
+        slot: &Slot,
+        f: InFlight,
+        derivatives: bool,
+        dim: usize,
+        timings: &mut Timings,
+        sink: &mut impl FnMut(ChunkOut<'_>) -> Result<()>,
+    ) -> Result<()> {
+        let t = Instant::now();
+        self.wait(f.submission)?;
+        timings.wait += t.elapsed();
+        for _ in 0..1 + usize::from(derivatives) {
+            match f.mapped.try_recv() {
+                Ok(Ok(())) => {}
+                Ok(Err(e)) => {
+                    return Err(Error::Gpu(format!("reading results back: {}", one_line(e))));
+                }
+                Err(_) => {
+                    return Err(Error::Gpu(
+                        "reading results back: the mapping never completed".into(),
+                    ));
+                }
+            }
+        }
+        let t = Instant::now();
+        let (points, derivs) = readback(slot);
+        let floats = f.chunk.samples.len() * dim;
+        {
+            let view = points
+                .get_mapped_range(..f.bytes)
+                .map_err(|e| Error::Gpu(one_line(e)))?;
+            let dview = if derivatives {
+                Some(
+                    derivs
+                        .get_mapped_range(..f.bytes)
+                        .map_err(|e| Error::Gpu(one_line(e)))?,
+                )
+            } else {
+                None
+            };
+            let p: &[f32] = bytemuck::cast_slice(&view);
+            sink(ChunkOut {
+                samples: f.chunk.samples.clone(),
+                points: &p[..floats],
+                derivatives: dview
+                    .as_ref()
+                    .map(|v| &bytemuck::cast_slice::<u8, f32>(v)[..floats]),
+            })?;
+        }
+        points.unmap();
+        if derivatives {
+            derivs.unmap();
+        }
+        timings.readback += t.elapsed();
+        Ok(())
+    }
+
+    /// Times the kernel alone (on control data already uploaded): the summed device time
+    /// of each chunk's dispatch, from submit to completion.
+    pub fn time_kernel(
+        &self,
+        curves: &Curves,
+        samples_per_segment: u32,
+        derivatives: bool,
+        kernel: Kernel,
+    ) -> Result<Duration> {
+        let dim = curves.dim();
+        let offsets = sample_offsets(curves, samples_per_segment)?;
+        let (max_samples, max_nodes, max_segments) = self.budgets(dim);
+        let chunks = plan(
+            curves,
+            samples_per_segment as usize,
+            &offsets,
+            max_samples,
+            max_nodes,
+            max_segments,
+        );
+        let pipeline = self.pipeline(kernel, dim, samples_per_segment, derivatives)?;
+        let largest = |f: fn(&Chunk) -> usize| chunks.iter().map(f).max().unwrap_or(0) as u64;
+        let mut slots = self.take_slots();
+        let result = self.scoped("timing the kernel", || {
+            let table_buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("bases"),
+                size: table_bytes(samples_per_segment),
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            self.queue.write_buffer(
+                &table_buffer,
+                0,
+                bytemuck::cast_slice(&table(samples_per_segment)),
+            );
+            let slot = &mut slots[0];
+            let group = self.prepare(
+                slot,
+                &table_buffer,
+                largest(|c| c.nodes.len()) * 4 * node_stride(dim) as u64,
+                largest(|c| c.segments) * 4,
+                largest(|c| c.samples.len()) * 4 * dim as u64,
+                derivatives,
+            );
+            let mut total = Duration::ZERO;
+            for chunk in &chunks {
+                pack(
+                    curves,
+                    chunk,
+                    &mut slot.packed_nodes,
+                    &mut slot.packed_segments,
+                );
+                let params = Params {
+                    segments: chunk.segments as u32,
+                    _pad: [0; 3],
+                };
+                self.queue
+                    .write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
+                self.queue.write_buffer(
+                    slot.nodes.get(),
+                    0,
+                    bytemuck::cast_slice(&slot.packed_nodes),
+                );
+                self.queue.write_buffer(
+                    slot.segments.get(),
+                    0,
+                    bytemuck::cast_slice(&slot.packed_segments),
+                );
+                self.wait(self.queue.submit([]))?;
+                let mut encoder =
+                    self.device
+                        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                            label: Some("timed"),
+                        });
+                {
+                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some("timed"),
+                        timestamp_writes: None,
+                    });
+                    pass.set_pipeline(&pipeline);
+                    pass.set_bind_group(0, &group, &[]);
+                    pass.dispatch_workgroups((chunk.segments as u32).div_ceil(TILE), 1, 1);
+                }
+                let command = encoder.finish();
+                let t = Instant::now();
+                let submission = self.queue.submit([command]);
+                self.wait(submission)?;
+                total += t.elapsed();
+            }
+            Ok(total)
+        });
+        self.return_slots(slots, result.is_ok());
+        result
+    }
+}
+
+/// A bind group entry for a whole buffer.
+fn bind(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buffer.as_entire_binding(),
+    }
+}
+
+/// The buffers a slot's results are mapped from.
+fn readback(slot: &Slot) -> (&wgpu::Buffer, &wgpu::Buffer) {
+    match &slot.staging {
+        Some((a, b)) => (a.get(), b.get()),
+        None => (slot.points.get(), slot.derivatives.get()),
+    }
+}
+
+/// Which of the two in-flight slots holds the older chunk.
+fn chunks_order(in_flight: &[Option<InFlight>; 2]) -> usize {
+    match in_flight {
+        [Some(a), Some(b)] if b.chunk.samples.start < a.chunk.samples.start => 1,
+        [None, Some(_)] => 1,
+        _ => 0,
+    }
+}
+
+/// Bytes of the basis table for S samples per segment: two vec4 per parameter.
+fn table_bytes(samples_per_segment: u32) -> u64 {
+    (u64::from(samples_per_segment) + 1) * 32
+}
+
+const _: () = assert!(
+    LAST_SEGMENT == 1 << 31,
+    "LAST_SEGMENT must match the WGSL constant"
+);

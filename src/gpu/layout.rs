@@ -1,0 +1,137 @@
+//! What the CPU hands the kernel: the Pod twins of `shaders/eval.wgsl`'s structs and the
+//! packing of a chunk's control data into its storage buffers.
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::curves::Curves;
+
+/// Per-dispatch parameters. Twin of `Params` in `shaders/eval.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct Params {
+    /// Segments in this chunk.
+    pub segments: u32,
+    /// Padding to the 16-byte size of a WGSL uniform struct.
+    pub _pad: [u32; 3],
+}
+const _: () = assert!(
+    size_of::<Params>() == 16,
+    "Params must match the WGSL struct"
+);
+
+/// Segments per workgroup (the kernel's `TILE`, also its workgroup size).
+pub const TILE: u32 = 64;
+
+/// Marks a spline's last segment in the segment table (the kernel's `LAST_SEGMENT`).
+pub const LAST_SEGMENT: u32 = 0x8000_0000;
+
+/// f32 values per node in the node table: point, slope, then `h` of the segment it starts.
+pub fn node_stride(dim: usize) -> usize {
+    2 * dim + 1
+}
+
+/// A contiguous run of segments evaluated by one dispatch. It may start or end inside a
+/// spline; its samples and nodes are contiguous ranges of the batch's.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Chunk {
+    /// First spline touched and the segment within it where the chunk starts.
+    pub start: (usize, usize),
+    /// Global node range (including the end node of the last segment).
+    pub nodes: std::ops::Range<usize>,
+    /// Global sample range.
+    pub samples: std::ops::Range<usize>,
+    /// Number of segments.
+    pub segments: usize,
+}
+
+/// Splits the batch into chunks that respect the per-chunk budgets (samples, nodes and
+/// segments). Every chunk holds at least one segment when `max_samples > S`.
+pub fn plan(
+    curves: &Curves,
+    samples_per_segment: usize,
+    offsets: &[usize],
+    max_samples: usize,
+    max_nodes: usize,
+    max_segments: usize,
+) -> Vec<Chunk> {
+    let per = samples_per_segment;
+    let mut chunks = Vec::new();
+    let (mut s, mut k) = (0, 0);
+    while s < curves.len() {
+        let start = (s, k);
+        let first_node = curves.node_offsets[s] + k;
+        let first_sample = offsets[s] + k * per;
+        let (mut samples, mut nodes, mut segments) = (0, 1, 0);
+        while s < curves.len() {
+            let left = curves.segments(s) - k;
+            if samples + left * per + 1 <= max_samples
+                && nodes + left <= max_nodes
+                && segments + left <= max_segments
+            {
+                samples += left * per + 1;
+                nodes += left + 1;
+                segments += left;
+                (s, k) = (s + 1, 0);
+                continue;
+            }
+            // Take what fits of this spline (not its last segment: that one needs the
+            // final sample too), then close the chunk.
+            let fit = ((max_samples - samples) / per)
+                .min(max_nodes.saturating_sub(nodes))
+                .min(max_segments - segments)
+                .min(left - 1);
+            samples += fit * per;
+            nodes += fit;
+            segments += fit;
+            k += fit;
+            break;
+        }
+        // A chunk that ended on a whole spline counted one node too many for the next.
+        let node_count = if k == 0 { nodes - 1 } else { nodes };
+        assert!(segments > 0, "a chunk budget smaller than one segment");
+        chunks.push(Chunk {
+            start,
+            nodes: first_node..first_node + node_count,
+            samples: first_sample..first_sample + samples,
+            segments,
+        });
+    }
+    chunks
+}
+
+/// Packs a chunk: `nodes` gets [`node_stride`] f32 per node, `segments` one entry per
+/// segment (its first node, local to the chunk, `| LAST_SEGMENT` for a spline's last).
+pub fn pack(curves: &Curves, chunk: &Chunk, nodes: &mut Vec<f32>, segments: &mut Vec<u32>) {
+    let dim = curves.dim;
+    let stride = node_stride(dim);
+    nodes.clear();
+    nodes.resize(chunk.nodes.len() * stride, 0.0);
+    let (x, p, m) = (&curves.knots, &curves.points, &curves.slopes);
+    use rayon::prelude::*;
+    nodes
+        .par_chunks_mut(stride * 4096)
+        .enumerate()
+        .for_each(|(block, out)| {
+            for (j, node) in out.chunks_exact_mut(stride).enumerate() {
+                let i = chunk.nodes.start + block * 4096 + j;
+                for c in 0..dim {
+                    node[c] = p[i * dim + c] as f32;
+                    node[dim + c] = m[i * dim + c] as f32;
+                }
+                // A spline's last node starts no segment: its h is never read.
+                node[2 * dim] = x.get(i + 1).map_or(0.0, |next| (next - x[i]) as f32);
+            }
+        });
+    segments.clear();
+    let (mut s, mut k) = chunk.start;
+    for _ in 0..chunk.segments {
+        let node = curves.node_offsets[s] + k - chunk.nodes.start;
+        let last = k + 1 == curves.segments(s);
+        segments.push(node as u32 | if last { LAST_SEGMENT } else { 0 });
+        if last {
+            (s, k) = (s + 1, 0);
+        } else {
+            k += 1;
+        }
+    }
+}

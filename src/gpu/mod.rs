@@ -1,0 +1,8 @@
+//! The GPU path: device setup, the Pod twins of the kernel's data, and chunked evaluation.
+
+pub mod device;
+pub mod eval;
+pub mod layout;
+
+pub use device::{Gpu, adapters};
+pub use eval::{ChunkOut, Kernel, SHADER, Timings};

@@ -1,0 +1,55 @@
+//! NumPy `.npy` output (format version 1.0, little-endian).
+
+use std::io::Write;
+
+/// Writes the `.npy` header for an array of `descr` (`<f4`, `<u8`) and `shape`.
+pub fn header(out: &mut impl Write, descr: &str, shape: &[usize]) -> std::io::Result<()> {
+    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
+    let shape = if dims.len() == 1 {
+        format!("({},)", dims[0])
+    } else {
+        format!("({})", dims.join(", "))
+    };
+    let mut dict = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
+    // Magic (6) + version (2) + length (2) + dict + newline, padded to a multiple of 64.
+    let total = (10 + dict.len() + 1).div_ceil(64) * 64;
+    dict.extend(std::iter::repeat_n(' ', total - 10 - dict.len() - 1));
+    dict.push('\n');
+    out.write_all(b"\x93NUMPY\x01\x00")?;
+    out.write_all(&(dict.len() as u16).to_le_bytes())?;
+    out.write_all(dict.as_bytes())
+}
+
+/// Writes a float32 array of shape `(values.len() / dim, dim)`.
+pub fn write_f32(out: &mut impl Write, values: &[f32], dim: usize) -> std::io::Result<()> {
+    header(out, "<f4", &[values.len() / dim, dim])?;
+    if cfg!(target_endian = "little") {
+        out.write_all(bytemuck::cast_slice(values))
+    } else {
+        values
+            .iter()
+            .try_for_each(|v| out.write_all(&v.to_le_bytes()))
+    }
+}
+
+/// Writes a uint64 vector.
+pub fn write_u64(out: &mut impl Write, values: &[u64]) -> std::io::Result<()> {
+    header(out, "<u8", &[values.len()])?;
+    values
+        .iter()
+        .try_for_each(|v| out.write_all(&v.to_le_bytes()))
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn header_is_aligned() {
+        let mut v = Vec::new();
+        super::write_f32(&mut v, &[1.0, 2.0, 3.0, 4.0], 2).unwrap();
+        assert_eq!(v.len(), 64 + 16);
+        assert_eq!(&v[..8], b"\x93NUMPY\x01\x00");
+        let text = std::str::from_utf8(&v[10..64]).unwrap();
+        assert!(text.starts_with("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 2), }"));
+        assert!(text.ends_with('\n'));
+    }
+}

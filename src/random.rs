@@ -1,0 +1,113 @@
+//! Reproducible random batches for `hermite check`, `bench` and `demo` (no dependency:
+//! SplitMix64 is enough for test data).
+
+use crate::batch::{Batch, End, MAX_DIM};
+use crate::knots::Knots;
+
+/// SplitMix64: a small, fast, well-mixed generator.
+#[derive(Debug, Clone)]
+pub struct Rng(u64);
+
+impl Rng {
+    /// A generator from a seed.
+    pub fn new(seed: u64) -> Self {
+        Rng(seed)
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[lo, hi)`.
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform integer in `lo..=hi`.
+    pub fn int(&mut self, lo: usize, hi: usize) -> usize {
+        lo + (self.next_u64() % (hi - lo + 1) as u64) as usize
+    }
+}
+
+/// The end conditions `mixed` cycles through (clamped and tangents get random slopes).
+const ENDS: [&str; 6] = [
+    "natural",
+    "clamped",
+    "not-a-knot",
+    "periodic",
+    "catmull-rom",
+    "tangents",
+];
+
+/// A batch covering every end condition × knot spacing, lengths 2 to 64 points and
+/// magnitudes from 1e-3 to 1e4 (spline `i` takes end `i % 6` and spacing `(i / 6) % 4`).
+pub fn mixed(dim: usize, splines: usize, seed: u64) -> Batch {
+    let mut rng = Rng::new(seed);
+    let mut batch = Batch::new(dim).expect("dim 1 to 4");
+    let mut points = Vec::new();
+    for i in 0..splines {
+        let scale = 10f64.powf(rng.uniform(-3.0, 4.0));
+        let name = ENDS[i % ENDS.len()];
+        let n = rng.int(if name == "periodic" { 3 } else { 2 }, 64);
+        points.clear();
+        let offset: [f64; MAX_DIM] = std::array::from_fn(|_| rng.uniform(-2.0, 2.0) * scale);
+        for _ in 0..n {
+            points.extend((0..dim).map(|c| offset[c] + rng.uniform(-1.0, 1.0) * scale));
+        }
+        let mut vector =
+            || -> [f64; MAX_DIM] { std::array::from_fn(|_| rng.uniform(-1.0, 1.0) * scale) };
+        let end = match name {
+            "clamped" => End::Clamped {
+                start: vector(),
+                end: vector(),
+            },
+            "tangents" => End::Tangents(
+                (0..n)
+                    .flat_map(|_| vector().into_iter().take(dim))
+                    .collect(),
+            ),
+            other => End::from_name(other).expect("known end"),
+        };
+        let knots = match (i / ENDS.len()) % 4 {
+            0 => Knots::Uniform,
+            1 => Knots::Chordal,
+            2 => Knots::Centripetal,
+            _ => {
+                let count = n + usize::from(end.is_closed());
+                let mut x = rng.uniform(-10.0, 10.0);
+                Knots::Explicit(
+                    (0..count)
+                        .map(|_| {
+                            x += rng.uniform(0.25, 2.0);
+                            x
+                        })
+                        .collect(),
+                )
+            }
+        };
+        batch
+            .push(&points, end, &knots)
+            .expect("generated splines are valid");
+    }
+    batch
+}
+
+/// `splines` natural splines of `points` random points each with uniform knots: the
+/// benchmark's batch.
+pub fn uniform(dim: usize, splines: usize, points: usize, seed: u64) -> Batch {
+    let mut rng = Rng::new(seed);
+    let mut batch = Batch::new(dim).expect("dim 1 to 4");
+    let mut p = vec![0.0; points * dim];
+    for _ in 0..splines {
+        p.iter_mut().for_each(|v| *v = rng.uniform(-1.0, 1.0));
+        batch
+            .push(&p, End::Natural, &Knots::Uniform)
+            .expect("generated splines are valid");
+    }
+    batch
+}

@@ -1,0 +1,325 @@
+//! Slopes on the CPU in f64: an O(n) tridiagonal (Thomas) solve per spline, cyclic
+//! (Sherman–Morrison) for periodic splines; central differences for Catmull-Rom.
+//!
+//! With `h_i = x_{i+1} - x_i` and `δ_i = (P_{i+1} - P_i) / h_i`, interior rows are
+//! `h_i m_{i-1} + 2 (h_{i-1} + h_i) m_i + h_{i-1} m_{i+1} = 3 (h_i δ_{i-1} + h_{i-1} δ_i)`;
+//! the end rows follow SciPy's `CubicSpline`.
+
+use rayon::prelude::*;
+
+use crate::batch::{Batch, End};
+use crate::curves::Curves;
+
+/// Nodes (or samples) a parallel task handles at once: large enough to amortise scheduling.
+const ITEMS_PER_TASK: usize = 1 << 14;
+
+/// Solves the slopes of every spline of `batch`.
+pub fn solve(batch: Batch) -> Curves {
+    let dim = batch.dim();
+    let (points, knots, node_offsets, ends) = batch.into_parts();
+    let points = if ends.iter().any(End::is_closed) {
+        close_loops(&points, &node_offsets, &ends, dim)
+    } else {
+        points
+    };
+    let mut slopes = vec![0.0; knots.len() * dim];
+    let tasks = split_runs(&mut slopes, &node_offsets, dim);
+    tasks
+        .into_par_iter()
+        .for_each_init(Scratch::default, |scratch, (splines, out)| {
+            let base = node_offsets[splines.start];
+            for s in splines {
+                let nodes = node_offsets[s]..node_offsets[s + 1];
+                let x = &knots[nodes.clone()];
+                let p = &points[nodes.start * dim..nodes.end * dim];
+                let m = &mut out[(nodes.start - base) * dim..(nodes.end - base) * dim];
+                match dim {
+                    1 => spline::<1>(&ends[s], x, p, m, scratch),
+                    2 => spline::<2>(&ends[s], x, p, m, scratch),
+                    3 => spline::<3>(&ends[s], x, p, m, scratch),
+                    _ => spline::<4>(&ends[s], x, p, m, scratch),
+                }
+            }
+        });
+    let closed = ends.iter().map(End::is_closed).collect();
+    Curves {
+        dim,
+        node_offsets,
+        knots,
+        points,
+        slopes,
+        closed,
+    }
+}
+
+/// Points in node layout: a periodic spline's first point is repeated as its last node.
+fn close_loops(points: &[f64], node_offsets: &[usize], ends: &[End], dim: usize) -> Vec<f64> {
+    let mut out = Vec::with_capacity(node_offsets[ends.len()] * dim);
+    let mut start = 0;
+    for (s, end) in ends.iter().enumerate() {
+        let n = node_offsets[s + 1] - node_offsets[s] - usize::from(end.is_closed());
+        let p = &points[start * dim..(start + n) * dim];
+        out.extend_from_slice(p);
+        if end.is_closed() {
+            out.extend_from_slice(&p[..dim]);
+        }
+        start += n;
+    }
+    out
+}
+
+/// Splits `values` (`dim` per item, spline `s` owning items `offsets[s]..offsets[s + 1]`)
+/// into runs of whole splines of about [`ITEMS_PER_TASK`] items each, for parallel tasks.
+pub(crate) fn split_runs<'a, T>(
+    values: &'a mut [T],
+    node_offsets: &[usize],
+    dim: usize,
+) -> Vec<(std::ops::Range<usize>, &'a mut [T])> {
+    let splines = node_offsets.len() - 1;
+    let mut tasks = Vec::new();
+    let mut rest = values;
+    let mut first = 0;
+    while first < splines {
+        let target = node_offsets[first] + ITEMS_PER_TASK;
+        let last = node_offsets[first + 1..]
+            .partition_point(|&o| o <= target)
+            .max(1)
+            + first;
+        let len = (node_offsets[last] - node_offsets[first]) * dim;
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(len);
+        tasks.push((first..last, head));
+        rest = tail;
+        first = last;
+    }
+    tasks
+}
+
+/// Work space reused across the splines of one task.
+#[derive(Default)]
+struct Scratch {
+    lower: Vec<f64>,
+    diag: Vec<f64>,
+    upper: Vec<f64>,
+    factor: Vec<f64>,
+    z: Vec<[f64; 1]>,
+}
+
+impl Scratch {
+    fn rows(&mut self, n: usize) {
+        for v in [
+            &mut self.lower,
+            &mut self.diag,
+            &mut self.upper,
+            &mut self.factor,
+        ] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+    }
+}
+
+/// The slopes `m` of one spline with knots `x` and points `p` (one per node).
+fn spline<const D: usize>(end: &End, x: &[f64], p: &[f64], m: &mut [f64], s: &mut Scratch) {
+    let p: &[[f64; D]] = bytemuck::cast_slice(p);
+    let m: &mut [[f64; D]] = bytemuck::cast_slice_mut(m);
+    match end {
+        End::Tangents(t) => m.copy_from_slice(bytemuck::cast_slice(t)),
+        End::CatmullRom => catmull_rom(x, p, m),
+        End::Periodic => periodic(x, p, m, s),
+        End::Natural | End::Clamped { .. } | End::NotAKnot => open(end, x, p, m, s),
+    }
+}
+
+/// `(b - a) / h`, per coordinate.
+#[inline]
+fn chord<const D: usize>(a: &[f64; D], b: &[f64; D], h: f64) -> [f64; D] {
+    std::array::from_fn(|c| (b[c] - a[c]) / h)
+}
+
+/// `m_i = (P_{i+1} - P_{i-1}) / (x_{i+1} - x_{i-1})`, one-sided at the ends.
+fn catmull_rom<const D: usize>(x: &[f64], p: &[[f64; D]], m: &mut [[f64; D]]) {
+    let n = x.len();
+    m[0] = chord(&p[0], &p[1], x[1] - x[0]);
+    for i in 1..n - 1 {
+        m[i] = chord(&p[i - 1], &p[i + 1], x[i + 1] - x[i - 1]);
+    }
+    m[n - 1] = chord(&p[n - 2], &p[n - 1], x[n - 1] - x[n - 2]);
+}
+
+/// Natural, clamped and not-a-knot splines: one tridiagonal system.
+fn open<const D: usize>(end: &End, x: &[f64], p: &[[f64; D]], m: &mut [[f64; D]], s: &mut Scratch) {
+    let n = x.len();
+    let h = |i: usize| x[i + 1] - x[i];
+    let delta = |i: usize| chord(&p[i], &p[i + 1], h(i));
+    if n == 2 && *end == End::NotAKnot {
+        // As SciPy: two points make a straight line.
+        m[0] = delta(0);
+        m[1] = m[0];
+        return;
+    }
+    s.rows(n);
+    let (lower, diag, upper) = (&mut s.lower, &mut s.diag, &mut s.upper);
+    let (mut d_prev, mut h_prev) = (delta(0), h(0));
+    for i in 1..n - 1 {
+        let (h_i, d_i) = (h(i), delta(i));
+        lower[i] = h_i;
+        diag[i] = 2.0 * (h_prev + h_i);
+        upper[i] = h_prev;
+        m[i] = std::array::from_fn(|c| 3.0 * (h_i * d_prev[c] + h_prev * d_i[c]));
+        (d_prev, h_prev) = (d_i, h_i);
+    }
+    let last = n - 1;
+    match end {
+        End::Clamped { start, end } => {
+            (diag[0], upper[0]) = (1.0, 0.0);
+            m[0] = std::array::from_fn(|c| start[c]);
+            (lower[last], diag[last]) = (0.0, 1.0);
+            m[last] = std::array::from_fn(|c| end[c]);
+        }
+        End::NotAKnot if n == 3 => {
+            // As SciPy: both conditions fall on the one interior knot; one parabola.
+            let (d0, d1) = (delta(0), delta(1));
+            (diag[0], upper[0]) = (1.0, 1.0);
+            m[0] = std::array::from_fn(|c| 2.0 * d0[c]);
+            (lower[2], diag[2]) = (1.0, 1.0);
+            m[2] = std::array::from_fn(|c| 2.0 * d1[c]);
+        }
+        End::NotAKnot => {
+            let (h0, h1, d0, d1) = (h(0), h(1), delta(0), delta(1));
+            let d = h0 + h1;
+            (diag[0], upper[0]) = (h1, d);
+            m[0] = std::array::from_fn(|c| ((h0 + 2.0 * d) * h1 * d0[c] + h0 * h0 * d1[c]) / d);
+            let (ha, hb, da, db) = (h(n - 3), h(n - 2), delta(n - 3), delta(n - 2));
+            let d = ha + hb;
+            (lower[last], diag[last]) = (d, ha);
+            m[last] = std::array::from_fn(|c| (hb * hb * da[c] + (2.0 * d + hb) * ha * db[c]) / d);
+        }
+        _ => {
+            // Natural: second derivative zero at both ends.
+            let (d0, dl) = (delta(0), delta(n - 2));
+            (diag[0], upper[0]) = (2.0, 1.0);
+            m[0] = std::array::from_fn(|c| 3.0 * d0[c]);
+            (lower[last], diag[last]) = (1.0, 2.0);
+            m[last] = std::array::from_fn(|c| 3.0 * dl[c]);
+        }
+    }
+    thomas(lower, diag, upper, m, &mut s.factor);
+}
+
+/// A closed curve of `n` segments (`n + 1` nodes, the last repeating the first): the rows
+/// wrap around, giving a cyclic tridiagonal system, solved by Sherman–Morrison on top of
+/// two Thomas solves.
+fn periodic<const D: usize>(x: &[f64], p: &[[f64; D]], m: &mut [[f64; D]], s: &mut Scratch) {
+    let n = x.len() - 1;
+    let h = |i: usize| x[i + 1] - x[i];
+    let delta = |i: usize| chord(&p[i], &p[i + 1], h(i));
+    s.rows(n);
+    let (lower, diag, upper) = (&mut s.lower, &mut s.diag, &mut s.upper);
+    let (mut d_prev, mut h_prev) = (delta(n - 1), h(n - 1));
+    for i in 0..n {
+        let (h_i, d_i) = (h(i), delta(i));
+        lower[i] = h_i;
+        diag[i] = 2.0 * (h_prev + h_i);
+        upper[i] = h_prev;
+        m[i] = std::array::from_fn(|c| 3.0 * (h_i * d_prev[c] + h_prev * d_i[c]));
+        (d_prev, h_prev) = (d_i, h_i);
+    }
+    // A = T + u v^T with u = (gamma, 0, .., alpha), v = (1, 0, .., beta / gamma).
+    let (alpha, beta) = (upper[n - 1], lower[0]);
+    let gamma = -diag[0];
+    diag[0] -= gamma;
+    diag[n - 1] -= alpha * beta / gamma;
+    s.z.clear();
+    s.z.resize(n, [0.0]);
+    s.z[0] = [gamma];
+    s.z[n - 1] = [alpha];
+    thomas(lower, diag, upper, &mut m[..n], &mut s.factor);
+    thomas(lower, diag, upper, &mut s.z, &mut s.factor);
+    let z = &s.z;
+    let denom = 1.0 + z[0][0] + beta * z[n - 1][0] / gamma;
+    let fact: [f64; D] = std::array::from_fn(|c| (m[0][c] + beta * m[n - 1][c] / gamma) / denom);
+    for (mi, zi) in m[..n].iter_mut().zip(z) {
+        for c in 0..D {
+            mi[c] -= fact[c] * zi[0];
+        }
+    }
+    m[n] = m[0];
+}
+
+/// Solves `lower[i] m[i-1] + diag[i] m[i] + upper[i] m[i+1] = rhs[i]` in place (`m` holds
+/// the right-hand sides on entry), every coordinate at once. No pivoting: the systems
+/// here are diagonally dominant, or (not-a-knot's first row) become so after one step.
+fn thomas<const D: usize>(
+    lower: &[f64],
+    diag: &[f64],
+    upper: &[f64],
+    m: &mut [[f64; D]],
+    factor: &mut [f64],
+) {
+    let n = m.len();
+    let w = 1.0 / diag[0];
+    factor[0] = upper[0] * w;
+    m[0] = m[0].map(|v| v * w);
+    for i in 1..n {
+        let w = 1.0 / (diag[i] - lower[i] * factor[i - 1]);
+        factor[i] = upper[i] * w;
+        let prev = m[i - 1];
+        for c in 0..D {
+            m[i][c] = (m[i][c] - lower[i] * prev[c]) * w;
+        }
+    }
+    for i in (0..n - 1).rev() {
+        let next = m[i + 1];
+        for c in 0..D {
+            m[i][c] -= factor[i] * next[c];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::knots::Knots;
+
+    /// DESIGN §1's known answer: the seed's five points, natural, uniform.
+    #[test]
+    fn seed_example() {
+        let mut b = Batch::new(2).unwrap();
+        let p = [0.0, 0.0, 1.0, 2.0, 3.0, 3.0, 6.0, 3.0, 8.0, 0.0];
+        b.push(&p, End::Natural, &Knots::Uniform).unwrap();
+        let c = solve(b);
+        let want = [
+            23.0 / 28.0,
+            9.0 / 4.0,
+            19.0 / 14.0,
+            1.5,
+            11.0 / 4.0,
+            0.75,
+            37.0 / 14.0,
+            -1.5,
+            47.0 / 28.0,
+            -15.0 / 4.0,
+        ];
+        for (g, w) in c.slopes(0).iter().zip(want) {
+            assert!((g - w).abs() < 1e-14, "{g} vs {w}");
+        }
+        let e = c.eval(0, 0.5);
+        assert!((e.value[0] - 0.433036).abs() < 5e-7);
+        assert!((e.value[1] - 1.09375).abs() < 1e-12);
+    }
+
+    /// Parallel tasks cover every spline exactly once.
+    #[test]
+    fn tasks_cover_all() {
+        let offsets: Vec<usize> = (0..=5000).map(|s| s * 7).collect();
+        let mut v = vec![0u8; 5000 * 7 * 2];
+        let tasks = split_runs(&mut v, &offsets, 2);
+        let mut next = 0;
+        for (r, slice) in tasks {
+            assert_eq!(r.start, next);
+            assert_eq!(slice.len(), (offsets[r.end] - offsets[r.start]) * 2);
+            next = r.end;
+        }
+        assert_eq!(next, 5000);
+    }
+}

@@ -214,3 +214,26 @@ impl Gpu {
         }
     }
 }
+
+impl Gpu {
+    /// Test seam: submits a command that wgpu's validation rejects (a copy past the end of
+    /// a buffer), so that tests can see a validation error come back as [`Error::Gpu`].
+    #[doc(hidden)]
+    pub fn inject_validation_error(&self) -> Result<()> {
+        self.scoped("injected fault", || {
+            let buffer = |usage| {
+                self.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("fault"),
+                    size: 16,
+                    usage,
+                    mapped_at_creation: false,
+                })
+            };
+            let (src, dst) = (buffer(wgpu::BufferUsages::COPY_SRC), buffer(wgpu::BufferUsages::COPY_DST));
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            encoder.copy_buffer_to_buffer(&src, 0, &dst, 0, 64);
+            self.queue.submit([encoder.finish()]);
+            Ok(())
+        })
+    }
+}

@@ -135,3 +135,69 @@ pub fn pack(curves: &Curves, chunk: &Chunk, nodes: &mut Vec<f32>, segments: &mut
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The kernel parses and validates with naga (no GPU needed), and the Rust twins
+    /// match its layout.
+    #[test]
+    fn shader_validates_and_layouts_match() {
+        let module = naga::front::wgsl::parse_str(crate::gpu::SHADER).expect("eval.wgsl parses");
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
+            .validate(&module)
+            .expect("eval.wgsl validates");
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).unwrap();
+        let params = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some("Params"))
+            .expect("Params in eval.wgsl");
+        assert_eq!(layouter[params.0].size as usize, size_of::<Params>());
+        let constant = |name: &str| {
+            let (_, c) = module.constants.iter().find(|(_, c)| c.name.as_deref() == Some(name)).unwrap();
+            match module.global_expressions[c.init] {
+                naga::Expression::Literal(naga::Literal::U32(v)) => v,
+                ref e => panic!("{name}: {e:?}"),
+            }
+        };
+        assert_eq!(constant("TILE"), TILE);
+        assert_eq!(constant("LAST_SEGMENT"), LAST_SEGMENT);
+        for entry in ["eval", "store_only"] {
+            assert!(module.entry_points.iter().any(|e| e.name == entry), "{entry}");
+        }
+    }
+
+    /// Chunks tile the batch exactly: segments, nodes and samples, at any budget.
+    #[test]
+    fn chunks_tile_the_batch() {
+        let curves = crate::solve(crate::random::mixed(2, 50, 3));
+        let per = 5;
+        let offsets = crate::samples::sample_offsets(&curves, per as u32).unwrap();
+        for budget in [per + 1, per + 2, 3 * per, 64, 1000, usize::MAX / 2] {
+            let chunks = plan(&curves, per, &offsets, budget, budget, budget);
+            let (mut segments, mut sample) = (0, 0);
+            for c in &chunks {
+                assert_eq!(c.samples.start, sample);
+                assert!(c.samples.len() <= budget && c.nodes.len() <= budget && c.segments <= budget);
+                assert_eq!(c.nodes.len(), c.segments + splines_touched(&curves, c));
+                sample = c.samples.end;
+                segments += c.segments;
+            }
+            assert_eq!(sample, *offsets.last().unwrap());
+            assert_eq!(segments, curves.total_segments());
+        }
+    }
+
+    /// Splines with a segment in the chunk (each brings one node more than segments).
+    fn splines_touched(curves: &Curves, c: &Chunk) -> usize {
+        let mut nodes = Vec::new();
+        let mut segments = Vec::new();
+        pack(curves, c, &mut nodes, &mut segments);
+        let ends = segments.iter().filter(|&&s| s & LAST_SEGMENT != 0).count();
+        let open_tail = usize::from(segments.last().is_some_and(|&s| s & LAST_SEGMENT == 0));
+        ends + open_tail
+    }
+}

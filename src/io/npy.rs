@@ -46,9 +46,12 @@ mod tests {
     fn header_is_aligned() {
         let mut v = Vec::new();
         super::write_f32(&mut v, &[1.0, 2.0, 3.0, 4.0], 2).unwrap();
-        assert_eq!(v.len(), 64 + 16);
+        let header = v.len() - 16;
+        assert_eq!(header % 64, 0);
         assert_eq!(&v[..8], b"\x93NUMPY\x01\x00");
-        let text = std::str::from_utf8(&v[10..64]).unwrap();
+        assert_eq!(usize::from(u16::from_le_bytes([v[8], v[9]])), header - 10);
+        assert_eq!(&v[header..header + 4], 1f32.to_le_bytes());
+        let text = std::str::from_utf8(&v[10..header]).unwrap();
         assert!(text.starts_with("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 2), }"));
         assert!(text.ends_with('\n'));
     }

@@ -47,6 +47,19 @@ fn load(at: u32) -> vec4<f32> {
     return v;
 }
 
+// (H0, H1, H2, H3)(u), as `bases` in src/basis.rs.
+fn bases(u: f32) -> vec4<f32> {
+    let u2 = u * u;
+    let u3 = u2 * u;
+    return vec4<f32>(1.0 - 3.0 * u2 + 2.0 * u3, u - 2.0 * u2 + u3, u3 - u2, 3.0 * u2 - 2.0 * u3);
+}
+
+// Their derivatives, as `bases_d1` in src/basis.rs.
+fn bases_d1(u: f32) -> vec4<f32> {
+    let u2 = u * u;
+    return vec4<f32>(6.0 * u2 - 6.0 * u, 1.0 - 4.0 * u + 3.0 * u2, 3.0 * u2 - 2.0 * u, 6.0 * u - 6.0 * u2);
+}
+
 fn store(sample: u32, value: vec4<f32>, derivative: vec4<f32>) {
     for (var c = 0u; c < DIM; c++) {
         points[sample * DIM + c] = value[c];
@@ -103,6 +116,53 @@ fn eval(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) i
         let value = w.x * tile_p0[i] + w.y * tile_d0[i] + w.z * tile_d1[i] + w.w * tile_p1[i];
         let derivative = (dw.x * tile_p0[i] + dw.y * tile_d0[i] + dw.z * tile_d1[i] + dw.w * tile_p1[i]) * tile_inv_h[i];
         store(tile_first[i] + SAMPLES, value, derivative);
+    }
+}
+
+// One invocation per segment, looping over its S samples: each invocation's stores are
+// contiguous but neighbours write S samples apart. On a CPU adapter (lavapipe, whose
+// SIMD lanes are the "invocations") this is the fastest shape; real GPUs want `eval`.
+@compute @workgroup_size(64)
+fn eval_lanes(@builtin(global_invocation_id) id: vec3<u32>) {
+    let g = id.x;
+    if g >= params.segments {
+        return;
+    }
+    let entry = segments[g];
+    let node = entry & ~LAST_SEGMENT;
+    let stride = 2u * DIM + 1u;
+    let base = node * stride;
+    let h = nodes[base + 2u * DIM];
+    let p0 = load(base);
+    let d0 = h * load(base + DIM);
+    let p1 = load(base + stride);
+    let d1 = h * load(base + stride + DIM);
+    let inv_h = 1.0 / h;
+    let first = g * SAMPLES + (node - g);
+    let count = SAMPLES + select(0u, 1u, (entry & LAST_SEGMENT) != 0u);
+    for (var j = 0u; j < count; j++) {
+        // The bases are computed, not loaded: a table load here is a gather per lane.
+        let u = f32(j) * (1.0 / f32(SAMPLES));
+        let w = bases(u);
+        let value = w.x * p0 + w.y * d0 + w.z * d1 + w.w * p1;
+        var derivative = vec4<f32>(0.0);
+        if DERIVATIVES {
+            let dw = bases_d1(u);
+            derivative = (dw.x * p0 + dw.y * d0 + dw.z * d1 + dw.w * p1) * inv_h;
+        }
+        store(first + j, value, derivative);
+    }
+}
+
+// The ceiling for `eval_lanes`: the same shape and stores, no loads or arithmetic.
+@compute @workgroup_size(64)
+fn store_only_lanes(@builtin(global_invocation_id) id: vec3<u32>) {
+    let g = id.x;
+    if g >= params.segments {
+        return;
+    }
+    for (var j = 0u; j < SAMPLES; j++) {
+        store(g * SAMPLES + j, vec4<f32>(f32(j)), vec4<f32>(0.0));
     }
 }
 

@@ -1,18 +1,403 @@
-//! `hermite bench`: timings of every phase against ceilings measured in the same run.
+//! `hermite bench`: every phase timed against ceilings measured in the same run — a plain
+//! CPU store loop writing the same output (memory-write ceiling) and, for the GPU, the
+//! `store_only` kernel writing the same output with the same dispatch shape.
 
 use std::process::ExitCode;
+use std::time::{Duration, Instant};
 
-use crate::error::Result;
+use rayon::prelude::*;
+
+use crate::curves::Curves;
+use crate::error::{Error, Result};
+use crate::gpu::{Gpu, Kernel};
+use crate::samples::sample_offsets;
 
 /// Options of `hermite bench`.
-#[derive(Debug, clap::Args)]
+#[derive(Debug, Clone, clap::Args)]
 pub struct Options {
     /// Splines in the batch.
     #[arg(long, default_value_t = 100_000)]
     pub splines: usize,
+    /// Points per spline.
+    #[arg(long, default_value_t = 16)]
+    pub points: usize,
+    /// Samples per segment.
+    #[arg(long, default_value_t = 32)]
+    pub samples: u32,
+    /// Coordinates per point (1 to 4).
+    #[arg(long, default_value_t = 2)]
+    pub dim: usize,
+    /// Which backends to measure.
+    #[arg(long, value_enum, default_value_t = Which::Both)]
+    pub backend: Which,
+    /// Runs per figure (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    pub runs: usize,
+    /// One JSON object per backend instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Sweep total samples from 1e5 to 1e9, streaming chunk by chunk (bounded memory).
+    #[arg(long)]
+    pub sweep: bool,
+}
+
+/// `--backend` of `hermite bench`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Which {
+    /// The GPU only.
+    Gpu,
+    /// The CPU only.
+    Cpu,
+    /// Both, side by side.
+    Both,
+}
+
+/// The median of `runs` timings of `f`.
+fn median(runs: usize, mut f: impl FnMut() -> Result<Duration>) -> Result<Duration> {
+    let mut times = (0..runs.max(1)).map(|_| f()).collect::<Result<Vec<_>>>()?;
+    times.sort();
+    Ok(times[times.len() / 2])
+}
+
+fn time(f: impl FnOnce()) -> Duration {
+    let t = Instant::now();
+    f();
+    t.elapsed()
+}
+
+/// A plain parallel store loop over `out` (the memory-write ceiling).
+fn store_loop(out: &mut [f32]) {
+    out.par_chunks_mut(1 << 16)
+        .enumerate()
+        .for_each(|(i, c)| c.fill(i as f32));
+}
+
+/// The figures of one backend.
+#[derive(Debug, Clone, serde::Serialize)]
+struct Figures {
+    backend: String,
+    splines: usize,
+    points: usize,
+    samples_per_segment: u32,
+    dim: usize,
+    samples: usize,
+    output_bytes: usize,
+    solve_s: f64,
+    solve_knots_per_s: f64,
+    /// Measured in the same run: the plain CPU store loop into touched memory.
+    cpu_store_ceiling_samples_per_s: f64,
+    /// GPU only: the store-only kernel, same output, same dispatch shape.
+    gpu_store_ceiling_samples_per_s: Option<f64>,
+    upload_s: Option<f64>,
+    kernel_s: f64,
+    kernel_samples_per_s: f64,
+    readback_s: Option<f64>,
+    end_to_end_s: f64,
+    end_to_end_samples_per_s: f64,
+    end_to_end_gb_per_s: f64,
+    kernel_fraction_of_ceiling: f64,
+    end_to_end_fraction_of_ceiling: f64,
+    /// CPU only: the same evaluation into freshly allocated memory (page faults included).
+    fresh_memory_samples_per_s: Option<f64>,
+    chunks: usize,
 }
 
 /// Runs the benchmark.
-pub fn run(_options: &Options) -> Result<ExitCode> {
+pub fn run(o: &Options) -> Result<ExitCode> {
+    if o.points < 2 || o.samples == 0 || o.splines == 0 {
+        return Err(Error::Invalid(
+            "bench needs --points >= 2, --samples >= 1, --splines >= 1".into(),
+        ));
+    }
+    if o.sweep {
+        return sweep(o);
+    }
+    let batch = crate::random::uniform(o.dim, o.splines, o.points, 1);
+    let knots = batch.total_points();
+    let solve = median(o.runs, || {
+        let b = batch.clone();
+        let t = Instant::now();
+        let c = crate::solve(b);
+        let d = t.elapsed();
+        drop(c);
+        Ok(d)
+    })?;
+    let curves = crate::solve(batch.clone());
+    let offsets = sample_offsets(&curves, o.samples)?;
+    let total = offsets[curves.len()];
+    let floats = total * o.dim;
+    crate::samples::ensure_fits("the benchmark's output", floats as u128 * 4)?;
+    let mut out = vec![0f32; floats];
+    store_loop(&mut out); // touch every page once, outside the timings
+    let ceiling = median(o.runs, || Ok(time(|| store_loop(&mut out))))?;
+    let rate = |d: Duration| total as f64 / d.as_secs_f64();
+    let base = |backend: String| Figures {
+        backend,
+        splines: o.splines,
+        points: o.points,
+        samples_per_segment: o.samples,
+        dim: o.dim,
+        samples: total,
+        output_bytes: floats * 4,
+        solve_s: solve.as_secs_f64(),
+        solve_knots_per_s: knots as f64 / solve.as_secs_f64(),
+        cpu_store_ceiling_samples_per_s: rate(ceiling),
+        gpu_store_ceiling_samples_per_s: None,
+        upload_s: None,
+        kernel_s: 0.0,
+        kernel_samples_per_s: 0.0,
+        readback_s: None,
+        end_to_end_s: 0.0,
+        end_to_end_samples_per_s: 0.0,
+        end_to_end_gb_per_s: 0.0,
+        kernel_fraction_of_ceiling: 0.0,
+        end_to_end_fraction_of_ceiling: 0.0,
+        fresh_memory_samples_per_s: None,
+        chunks: 1,
+    };
+    let mut results = Vec::new();
+    if o.backend != Which::Gpu {
+        let kernel = median(o.runs, || {
+            Ok(time(|| {
+                crate::cpu::evaluate_into(&curves, o.samples, 0, &offsets, &mut out, None)
+            }))
+        })?;
+        let fresh = median(o.runs, || {
+            let t = Instant::now();
+            let s = crate::cpu::evaluate(&curves, o.samples, false)?;
+            let d = t.elapsed();
+            drop(s);
+            Ok(d)
+        })?;
+        let e2e = median(o.runs, || {
+            let b = batch.clone();
+            let t = Instant::now();
+            let c = crate::solve(b);
+            crate::cpu::evaluate_into(&c, o.samples, 0, &offsets, &mut out, None);
+            Ok(t.elapsed())
+        })?;
+        let mut f = base("cpu".into());
+        f.kernel_s = kernel.as_secs_f64();
+        f.kernel_samples_per_s = rate(kernel);
+        f.end_to_end_s = e2e.as_secs_f64();
+        f.end_to_end_samples_per_s = rate(e2e);
+        f.kernel_fraction_of_ceiling = ceiling.as_secs_f64() / kernel.as_secs_f64();
+        f.end_to_end_fraction_of_ceiling = ceiling.as_secs_f64() / e2e.as_secs_f64();
+        f.fresh_memory_samples_per_s = Some(rate(fresh));
+        results.push(f);
+    }
+    if o.backend != Which::Cpu {
+        let gpu = Gpu::new()?;
+        // Warm up: pipelines and buffers are made on first use.
+        gpu.time_kernel(&curves, o.samples, false, Kernel::StoreOnly)?;
+        gpu.time_kernel(&curves, o.samples, false, Kernel::Eval)?;
+        let store = median(o.runs, || {
+            gpu.time_kernel(&curves, o.samples, false, Kernel::StoreOnly)
+        })?;
+        let kernel = median(o.runs, || {
+            gpu.time_kernel(&curves, o.samples, false, Kernel::Eval)
+        })?;
+        let mut phases = Vec::new();
+        let e2e = median(o.runs, || {
+            let b = batch.clone();
+            let t = Instant::now();
+            let c = crate::solve(b);
+            let dim = o.dim;
+            let timings = gpu.evaluate_chunks(&c, o.samples, false, Kernel::Eval, |chunk| {
+                crate::gpu::eval::parallel_copy(
+                    &mut out[chunk.samples.start * dim..chunk.samples.end * dim],
+                    chunk.points,
+                );
+                Ok(())
+            })?;
+            let d = t.elapsed();
+            phases.push((d, timings));
+            Ok(d)
+        })?;
+        phases.sort_by_key(|p| p.0);
+        let timings = phases[phases.len() / 2].1;
+        let mut f = base(gpu.describe());
+        f.gpu_store_ceiling_samples_per_s = Some(rate(store));
+        f.upload_s = Some((timings.pack + timings.upload).as_secs_f64());
+        f.kernel_s = kernel.as_secs_f64();
+        f.kernel_samples_per_s = rate(kernel);
+        f.readback_s = Some(timings.readback.as_secs_f64());
+        f.end_to_end_s = e2e.as_secs_f64();
+        f.end_to_end_samples_per_s = rate(e2e);
+        f.kernel_fraction_of_ceiling = store.as_secs_f64() / kernel.as_secs_f64();
+        f.end_to_end_fraction_of_ceiling = store.as_secs_f64() / e2e.as_secs_f64();
+        f.chunks = timings.chunks;
+        results.push(f);
+    }
+    for f in &results {
+        if o.json {
+            println!("{}", serde_json::to_string(f).expect("figures serialise"));
+        } else {
+            print_table(f);
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_table(f: &Figures) {
+    let ms = |s: f64| format!("{:9.2} ms", s * 1e3);
+    let m = |r: f64| format!("{:8.0} M samples/s", r / 1e6);
+    println!("== {} ==", f.backend);
+    println!(
+        "batch: {} splines x {} points, {} samples per segment, dim {}: {} samples, {:.1} MB out, {} chunk(s)",
+        f.splines,
+        f.points,
+        f.samples_per_segment,
+        f.dim,
+        f.samples,
+        f.output_bytes as f64 / 1e6,
+        f.chunks
+    );
+    println!(
+        "solve            {}  {:8.0} M knots/s",
+        ms(f.solve_s),
+        f.solve_knots_per_s / 1e6
+    );
+    println!(
+        "cpu store loop   {}  (memory-write ceiling, touched memory)",
+        m(f.cpu_store_ceiling_samples_per_s)
+    );
+    if let Some(g) = f.gpu_store_ceiling_samples_per_s {
+        println!(
+            "store-only kernel{}  (GPU ceiling, same output and dispatch)",
+            m(g)
+        );
+    }
+    if let Some(u) = f.upload_s {
+        println!("pack + upload    {}", ms(u));
+    }
+    println!(
+        "{}       {}  {}  {:5.1}% of ceiling",
+        if f.upload_s.is_some() {
+            "kernel    "
+        } else {
+            "evaluate  "
+        },
+        ms(f.kernel_s),
+        m(f.kernel_samples_per_s),
+        100.0 * f.kernel_fraction_of_ceiling
+    );
+    if let Some(r) = f.fresh_memory_samples_per_s {
+        println!("evaluate (fresh memory, page faults included)    {}", m(r));
+    }
+    if let Some(r) = f.readback_s {
+        println!("readback         {}", ms(r));
+    }
+    println!(
+        "end to end       {}  {}  {:5.2} GB/s  {:5.1}% of ceiling",
+        ms(f.end_to_end_s),
+        m(f.end_to_end_samples_per_s),
+        f.end_to_end_gb_per_s_value(),
+        100.0 * f.end_to_end_fraction_of_ceiling
+    );
+}
+
+impl Figures {
+    fn end_to_end_gb_per_s_value(&self) -> f64 {
+        self.output_bytes as f64 / self.end_to_end_s / 1e9
+    }
+}
+
+/// Peak resident memory of this process so far (`VmHWM`), in bytes, where Linux reports it.
+fn peak_memory() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    Some(line.split_whitespace().nth(1)?.parse::<u64>().ok()? * 1024)
+}
+
+/// Evaluates `curves` on the CPU in pieces of about `chunk` samples into one reused buffer.
+fn cpu_streaming(
+    curves: &Curves,
+    per: u32,
+    offsets: &[usize],
+    chunk: usize,
+    buffer: &mut Vec<f32>,
+) {
+    let dim = curves.dim();
+    let mut first = 0;
+    while first < curves.len() {
+        let end = (first + 1..=curves.len())
+            .rev()
+            .find(|&e| offsets[e] - offsets[first] <= chunk)
+            .unwrap_or(first + 1);
+        let len = (offsets[end] - offsets[first]) * dim;
+        buffer.resize(buffer.len().max(len), 0.0);
+        crate::cpu::evaluate_into(
+            curves,
+            per,
+            first,
+            &offsets[first..=end],
+            &mut buffer[..len],
+            None,
+        );
+        first = end;
+    }
+}
+
+fn sweep(o: &Options) -> Result<ExitCode> {
+    let per_spline = (o.points - 1) * o.samples as usize + 1;
+    let gpu = if o.backend == Which::Cpu {
+        None
+    } else {
+        Some(Gpu::new()?)
+    };
+    let chunk_samples = 1 << 24;
+    let mut buffer = Vec::new();
+    if !o.json {
+        println!("total samples  backend  seconds  M samples/s  ns/sample  peak memory MB");
+    }
+    for exp in 5..=9 {
+        let splines = (10usize.pow(exp) / per_spline).max(1);
+        let curves = crate::solve(crate::random::uniform(o.dim, splines, o.points, exp.into()));
+        let offsets = sample_offsets(&curves, o.samples)?;
+        let total = offsets[curves.len()];
+        let mut rows = Vec::new();
+        if o.backend != Which::Gpu {
+            cpu_streaming(&curves, o.samples, &offsets, chunk_samples, &mut buffer);
+            let d = median(o.runs, || {
+                Ok(time(|| {
+                    cpu_streaming(&curves, o.samples, &offsets, chunk_samples, &mut buffer)
+                }))
+            })?;
+            rows.push(("cpu", d));
+        }
+        if let Some(gpu) = &gpu {
+            let mut stream = |c: crate::gpu::ChunkOut<'_>| {
+                let n = c.points.len();
+                buffer.resize(buffer.len().max(n), 0.0);
+                buffer[..n].copy_from_slice(c.points);
+                Ok(())
+            };
+            gpu.evaluate_chunks(&curves, o.samples, false, Kernel::Eval, &mut stream)?;
+            let d = median(o.runs, || {
+                let t = Instant::now();
+                gpu.evaluate_chunks(&curves, o.samples, false, Kernel::Eval, &mut stream)?;
+                Ok(t.elapsed())
+            })?;
+            rows.push(("gpu", d));
+        }
+        let peak = peak_memory().map_or(f64::NAN, |b| b as f64 / 1e6);
+        for (backend, d) in rows {
+            let s = d.as_secs_f64();
+            if o.json {
+                println!(
+                    "{}",
+                    serde_json::json!({"sweep": true, "backend": backend, "samples": total, "seconds": s,
+                        "samples_per_s": total as f64 / s, "peak_memory_bytes": peak * 1e6})
+                );
+            } else {
+                println!(
+                    "{total:>13}  {backend:>7}  {s:7.3}  {:11.0}  {:9.2}  {peak:14.0}",
+                    total as f64 / s / 1e6,
+                    s * 1e9 / total as f64
+                );
+            }
+        }
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -15,6 +15,7 @@ pub fn evaluate(curves: &Curves, samples_per_segment: u32, derivatives: bool) ->
     evaluate_into(
         curves,
         samples_per_segment,
+        0,
         &out.offsets,
         &mut out.points,
         out.derivatives.as_deref_mut(),
@@ -22,13 +23,15 @@ pub fn evaluate(curves: &Curves, samples_per_segment: u32, derivatives: bool) ->
     Ok(out)
 }
 
-/// The fast f32 path into memory the caller owns, laid out by `offsets`
-/// (from [`sample_offsets`]). For each segment, per coordinate:
+/// The fast f32 path into memory the caller owns: splines `first..first + offsets.len() - 1`,
+/// laid out by `offsets` (a window of [`sample_offsets`]; `points` holds exactly those
+/// samples), so that a large batch can be evaluated in bounded pieces. For each segment, per coordinate:
 /// `p = H0 p0 + H1 d0 + H2 d1 + H3 p1` with `d0 = h m_k`, `d1 = h m_{k+1}` rounded to
 /// f32 exactly as the GPU's packing does, and the bases from [`table`].
 pub fn evaluate_into(
     curves: &Curves,
     samples_per_segment: u32,
+    first: usize,
     offsets: &[usize],
     points: &mut [f32],
     derivatives: Option<&mut [f32]>,
@@ -36,18 +39,42 @@ pub fn evaluate_into(
     let table = table(samples_per_segment);
     let per = samples_per_segment as usize;
     match curves.dim() {
-        1 => drive::<1, f32>(curves, per, offsets, points, derivatives, |c, o, d| {
-            fast(&table, c, o, d)
-        }),
-        2 => drive::<2, f32>(curves, per, offsets, points, derivatives, |c, o, d| {
-            fast(&table, c, o, d)
-        }),
-        3 => drive::<3, f32>(curves, per, offsets, points, derivatives, |c, o, d| {
-            fast(&table, c, o, d)
-        }),
-        _ => drive::<4, f32>(curves, per, offsets, points, derivatives, |c, o, d| {
-            fast(&table, c, o, d)
-        }),
+        1 => drive::<1, f32>(
+            curves,
+            first,
+            per,
+            offsets,
+            points,
+            derivatives,
+            |c, o, d| fast(&table, c, o, d),
+        ),
+        2 => drive::<2, f32>(
+            curves,
+            first,
+            per,
+            offsets,
+            points,
+            derivatives,
+            |c, o, d| fast(&table, c, o, d),
+        ),
+        3 => drive::<3, f32>(
+            curves,
+            first,
+            per,
+            offsets,
+            points,
+            derivatives,
+            |c, o, d| fast(&table, c, o, d),
+        ),
+        _ => drive::<4, f32>(
+            curves,
+            first,
+            per,
+            offsets,
+            points,
+            derivatives,
+            |c, o, d| fast(&table, c, o, d),
+        ),
     }
 }
 
@@ -69,16 +96,16 @@ pub fn reference(
     let per = samples_per_segment as usize;
     let d = derivs.as_deref_mut();
     match curves.dim() {
-        1 => drive::<1, f64>(curves, per, &offsets, &mut points, d, |c, o, d| {
+        1 => drive::<1, f64>(curves, 0, per, &offsets, &mut points, d, |c, o, d| {
             exact(per, c, o, d)
         }),
-        2 => drive::<2, f64>(curves, per, &offsets, &mut points, d, |c, o, d| {
+        2 => drive::<2, f64>(curves, 0, per, &offsets, &mut points, d, |c, o, d| {
             exact(per, c, o, d)
         }),
-        3 => drive::<3, f64>(curves, per, &offsets, &mut points, d, |c, o, d| {
+        3 => drive::<3, f64>(curves, 0, per, &offsets, &mut points, d, |c, o, d| {
             exact(per, c, o, d)
         }),
-        _ => drive::<4, f64>(curves, per, &offsets, &mut points, d, |c, o, d| {
+        _ => drive::<4, f64>(curves, 0, per, &offsets, &mut points, d, |c, o, d| {
             exact(per, c, o, d)
         }),
     }
@@ -99,6 +126,7 @@ struct Control<const D: usize> {
 /// segment's samples (`S`, or `S + 1` for a spline's last segment).
 fn drive<const D: usize, T: Send>(
     curves: &Curves,
+    first: usize,
     per: usize,
     offsets: &[usize],
     points: &mut [T],
@@ -123,7 +151,7 @@ fn drive<const D: usize, T: Send>(
             let out: &mut [[T; D]] = bytemuck::cast_slice_mut(out);
             let mut dout: Option<&mut [[T; D]]> = dout.map(bytemuck::cast_slice_mut);
             let mut at = 0;
-            for s in splines {
+            for s in splines.start + first..splines.end + first {
                 let (x, p, m) = (curves.knots(s), curves.points(s), curves.slopes(s));
                 let segments = x.len() - 1;
                 for k in 0..segments {

@@ -21,6 +21,7 @@ pub struct Gpu {
     faults: Arc<Mutex<Vec<String>>>,
     pub(crate) wait_bound: Duration,
     pub(crate) max_chunk_bytes: Option<u64>,
+    pub(crate) shape: super::eval::Shape,
     pub(crate) kernels: super::eval::Kernels,
 }
 
@@ -135,6 +136,7 @@ impl Gpu {
             }
         });
         let kernels = super::eval::Kernels::new(&device)?;
+        let shape = super::eval::Shape::for_adapter(&info);
         Ok(Gpu {
             device,
             queue,
@@ -144,6 +146,7 @@ impl Gpu {
             faults,
             wait_bound: DEFAULT_WAIT_BOUND,
             max_chunk_bytes: None,
+            shape,
             kernels,
         })
     }
@@ -158,7 +161,7 @@ impl Gpu {
         &self.limits
     }
 
-    /// A one-line description: name, backend, device type.
+    /// A one-line description: name, backend, device type, kernel shape.
     pub fn describe(&self) -> String {
         format!(
             "{} ({:?}, {:?})",
@@ -229,7 +232,10 @@ impl Gpu {
                     mapped_at_creation: false,
                 })
             };
-            let (src, dst) = (buffer(wgpu::BufferUsages::COPY_SRC), buffer(wgpu::BufferUsages::COPY_DST));
+            let (src, dst) = (
+                buffer(wgpu::BufferUsages::COPY_SRC),
+                buffer(wgpu::BufferUsages::COPY_DST),
+            );
             let mut encoder = self.device.create_command_encoder(&Default::default());
             encoder.copy_buffer_to_buffer(&src, 0, &dst, 0, 64);
             self.queue.submit([encoder.finish()]);

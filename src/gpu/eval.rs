@@ -19,10 +19,43 @@ pub const SHADER: &str = include_str!("../../shaders/eval.wgsl");
 /// Which kernel of `shaders/eval.wgsl` to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Kernel {
-    /// `eval`: the Hermite evaluation.
+    /// The Hermite evaluation.
     Eval,
-    /// `store_only`: the same stores with no loads or arithmetic (a ceiling for benchmarks).
+    /// The same stores with no loads or arithmetic (a ceiling for benchmarks).
     StoreOnly,
+}
+
+/// How the kernel's invocations map onto samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Shape {
+    /// `eval`: a workgroup stages 64 segments, then neighbouring invocations write
+    /// neighbouring samples (coalesced stores, what real GPUs want).
+    Tiles,
+    /// `eval_lanes`: one invocation per segment looping over its samples (fastest where
+    /// the "GPU" is a CPU's SIMD lanes, as on lavapipe).
+    Lanes,
+}
+
+impl Shape {
+    /// The shape for an adapter: lanes on CPU adapters, tiles elsewhere; `HERMITE_KERNEL`
+    /// (`tiles` or `lanes`) overrides.
+    pub fn for_adapter(info: &wgpu::AdapterInfo) -> Self {
+        match std::env::var("HERMITE_KERNEL").as_deref() {
+            Ok("tiles") => Shape::Tiles,
+            Ok("lanes") => Shape::Lanes,
+            _ if info.device_type == wgpu::DeviceType::Cpu => Shape::Lanes,
+            _ => Shape::Tiles,
+        }
+    }
+
+    fn entry_point(self, kernel: Kernel) -> &'static str {
+        match (self, kernel) {
+            (Shape::Tiles, Kernel::Eval) => "eval",
+            (Shape::Tiles, Kernel::StoreOnly) => "store_only",
+            (Shape::Lanes, Kernel::Eval) => "eval_lanes",
+            (Shape::Lanes, Kernel::StoreOnly) => "store_only_lanes",
+        }
+    }
 }
 
 /// The shader module, its layout, and one pipeline per (kernel, dim, S, derivatives),
@@ -31,7 +64,7 @@ pub(crate) struct Kernels {
     module: wgpu::ShaderModule,
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    pipelines: Mutex<HashMap<(Kernel, usize, u32, bool), wgpu::ComputePipeline>>,
+    pipelines: Mutex<HashMap<(&'static str, usize, u32, bool), wgpu::ComputePipeline>>,
     slots: Mutex<Vec<Slot>>,
 }
 
@@ -169,6 +202,16 @@ impl Gpu {
         self.max_chunk_bytes = bytes;
     }
 
+    /// The kernel shape in use (see [`Shape::for_adapter`]).
+    pub fn shape(&self) -> Shape {
+        self.shape
+    }
+
+    /// Chooses the kernel shape (both give the same results).
+    pub fn set_shape(&mut self, shape: Shape) {
+        self.shape = shape;
+    }
+
     /// The per-chunk budgets: (samples, nodes, segments).
     fn budgets(&self, dim: usize) -> (usize, usize, usize) {
         let binding = self
@@ -192,12 +235,13 @@ impl Gpu {
         per: u32,
         derivatives: bool,
     ) -> Result<wgpu::ComputePipeline> {
+        let entry = self.shape.entry_point(kernel);
         let mut cache = self
             .kernels
             .pipelines
             .lock()
             .unwrap_or_else(|p| p.into_inner());
-        if let Some(p) = cache.get(&(kernel, dim, per, derivatives)) {
+        if let Some(p) = cache.get(&(entry, dim, per, derivatives)) {
             return Ok(p.clone());
         }
         let constants = [
@@ -212,10 +256,7 @@ impl Gpu {
                     label: Some("eval"),
                     layout: Some(&self.kernels.pipeline_layout),
                     module: &self.kernels.module,
-                    entry_point: Some(match kernel {
-                        Kernel::Eval => "eval",
-                        Kernel::StoreOnly => "store_only",
-                    }),
+                    entry_point: Some(entry),
                     compilation_options: wgpu::PipelineCompilationOptions {
                         constants: &constants,
                         zero_initialize_workgroup_memory: false,
@@ -223,7 +264,7 @@ impl Gpu {
                     cache: None,
                 }))
         })?;
-        cache.insert((kernel, dim, per, derivatives), pipeline.clone());
+        cache.insert((entry, dim, per, derivatives), pipeline.clone());
         Ok(pipeline)
     }
 
@@ -244,9 +285,9 @@ impl Gpu {
             Kernel::Eval,
             |c| {
                 let range = c.samples.start * dim..c.samples.end * dim;
-                points[range.clone()].copy_from_slice(c.points);
+                parallel_copy(&mut points[range.clone()], c.points);
                 if let (Some(d), Some(src)) = (derivs.as_mut(), c.derivatives) {
-                    d[range].copy_from_slice(src);
+                    parallel_copy(&mut d[range], src);
                 }
                 Ok(())
             },
@@ -666,6 +707,14 @@ impl Gpu {
         self.return_slots(slots, result.is_ok());
         result
     }
+}
+
+/// Copies `src` into `dst` on every core: one thread cannot saturate memory bandwidth.
+pub fn parallel_copy(dst: &mut [f32], src: &[f32]) {
+    use rayon::prelude::*;
+    dst.par_chunks_mut(1 << 16)
+        .zip(src.par_chunks(1 << 16))
+        .for_each(|(d, s)| d.copy_from_slice(s));
 }
 
 /// A bind group entry for a whole buffer.

@@ -145,9 +145,12 @@ mod tests {
     #[test]
     fn shader_validates_and_layouts_match() {
         let module = naga::front::wgsl::parse_str(crate::gpu::SHADER).expect("eval.wgsl parses");
-        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
-            .validate(&module)
-            .expect("eval.wgsl validates");
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::default(),
+        )
+        .validate(&module)
+        .expect("eval.wgsl validates");
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).unwrap();
         let params = module
@@ -157,7 +160,11 @@ mod tests {
             .expect("Params in eval.wgsl");
         assert_eq!(layouter[params.0].size as usize, size_of::<Params>());
         let constant = |name: &str| {
-            let (_, c) = module.constants.iter().find(|(_, c)| c.name.as_deref() == Some(name)).unwrap();
+            let (_, c) = module
+                .constants
+                .iter()
+                .find(|(_, c)| c.name.as_deref() == Some(name))
+                .unwrap();
             match module.global_expressions[c.init] {
                 naga::Expression::Literal(naga::Literal::U32(v)) => v,
                 ref e => panic!("{name}: {e:?}"),
@@ -165,8 +172,11 @@ mod tests {
         };
         assert_eq!(constant("TILE"), TILE);
         assert_eq!(constant("LAST_SEGMENT"), LAST_SEGMENT);
-        for entry in ["eval", "store_only"] {
-            assert!(module.entry_points.iter().any(|e| e.name == entry), "{entry}");
+        for entry in ["eval", "store_only", "eval_lanes", "store_only_lanes"] {
+            assert!(
+                module.entry_points.iter().any(|e| e.name == entry),
+                "{entry}"
+            );
         }
     }
 
@@ -181,7 +191,9 @@ mod tests {
             let (mut segments, mut sample) = (0, 0);
             for c in &chunks {
                 assert_eq!(c.samples.start, sample);
-                assert!(c.samples.len() <= budget && c.nodes.len() <= budget && c.segments <= budget);
+                assert!(
+                    c.samples.len() <= budget && c.nodes.len() <= budget && c.segments <= budget
+                );
                 assert_eq!(c.nodes.len(), c.segments + splines_touched(&curves, c));
                 sample = c.samples.end;
                 segments += c.segments;

@@ -5,4 +5,4 @@ pub mod eval;
 pub mod layout;
 
 pub use device::{Gpu, adapters};
-pub use eval::{ChunkOut, Kernel, SHADER, Timings};
+pub use eval::{ChunkOut, Kernel, SHADER, Shape, Timings};

@@ -1,0 +1,366 @@
+//! Shared helpers of the GPU integration tests: opening the adapter (or skipping loudly),
+//! comparing samples with the f64 reference and with each other, and driving the binary.
+#![allow(
+    dead_code,
+    reason = "each test crate uses a different subset of these helpers"
+)]
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use hermite::check::{F32_TOLERANCE, compare};
+use hermite::gpu::Gpu;
+use hermite::{Batch, Curves, End, Samples};
+
+/// The GPU, or `None` (with a loud notice) when there is no adapter. With
+/// `HERMITE_REQUIRE_GPU=1` (set by CI) a missing adapter is a failure, not a skip.
+pub fn gpu() -> Option<Gpu> {
+    match Gpu::new() {
+        Ok(gpu) => {
+            eprintln!("GPU tests on adapter: {}", gpu.describe());
+            Some(gpu)
+        }
+        Err(e) => {
+            if std::env::var("HERMITE_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+                panic!("HERMITE_REQUIRE_GPU=1 but no GPU could be opened: {e}");
+            }
+            eprintln!("SKIPPED: no GPU adapter ({e}); set HERMITE_REQUIRE_GPU=1 to make this fail");
+            None
+        }
+    }
+}
+
+/// Asserts that `samples` match the f64 reference of `curves` within [`F32_TOLERANCE`].
+pub fn assert_matches_reference(curves: &Curves, per: u32, samples: &Samples, what: &str) {
+    let c = compare(curves, per, samples).expect("reference fits in memory");
+    assert_eq!(
+        c.samples,
+        samples.len(),
+        "{what}: compared {} samples of {}",
+        c.samples,
+        samples.len()
+    );
+    assert_eq!(
+        c.failures, 0,
+        "{what}: {} of {} samples outside tolerance {F32_TOLERANCE:e}; max relative error {:e} \
+         (spline {}), max absolute error {:e}",
+        c.failures, c.samples, c.max_rel, c.worst_spline, c.max_abs
+    );
+}
+
+/// The scale `check::compare` measures a sample of spline `s` against: the largest
+/// magnitude of its segment's control data (`p0`, `p1`, `h m0`, `h m1`), and that divided
+/// by `h` for derivatives.
+fn segment_scale(curves: &Curves, s: usize, k: usize) -> (f64, f64) {
+    let dim = curves.dim();
+    let (x, p, m) = (curves.knots(s), curves.points(s), curves.slopes(s));
+    let h = x[k + 1] - x[k];
+    let scale = (0..dim)
+        .flat_map(|j| {
+            [
+                p[k * dim + j],
+                p[(k + 1) * dim + j],
+                h * m[k * dim + j],
+                h * m[(k + 1) * dim + j],
+            ]
+        })
+        .fold(f64::MIN_POSITIVE, |a, v| a.max(v.abs()));
+    (scale, scale / h)
+}
+
+/// Asserts that two f32 evaluations of `curves` have the same layout (dimension, offsets,
+/// lengths, derivatives present or not) and differ by at most `tolerance` times each
+/// segment's scale.
+pub fn assert_agree(
+    curves: &Curves,
+    per: u32,
+    a: &Samples,
+    b: &Samples,
+    tolerance: f64,
+    what: &str,
+) {
+    assert_eq!(a.dim, b.dim, "{what}: dimensions differ");
+    assert_eq!(a.offsets, b.offsets, "{what}: offsets differ");
+    assert_eq!(
+        a.points.len(),
+        b.points.len(),
+        "{what}: point counts differ"
+    );
+    assert_eq!(
+        a.derivatives.as_ref().map(Vec::len),
+        b.derivatives.as_ref().map(Vec::len),
+        "{what}: derivatives differ in presence or length"
+    );
+    let dim = curves.dim();
+    let per = per as usize;
+    let (mut worst, mut bad, mut first_bad) = (0.0f64, 0usize, None);
+    for s in 0..curves.len() {
+        let segments = curves.segments(s);
+        for i in 0..a.offsets[s + 1] - a.offsets[s] {
+            let k = (i / per).min(segments - 1);
+            let (scale, dscale) = segment_scale(curves, s, k);
+            let at = (a.offsets[s] + i) * dim;
+            let mut check = |x: &[f32], y: &[f32], scale: f64| {
+                for c in 0..dim {
+                    let rel = (f64::from(x[at + c]) - f64::from(y[at + c])).abs() / scale;
+                    let rel = if rel.is_nan() { f64::INFINITY } else { rel };
+                    worst = worst.max(rel);
+                    if rel > tolerance {
+                        bad += 1;
+                        first_bad.get_or_insert((s, i, c, x[at + c], y[at + c]));
+                    }
+                }
+            };
+            check(&a.points, &b.points, scale);
+            if let (Some(x), Some(y)) = (&a.derivatives, &b.derivatives) {
+                check(x, y, dscale);
+            }
+        }
+    }
+    assert_eq!(
+        bad, 0,
+        "{what}: {bad} values differ by more than {tolerance:e} of their segment's scale \
+         (worst {worst:e}); first (spline, sample, coordinate, a, b) = {first_bad:?}"
+    );
+}
+
+/// The JSON input file of a batch (DESIGN.md §3). `knots(s)` names spline `s`'s spacing
+/// (`"uniform"`, `"chordal"`, `"centripetal"`) or `None` for an explicit array.
+pub fn input_json(batch: &Batch, knots: impl Fn(usize) -> Option<&'static str>) -> String {
+    use serde_json::{Value, json};
+    let dim = batch.dim();
+    let rows = |flat: &[f64]| -> Value { flat.chunks(dim).map(|r| r.to_vec()).collect() };
+    let splines: Vec<Value> = (0..batch.len())
+        .map(|s| {
+            let mut o = serde_json::Map::new();
+            o.insert("points".into(), rows(batch.points(s)));
+            match batch.end(s) {
+                End::Tangents(t) => {
+                    o.insert("tangents".into(), rows(t));
+                }
+                End::Clamped { start, end } => {
+                    o.insert("end".into(), json!("clamped"));
+                    o.insert("start_tangent".into(), json!(start[..dim]));
+                    o.insert("end_tangent".into(), json!(end[..dim]));
+                }
+                end => {
+                    o.insert("end".into(), json!(end.name()));
+                }
+            }
+            o.insert(
+                "knots".into(),
+                match knots(s) {
+                    Some(name) => json!(name),
+                    None => json!(batch.knots(s)),
+                },
+            );
+            Value::Object(o)
+        })
+        .collect();
+    serde_json::to_string(&json!({ "splines": splines })).expect("serialisable")
+}
+
+/// The knot spacing `random::mixed` gives spline `s`: `(s / 6) % 4`.
+pub fn mixed_knots(s: usize) -> Option<&'static str> {
+    ["uniform", "chordal", "centripetal"]
+        .get((s / 6) % 4)
+        .copied()
+}
+
+/// Writes `batch` as a JSON input file at `path` and checks that it reads back unchanged.
+pub fn write_input(path: &Path, batch: &Batch, knots: impl Fn(usize) -> Option<&'static str>) {
+    std::fs::write(path, input_json(batch, knots)).expect("write input");
+    let back = hermite::io::read_input(path.to_str().unwrap(), &Default::default())
+        .expect("the input file reads back");
+    assert_eq!(
+        &back,
+        batch,
+        "{}: the input does not read back as written",
+        path.display()
+    );
+}
+
+/// Runs the `hermite` binary with `args` and extra environment variables.
+pub fn hermite(args: &[&str], envs: &[(&str, &str)]) -> Output {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_hermite"));
+    command.args(args);
+    for (k, v) in envs {
+        command.env(k, v);
+    }
+    command.output().expect("the hermite binary runs")
+}
+
+/// Asserts a successful run, showing its standard error otherwise.
+pub fn assert_success(out: &Output, what: &str) {
+    assert!(
+        out.status.success(),
+        "{what}: {} ; stderr: {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Per-row metadata of a CSV output: (spline, segment, t as written).
+pub type CsvRows = Vec<(usize, usize, String)>;
+
+/// Reads a CSV output (`spline,segment,t,x,...[,dx,...]`) back into samples.
+pub fn read_csv(path: &Path, dim: usize) -> (CsvRows, Samples) {
+    let text = std::fs::read_to_string(path).expect("read csv output");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let axes = &["x", "y", "z", "w"][..dim];
+    assert_eq!(&header[..3], ["spline", "segment", "t"], "csv header");
+    assert_eq!(&header[3..3 + dim], axes, "csv header");
+    let derivatives = header.len() > 3 + dim;
+    if derivatives {
+        let d: Vec<String> = axes.iter().map(|a| format!("d{a}")).collect();
+        assert_eq!(header[3 + dim..], d, "csv header");
+    }
+    let (mut rows, mut points, mut derivs) = (Vec::new(), Vec::new(), Vec::new());
+    let mut offsets = Vec::new();
+    for (n, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f.len(), header.len(), "csv row {n}: {line}");
+        let spline: usize = f[0].parse().unwrap();
+        if spline == offsets.len() {
+            offsets.push(n);
+        }
+        assert_eq!(
+            spline + 1,
+            offsets.len(),
+            "csv row {n}: splines out of order"
+        );
+        rows.push((spline, f[1].parse().unwrap(), f[2].to_owned()));
+        points.extend(f[3..3 + dim].iter().map(|v| v.parse::<f32>().unwrap()));
+        derivs.extend(f[3 + dim..].iter().map(|v| v.parse::<f32>().unwrap()));
+    }
+    offsets.push(rows.len());
+    let samples = Samples {
+        dim,
+        offsets,
+        points,
+        derivatives: derivatives.then_some(derivs),
+    };
+    (rows, samples)
+}
+
+/// Reads a JSON output back: the `t` of every spline, and the samples.
+pub fn read_json(path: &Path, dim: usize) -> (Vec<Vec<f64>>, Samples) {
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("read json output"))
+            .expect("the output is JSON");
+    let splines = v["splines"].as_array().expect("splines");
+    let mut samples = Samples {
+        dim,
+        offsets: vec![0],
+        ..Samples::default()
+    };
+    let mut ts = Vec::new();
+    let mut derivs = Vec::new();
+    let flat = |rows: &serde_json::Value, out: &mut Vec<f32>| {
+        for r in rows.as_array().expect("rows") {
+            let r = r.as_array().expect("a row");
+            assert_eq!(r.len(), dim, "json row {r:?}");
+            out.extend(r.iter().map(|v| v.as_f64().unwrap() as f32));
+        }
+    };
+    for s in splines {
+        let t: Vec<f64> = s["t"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        flat(&s["points"], &mut samples.points);
+        assert_eq!(samples.points.len(), (samples.len() + t.len()) * dim);
+        if !s["derivatives"].is_null() {
+            flat(&s["derivatives"], &mut derivs);
+            assert_eq!(derivs.len(), samples.points.len());
+        }
+        samples.offsets.push(samples.len() + t.len());
+        ts.push(t);
+    }
+    if !derivs.is_empty() {
+        samples.derivatives = Some(derivs);
+    }
+    (ts, samples)
+}
+
+/// Reads an `.npy` file: (descr, shape, data bytes).
+pub fn read_npy(path: &Path) -> (String, Vec<usize>, Vec<u8>) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00", "npy magic");
+    let len = usize::from(u16::from_le_bytes([bytes[8], bytes[9]]));
+    assert_eq!((10 + len) % 64, 0, "npy header alignment");
+    let header = std::str::from_utf8(&bytes[10..10 + len]).expect("ascii header");
+    let field = |key: &str| {
+        let at = header
+            .find(key)
+            .unwrap_or_else(|| panic!("{key} in {header}"))
+            + key.len();
+        header[at..].trim_start_matches([':', ' ', '\'']).to_owned()
+    };
+    let descr = field("'descr'");
+    let descr = descr[..descr.find('\'').unwrap()].to_owned();
+    assert!(field("'fortran_order'").starts_with("False"));
+    let shape = field("'shape'");
+    let shape: Vec<usize> = shape[1..shape.find(')').unwrap()]
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().unwrap())
+        .collect();
+    (descr, shape, bytes[10 + len..].to_vec())
+}
+
+/// Reads an NPY output (`OUT.npy`, `OUT.offsets.npy`, `OUT.derivatives.npy` if present)
+/// back into samples.
+pub fn read_npy_samples(path: &Path, dim: usize) -> Samples {
+    let f32s = |data: &[u8]| -> Vec<f32> {
+        data.chunks_exact(4)
+            .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
+            .collect()
+    };
+    let (descr, shape, data) = read_npy(path);
+    assert_eq!(descr, "<f4");
+    assert_eq!(shape.len(), 2);
+    assert_eq!(shape[1], dim);
+    assert_eq!(data.len(), shape[0] * dim * 4);
+    let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
+    let (descr, oshape, odata) = read_npy(&path.with_file_name(format!("{stem}.offsets.npy")));
+    assert_eq!(descr, "<u8");
+    assert_eq!(oshape.len(), 1);
+    let mut offsets: Vec<usize> = odata
+        .chunks_exact(8)
+        .map(|b| u64::from_le_bytes(b.try_into().unwrap()) as usize)
+        .collect();
+    assert_eq!(offsets.len(), oshape[0]);
+    offsets.push(shape[0]);
+    let dpath = path.with_file_name(format!("{stem}.derivatives.npy"));
+    let derivatives = dpath.exists().then(|| {
+        let (descr, dshape, ddata) = read_npy(&dpath);
+        assert_eq!(descr, "<f4");
+        assert_eq!(dshape, shape);
+        f32s(&ddata)
+    });
+    Samples {
+        dim,
+        offsets,
+        points: f32s(&data),
+        derivatives,
+    }
+}
+
+/// A fresh directory for one test's files.
+pub fn temp_dir() -> tempfile::TempDir {
+    tempfile::tempdir().expect("a temporary directory")
+}
+
+/// Standard error without the lines that Mesa prints when `XDG_RUNTIME_DIR` is unset.
+pub fn stderr_lines(out: &Output) -> Vec<String> {
+    String::from_utf8_lossy(&out.stderr)
+        .lines()
+        .filter(|l| !l.contains("XDG_RUNTIME_DIR"))
+        .map(str::to_owned)
+        .collect()
+}

@@ -1,0 +1,493 @@
+//! The GPU against the f64 CPU reference (and against the fast f32 CPU path, its twin):
+//! every end condition × knot spacing × dimension, sizes around the workgroup tile,
+//! chunk boundaries inside splines, a batch larger than one storage binding, and the
+//! command line end to end.
+
+mod common;
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use hermite::check::F32_TOLERANCE;
+use hermite::gpu::{Gpu, Kernel};
+use hermite::random::{Rng, mixed, uniform};
+use hermite::{Batch, Curves, End, Error, Knots, Samples, cpu, solve};
+
+use common::{assert_agree, assert_matches_reference};
+
+/// Samples per segment tried throughout: 1, 2, an odd count, and the tile size.
+const SAMPLE_COUNTS: [u32; 4] = [1, 2, 7, 64];
+
+/// Evaluates on the GPU and checks the result against the reference and the CPU path.
+fn check(gpu: &Gpu, curves: &Curves, per: u32, derivatives: bool, what: &str) -> Samples {
+    let samples = gpu
+        .evaluate(curves, per, derivatives)
+        .unwrap_or_else(|e| panic!("{what}: GPU evaluation failed: {e}"));
+    assert_eq!(samples.derivatives.is_some(), derivatives, "{what}");
+    assert_matches_reference(curves, per, &samples, what);
+    let fast = cpu::evaluate(curves, per, derivatives).unwrap();
+    assert_agree(
+        curves,
+        per,
+        &samples,
+        &fast,
+        F32_TOLERANCE,
+        &format!("{what}, GPU vs CPU f32"),
+    );
+    samples
+}
+
+#[test]
+fn adapter_is_named() {
+    let Some(gpu) = common::gpu() else { return };
+    let name = &gpu.info().name;
+    println!("GPU tests on adapter: {}", gpu.describe());
+    assert!(
+        !name.trim().is_empty(),
+        "the adapter has no name: {}",
+        gpu.describe()
+    );
+    assert!(gpu.describe().contains(name.as_str()));
+}
+
+/// The seed's five points (DESIGN.md §1): p(0.5) = (0.433036, 1.09375).
+#[test]
+fn seed_example_known_answer() {
+    let Some(gpu) = common::gpu() else { return };
+    let mut batch = Batch::new(2).unwrap();
+    batch
+        .push(
+            &[0.0, 0.0, 1.0, 2.0, 3.0, 3.0, 6.0, 3.0, 8.0, 0.0],
+            End::Natural,
+            &Knots::Uniform,
+        )
+        .unwrap();
+    let curves = solve(batch);
+    let samples = check(&gpu, &curves, 2, true, "seed example");
+    assert_eq!(samples.offsets, [0, 9]);
+    let p = &samples.points[2..4];
+    assert!((f64::from(p[0]) - 0.433036).abs() < 1e-5, "p(0.5) = {p:?}");
+    assert!((f64::from(p[1]) - 1.09375).abs() < 1e-5, "p(0.5) = {p:?}");
+    // The knots themselves are reproduced.
+    for (i, want) in [[0.0, 0.0], [1.0, 2.0], [3.0, 3.0], [6.0, 3.0], [8.0, 0.0]]
+        .iter()
+        .enumerate()
+    {
+        let got = &samples.points[4 * i..4 * i + 2];
+        assert!(
+            (f64::from(got[0]) - want[0]).abs() < 1e-5
+                && (f64::from(got[1]) - want[1]).abs() < 1e-5
+        );
+    }
+}
+
+/// `random::mixed` gives spline `i` end `i % 6` and spacing `(i / 6) % 4`: 48 splines
+/// hold every one of the 24 combinations twice, in every dimension.
+#[test]
+fn every_end_condition_knot_spacing_and_dimension() {
+    let Some(gpu) = common::gpu() else { return };
+    for dim in 1..=4 {
+        let batch = mixed(dim, 48, 100 + dim as u64);
+        let mut seen = std::collections::HashSet::new();
+        for s in 0..batch.len() {
+            seen.insert((batch.end(s).name(), (s / 6) % 4));
+        }
+        assert_eq!(seen.len(), 24, "dim {dim}: combinations covered: {seen:?}");
+        let curves = solve(batch);
+        for per in SAMPLE_COUNTS {
+            check(
+                &gpu,
+                &curves,
+                per,
+                true,
+                &format!("mixed, dim {dim}, S = {per}"),
+            );
+        }
+        check(
+            &gpu,
+            &curves,
+            5,
+            false,
+            &format!("mixed, dim {dim}, S = 5, no derivatives"),
+        );
+    }
+}
+
+/// The end conditions by name, as `random::mixed` cycles them.
+const ENDS: [&str; 6] = [
+    "natural",
+    "clamped",
+    "not-a-knot",
+    "periodic",
+    "catmull-rom",
+    "tangents",
+];
+
+/// One spline of `n` random points, end `ENDS[e]` (random slopes for clamped and
+/// tangents), spacing `k % 4` (uniform, chordal, centripetal, explicit).
+fn push(batch: &mut Batch, rng: &mut Rng, n: usize, e: usize, k: usize) {
+    let dim = batch.dim();
+    let scale = 10f64.powf(rng.uniform(-2.0, 3.0));
+    let points: Vec<f64> = (0..n * dim)
+        .map(|_| rng.uniform(-1.0, 1.0) * scale)
+        .collect();
+    let mut vector = || -> [f64; 4] { std::array::from_fn(|_| rng.uniform(-1.0, 1.0) * scale) };
+    let end = match ENDS[e % 6] {
+        "clamped" => End::Clamped {
+            start: vector(),
+            end: vector(),
+        },
+        "tangents" => End::Tangents(
+            (0..n)
+                .flat_map(|_| vector().into_iter().take(dim))
+                .collect(),
+        ),
+        name => End::from_name(name).unwrap(),
+    };
+    let knots = match k % 4 {
+        0 => Knots::Uniform,
+        1 => Knots::Chordal,
+        2 => Knots::Centripetal,
+        _ => {
+            let mut x = rng.uniform(-5.0, 5.0);
+            let count = n + usize::from(end.is_closed());
+            Knots::Explicit(
+                (0..count)
+                    .map(|_| {
+                        x += rng.uniform(0.1, 3.0);
+                        x
+                    })
+                    .collect(),
+            )
+        }
+    };
+    batch.push(&points, end, &knots).unwrap();
+}
+
+/// A batch of exactly `total` segments, in one of three shapes: one long spline; `total`
+/// splines of one segment each (every segment a spline's last, so every one adds a final
+/// sample); or splines of 1 to 9 segments with every end condition and spacing.
+fn with_segments(dim: usize, total: usize, shape: usize, seed: u64) -> Curves {
+    let mut rng = Rng::new(seed);
+    let mut batch = Batch::new(dim).unwrap();
+    match shape {
+        0 => push(&mut batch, &mut rng, total + 1, 0, 0),
+        1 => {
+            for i in 0..total {
+                // Periodic needs three points (three segments): skip it here.
+                let e = [0, 1, 2, 4, 5][i % 5];
+                push(&mut batch, &mut rng, 2, e, i / 5);
+            }
+        }
+        _ => {
+            let mut left = total;
+            let mut i = 0;
+            while left > 0 {
+                let e = i % 6;
+                let want = rng.int(1, 9).min(left);
+                if ENDS[e] == "periodic" {
+                    if want >= 3 {
+                        push(&mut batch, &mut rng, want, e, i / 6); // n points, n segments
+                        left -= want;
+                    }
+                } else {
+                    push(&mut batch, &mut rng, want + 1, e, i / 6);
+                    left -= want;
+                }
+                i += 1;
+            }
+        }
+    }
+    let curves = solve(batch);
+    assert_eq!(curves.total_segments(), total);
+    curves
+}
+
+/// The kernel tiles 64 segments per workgroup: 1, 63, 64, 65, 127, 128, 129 segments.
+#[test]
+fn sizes_around_the_workgroup_tile() {
+    let Some(gpu) = common::gpu() else { return };
+    let mut case = 0;
+    for total in [1, 63, 64, 65, 127, 128, 129] {
+        for shape in 0..3 {
+            let dim = 1 + case % 4;
+            let curves = with_segments(dim, total, shape, 1000 + case as u64);
+            for per in SAMPLE_COUNTS {
+                let what = format!("{total} segments, shape {shape}, dim {dim}, S = {per}");
+                let samples = check(&gpu, &curves, per, true, &what);
+                assert_eq!(samples.len(), total * per as usize + curves.len(), "{what}");
+            }
+            check(
+                &gpu,
+                &curves,
+                3,
+                false,
+                &format!("{total} segments, shape {shape}, no derivatives"),
+            );
+            case += 1;
+        }
+    }
+}
+
+/// The smallest chunk limit the evaluator accepts for (dim, S): one segment's samples of
+/// output, two nodes of control data (`2 dim + 1` f32 each), and the basis table
+/// (`32 (S + 1)` bytes), which is held to the same per-binding limit.
+fn smallest_chunk(dim: usize, per: u32) -> u64 {
+    let per = u64::from(per);
+    let dim = dim as u64;
+    ((per + 1) * dim * 4)
+        .max(8 * (2 * dim + 1))
+        .max(32 * (per + 1))
+}
+
+/// Small chunk limits split the batch inside splines, many times over: the result is laid
+/// out exactly as the CPU path's and within tolerance of the reference.
+#[test]
+fn chunk_boundaries_inside_splines() {
+    let Some(mut gpu) = common::gpu() else { return };
+    for dim in 1..=4 {
+        let curves = solve(mixed(dim, 14, 200 + dim as u64));
+        for per in SAMPLE_COUNTS {
+            let min = smallest_chunk(dim, per);
+            for bytes in [
+                min,
+                min + 1,
+                min + 4 * dim as u64 + 3,
+                3 * min + 7,
+                4099,
+                65_537,
+            ] {
+                let what = format!("dim {dim}, S = {per}, chunks of at most {bytes} bytes");
+                gpu.set_max_chunk_bytes(Some(bytes));
+                let samples = check(&gpu, &curves, per, true, &what);
+                // The chunks as evaluate_chunks hands them over: contiguous, in order,
+                // within the limit, and (for small limits) starting inside splines.
+                let (mut next, mut inside) = (0, 0);
+                let timings = gpu
+                    .evaluate_chunks(&curves, per, true, Kernel::Eval, |c| {
+                        assert_eq!(c.samples.start, next, "{what}: chunks out of order");
+                        assert!(
+                            c.samples.len() * dim * 4 <= bytes as usize,
+                            "{what}: chunk too big"
+                        );
+                        assert_eq!(c.points.len(), c.samples.len() * dim);
+                        assert_eq!(c.derivatives.map(<[f32]>::len), Some(c.points.len()));
+                        let want = &samples.points[c.samples.start * dim..c.samples.end * dim];
+                        assert_eq!(c.points, want, "{what}: chunk differs from evaluate()");
+                        inside +=
+                            usize::from(samples.offsets.binary_search(&c.samples.start).is_err());
+                        next = c.samples.end;
+                        Ok(())
+                    })
+                    .unwrap();
+                assert_eq!(next, samples.len(), "{what}: chunks do not cover the batch");
+                assert!(timings.chunks > 1, "{what}: one chunk only");
+                if bytes < 5000 {
+                    assert!(inside > 0, "{what}: no chunk starts inside a spline");
+                }
+            }
+        }
+    }
+    gpu.set_max_chunk_bytes(None);
+}
+
+/// Chunk limits below one segment's needs are refused with an error, never a panic, and
+/// limits at or above them give correct results.
+#[test]
+fn tiny_chunk_limits_are_refused_or_work_never_panic() {
+    let Some(mut gpu) = common::gpu() else { return };
+    let mut panics = Vec::new();
+    let mut refused_above_output = Vec::new();
+    for dim in 1..=4 {
+        let curves = solve(uniform(dim, 2, 5, 300 + dim as u64));
+        for per in [1, 2, 7] {
+            for bytes in (0..=8).chain((12..=100).step_by(4)).chain([69, 71, 73]) {
+                gpu.set_max_chunk_bytes(Some(bytes));
+                let what = format!("dim {dim}, S = {per}, chunks of at most {bytes} bytes");
+                match catch_unwind(AssertUnwindSafe(|| gpu.evaluate(&curves, per, true))) {
+                    Err(p) => {
+                        let m = p
+                            .downcast_ref::<String>()
+                            .cloned()
+                            .or_else(|| p.downcast_ref::<&str>().map(|s| (*s).to_owned()))
+                            .unwrap_or_default();
+                        panics.push(format!("{what}: panicked: {m}"));
+                    }
+                    Ok(Ok(samples)) => assert_matches_reference(&curves, per, &samples, &what),
+                    Ok(Err(Error::Invalid(m))) => {
+                        assert!(!m.is_empty() && !m.contains('\n'), "{what}: {m:?}");
+                        if bytes >= smallest_chunk(dim, per) {
+                            panics.push(format!("{what}: refused although it is enough: {m}"));
+                        } else if bytes >= u64::from(per + 1) * dim as u64 * 4 {
+                            refused_above_output.push(what);
+                        }
+                    }
+                    Ok(Err(e)) => panics.push(format!("{what}: unexpected error {e:?}")),
+                }
+            }
+        }
+    }
+    gpu.set_max_chunk_bytes(None);
+    if !refused_above_output.is_empty() {
+        eprintln!(
+            "note: {} limits that hold one segment's output were refused (the basis table is \
+             held to the same limit), e.g. {}",
+            refused_above_output.len(),
+            refused_above_output[0]
+        );
+    }
+    assert!(
+        panics.is_empty(),
+        "{} cases failed:\n{}",
+        panics.len(),
+        panics.join("\n")
+    );
+}
+
+/// A 2-D batch larger than three lavapipe storage bindings (128 MiB each, 16.7 M
+/// `vec2<f32>` samples): 115 000 splines × 15 segments × 32 + 1 = 55.3 M samples.
+/// On an adapter with larger bindings the chunk limit is set to lavapipe's.
+#[test]
+fn batch_larger_than_three_storage_bindings() {
+    let Some(mut gpu) = common::gpu() else { return };
+    const LAVAPIPE_BINDING: u64 = 128 << 20;
+    let binding = gpu
+        .limits()
+        .max_storage_buffer_binding_size
+        .min(gpu.limits().max_buffer_size);
+    if binding > LAVAPIPE_BINDING {
+        gpu.set_max_chunk_bytes(Some(LAVAPIPE_BINDING));
+    }
+    let t = std::time::Instant::now();
+    let curves = solve(uniform(2, 115_000, 16, 42));
+    let per = 32;
+    let mut samples = Samples::zeroed(&curves, per, true).unwrap();
+    assert_eq!(samples.len(), 115_000 * (15 * 32 + 1));
+    let (points, derivs) = (&mut samples.points, samples.derivatives.as_mut().unwrap());
+    let mut next = 0;
+    let timings = gpu
+        .evaluate_chunks(&curves, per, true, Kernel::Eval, |c| {
+            assert_eq!(c.samples.start, next, "chunks out of order");
+            next = c.samples.end;
+            points[c.samples.start * 2..c.samples.end * 2].copy_from_slice(c.points);
+            derivs[c.samples.start * 2..c.samples.end * 2].copy_from_slice(c.derivatives.unwrap());
+            Ok(())
+        })
+        .unwrap();
+    let gpu_time = t.elapsed();
+    assert_eq!(next, samples.len());
+    assert!(
+        timings.chunks >= 3,
+        "{} chunks for {} samples",
+        timings.chunks,
+        samples.len()
+    );
+    assert_matches_reference(&curves, per, &samples, "55 M samples");
+    let fast = cpu::evaluate(&curves, per, true).unwrap();
+    assert_agree(
+        &curves,
+        per,
+        &samples,
+        &fast,
+        F32_TOLERANCE,
+        "55 M samples, GPU vs CPU f32",
+    );
+    eprintln!(
+        "{} samples in {} chunks: solve + GPU {:.2} s, total {:.2} s",
+        samples.len(),
+        timings.chunks,
+        gpu_time.as_secs_f64(),
+        t.elapsed().as_secs_f64()
+    );
+}
+
+/// `hermite eval --backend gpu` and `--backend cpu` write the same rows, within tolerance,
+/// in every output format.
+#[test]
+fn command_line_gpu_matches_cpu_in_every_format() {
+    let Some(_gpu) = common::gpu() else { return };
+    let dir = common::temp_dir();
+    for dim in [1, 2, 3] {
+        let batch = mixed(dim, 36, 500 + dim as u64);
+        let input = dir.path().join(format!("input{dim}.json"));
+        common::write_input(&input, &batch, common::mixed_knots);
+        let curves = solve(batch);
+        let per = 7;
+        let run = |backend: &str, name: &str| {
+            let out = dir.path().join(name);
+            let o = common::hermite(
+                &[
+                    "eval",
+                    input.to_str().unwrap(),
+                    "-o",
+                    out.to_str().unwrap(),
+                    "--samples",
+                    "7",
+                    "--derivatives",
+                    "--backend",
+                    backend,
+                ],
+                &[],
+            );
+            common::assert_success(&o, &format!("eval --backend {backend} -o {name}"));
+            let log = String::from_utf8_lossy(&o.stderr);
+            if backend == "cpu" {
+                assert!(log.contains(" on cpu "), "{log}");
+            } else {
+                assert!(
+                    !log.contains(" on cpu "),
+                    "--backend gpu ran on the CPU: {log}"
+                );
+            }
+            out
+        };
+        // CSV.
+        let (grows, gpu_csv) = common::read_csv(&run("gpu", &format!("gpu{dim}.csv")), dim);
+        let (crows, cpu_csv) = common::read_csv(&run("cpu", &format!("cpu{dim}.csv")), dim);
+        assert_eq!(
+            grows, crows,
+            "dim {dim}: csv spline, segment and t columns differ"
+        );
+        assert_matches_reference(&curves, per, &gpu_csv, &format!("dim {dim}: gpu.csv"));
+        assert_agree(
+            &curves,
+            per,
+            &gpu_csv,
+            &cpu_csv,
+            F32_TOLERANCE,
+            &format!("dim {dim}: csv"),
+        );
+        // JSON.
+        let (gt, gpu_json) = common::read_json(&run("gpu", &format!("gpu{dim}.json")), dim);
+        let (ct, cpu_json) = common::read_json(&run("cpu", &format!("cpu{dim}.json")), dim);
+        assert_eq!(gt, ct, "dim {dim}: json t differs");
+        assert_eq!(gpu_json, gpu_csv, "dim {dim}: gpu.json and gpu.csv differ");
+        assert_agree(
+            &curves,
+            per,
+            &gpu_json,
+            &cpu_json,
+            F32_TOLERANCE,
+            &format!("dim {dim}: json"),
+        );
+        // NPY.
+        let gpu_npy = common::read_npy_samples(&run("gpu", &format!("gpu{dim}.npy")), dim);
+        let cpu_npy = common::read_npy_samples(&run("cpu", &format!("cpu{dim}.npy")), dim);
+        assert_eq!(gpu_npy, gpu_csv, "dim {dim}: gpu.npy and gpu.csv differ");
+        assert_eq!(cpu_npy, cpu_csv, "dim {dim}: cpu.npy and cpu.csv differ");
+        assert_agree(
+            &curves,
+            per,
+            &gpu_npy,
+            &cpu_npy,
+            F32_TOLERANCE,
+            &format!("dim {dim}: npy"),
+        );
+        // The t column is the knot parameter of each sample, within each spline's span.
+        for (s, t) in gt.iter().enumerate() {
+            let x = curves.knots(s);
+            assert_eq!(t.len(), curves.segments(s) * per as usize + 1);
+            assert_eq!(t[0], x[0]);
+            assert_eq!(*t.last().unwrap(), x[x.len() - 1]);
+        }
+    }
+}

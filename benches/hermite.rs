@@ -1,1 +1,49 @@
-fn main() {}
+//! Criterion benchmarks: the slope solve, the fast CPU evaluation, and the GPU kernel,
+//! on DESIGN's batch (100 000 splines × 16 points, 2-D; 32 samples per segment).
+//! `cargo bench`; `hermite bench` reports the same phases against measured ceilings.
+
+use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
+use hermite::gpu::{Gpu, Kernel};
+
+const SPLINES: usize = 100_000;
+const POINTS: usize = 16;
+const SAMPLES: u32 = 32;
+
+fn solve(c: &mut Criterion) {
+    let batch = hermite::random::uniform(2, SPLINES, POINTS, 1);
+    let mut g = c.benchmark_group("solve");
+    g.throughput(Throughput::Elements((SPLINES * POINTS) as u64));
+    g.sample_size(20);
+    g.bench_function("100k x 16 natural 2d", |b| {
+        b.iter_batched(|| batch.clone(), hermite::solve, BatchSize::LargeInput)
+    });
+    g.finish();
+}
+
+fn evaluate(c: &mut Criterion) {
+    let curves = hermite::solve(hermite::random::uniform(2, SPLINES, POINTS, 1));
+    let offsets = hermite::samples::sample_offsets(&curves, SAMPLES).unwrap();
+    let total = offsets[curves.len()];
+    let mut out = vec![0f32; total * 2];
+    let mut g = c.benchmark_group("evaluate");
+    g.throughput(Throughput::Elements(total as u64));
+    g.sample_size(10);
+    g.bench_function("cpu f32, touched memory", |b| {
+        b.iter(|| hermite::cpu::evaluate_into(&curves, SAMPLES, 0, &offsets, &mut out, None))
+    });
+    match Gpu::new() {
+        Ok(gpu) => {
+            g.bench_function(format!("gpu kernel on {}", gpu.info().name), |b| {
+                b.iter(|| {
+                    gpu.time_kernel(&curves, SAMPLES, false, Kernel::Eval)
+                        .unwrap()
+                })
+            });
+        }
+        Err(e) => eprintln!("SKIPPED gpu kernel benchmark: {e}"),
+    }
+    g.finish();
+}
+
+criterion_group!(benches, solve, evaluate);
+criterion_main!(benches);

@@ -7,7 +7,6 @@ use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
-use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::gpu::{Gpu, Kernel};
 use crate::samples::sample_offsets;
@@ -310,35 +309,6 @@ fn peak_memory() -> Option<u64> {
     Some(line.split_whitespace().nth(1)?.parse::<u64>().ok()? * 1024)
 }
 
-/// Evaluates `curves` on the CPU in pieces of about `chunk` samples into one reused buffer.
-fn cpu_streaming(
-    curves: &Curves,
-    per: u32,
-    offsets: &[usize],
-    chunk: usize,
-    buffer: &mut Vec<f32>,
-) {
-    let dim = curves.dim();
-    let mut first = 0;
-    while first < curves.len() {
-        let end = (first + 1..=curves.len())
-            .rev()
-            .find(|&e| offsets[e] - offsets[first] <= chunk)
-            .unwrap_or(first + 1);
-        let len = (offsets[end] - offsets[first]) * dim;
-        buffer.resize(buffer.len().max(len), 0.0);
-        crate::cpu::evaluate_into(
-            curves,
-            per,
-            first,
-            &offsets[first..=end],
-            &mut buffer[..len],
-            None,
-        );
-        first = end;
-    }
-}
-
 fn sweep(o: &Options) -> Result<ExitCode> {
     let per_spline = (o.points - 1) * o.samples as usize + 1;
     let gpu = if o.backend == Which::Cpu {
@@ -358,11 +328,21 @@ fn sweep(o: &Options) -> Result<ExitCode> {
         let total = offsets[curves.len()];
         let mut rows = Vec::new();
         if o.backend != Which::Gpu {
-            cpu_streaming(&curves, o.samples, &offsets, chunk_samples, &mut buffer);
+            let mut consume = |c: crate::gpu::ChunkOut<'_>| {
+                std::hint::black_box(c.points);
+                Ok(())
+            };
+            crate::cpu::evaluate_chunks(&curves, o.samples, false, chunk_samples, &mut consume)?;
             let d = median(o.runs, || {
-                Ok(time(|| {
-                    cpu_streaming(&curves, o.samples, &offsets, chunk_samples, &mut buffer)
-                }))
+                let t = Instant::now();
+                crate::cpu::evaluate_chunks(
+                    &curves,
+                    o.samples,
+                    false,
+                    chunk_samples,
+                    &mut consume,
+                )?;
+                Ok(t.elapsed())
             })?;
             rows.push(("cpu", d));
         }

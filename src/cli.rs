@@ -1,7 +1,6 @@
 //! The subcommands: `eval`, `check`, `bench`, `info`, `demo` (DESIGN.md §3).
 
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -12,7 +11,7 @@ use crate::check::{F32_TOLERANCE, Report};
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::gpu::Gpu;
-use crate::io::{AtomicFile, Defaults, Format};
+use crate::io::{Defaults, Format};
 use crate::knots::Knots;
 use crate::samples::Samples;
 
@@ -74,6 +73,9 @@ struct EvalArgs {
     #[arg(long, default_value = "uniform")]
     knots: String,
 }
+
+/// Samples per piece when the CPU streams to a file.
+const CPU_CHUNK_SAMPLES: usize = 1 << 22;
 
 /// `--backend`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -147,6 +149,34 @@ impl Backend {
         }
     }
 
+    /// Samples `curves`, handing the results to `sink` chunk by chunk, in order.
+    pub fn evaluate_chunks(
+        &self,
+        curves: &Curves,
+        samples_per_segment: u32,
+        derivatives: bool,
+        sink: impl FnMut(crate::samples::ChunkOut<'_>) -> Result<()>,
+    ) -> Result<()> {
+        match self {
+            Backend::Gpu(gpu) => gpu
+                .evaluate_chunks(
+                    curves,
+                    samples_per_segment,
+                    derivatives,
+                    crate::gpu::Kernel::Eval,
+                    sink,
+                )
+                .map(|_| ()),
+            Backend::Cpu => crate::cpu::evaluate_chunks(
+                curves,
+                samples_per_segment,
+                derivatives,
+                CPU_CHUNK_SAMPLES,
+                sink,
+            ),
+        }
+    }
+
     /// Samples `curves`.
     pub fn evaluate(
         &self,
@@ -190,81 +220,25 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
     let batch = crate::io::read_input(&args.input, &defaults)?;
     let curves = crate::solve(batch);
     let backend = Backend::open(args.backend)?;
-    let samples = backend.evaluate(&curves, args.samples, args.derivatives)?;
-    match &args.output {
-        Some(path) => {
-            write_file(path, format, &curves, args.samples, &samples)?;
-            eprintln!(
-                "hermite: {} samples of {} splines on {} in {:.3} s -> {}",
-                samples.len(),
-                curves.len(),
-                backend.describe(),
-                started.elapsed().as_secs_f64(),
-                path.display()
-            );
-        }
-        None => {
-            let stdout = std::io::stdout();
-            let mut out = std::io::BufWriter::with_capacity(1 << 20, stdout.lock());
-            let r = match format {
-                Format::Json => crate::io::json::write(&mut out, &curves, args.samples, &samples),
-                _ => crate::io::csv::write(&mut out, &curves, args.samples, &samples),
-            };
-            r.and_then(|()| out.flush())
-                .map_err(|e| Error::io("standard output", e))?;
-        }
+    let (per, derivatives) = (args.samples, args.derivatives);
+    let written = crate::io::write_samples(
+        args.output.as_deref(),
+        format,
+        &curves,
+        per,
+        derivatives,
+        |sink| backend.evaluate_chunks(&curves, per, derivatives, sink),
+    )?;
+    if let Some(path) = &args.output {
+        eprintln!(
+            "hermite: {written} samples of {} splines on {} in {:.3} s -> {}",
+            curves.len(),
+            backend.describe(),
+            started.elapsed().as_secs_f64(),
+            path.display()
+        );
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// Writes the output file(s) atomically: every file appears complete, or none does.
-pub fn write_file(
-    path: &Path,
-    format: Format,
-    curves: &Curves,
-    samples_per_segment: u32,
-    samples: &Samples,
-) -> Result<()> {
-    let mut files = vec![AtomicFile::create(path)?];
-    match format {
-        Format::Csv => {
-            crate::io::csv::write(files[0].writer(), curves, samples_per_segment, samples)
-                .map_err(io(path))?
-        }
-        Format::Json => {
-            crate::io::json::write(files[0].writer(), curves, samples_per_segment, samples)
-                .map_err(io(path))?
-        }
-        Format::Npy => {
-            crate::io::npy::write_f32(files[0].writer(), &samples.points, samples.dim)
-                .map_err(io(path))?;
-            let sibling = |suffix: &str| {
-                let stem = path
-                    .file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_default();
-                path.with_file_name(format!("{stem}.{suffix}.npy"))
-            };
-            let offsets: Vec<u64> = samples.offsets[..samples.offsets.len() - 1]
-                .iter()
-                .map(|&o| o as u64)
-                .collect();
-            let mut f = AtomicFile::create(sibling("offsets"))?;
-            crate::io::npy::write_u64(f.writer(), &offsets).map_err(io(f.path()))?;
-            files.push(f);
-            if let Some(d) = &samples.derivatives {
-                let mut f = AtomicFile::create(sibling("derivatives"))?;
-                crate::io::npy::write_f32(f.writer(), d, samples.dim).map_err(io(f.path()))?;
-                files.push(f);
-            }
-        }
-    }
-    files.into_iter().try_for_each(AtomicFile::commit)
-}
-
-/// Turns an I/O error on `path` into the library's.
-fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
-    move |e| Error::io(path, e)
 }
 
 fn print_report(report: &Report) {

@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use crate::basis::{bases, bases_d1, combine, table};
 use crate::curves::Curves;
 use crate::error::Result;
-use crate::samples::{Samples, ensure_fits, sample_offsets};
+use crate::samples::{ChunkOut, Samples, ensure_fits, sample_offsets};
 use crate::solve::split_runs;
 
 /// Samples every spline of `curves` with the fast f32 path.
@@ -76,6 +76,50 @@ pub fn evaluate_into(
             |c, o, d| fast(&table, c, o, d),
         ),
     }
+}
+
+/// The fast f32 path in pieces of whole splines of about `chunk_samples` samples (at least
+/// one spline), each handed to `sink` in order: memory stays bounded by the piece size.
+pub fn evaluate_chunks(
+    curves: &Curves,
+    samples_per_segment: u32,
+    derivatives: bool,
+    chunk_samples: usize,
+    mut sink: impl FnMut(ChunkOut<'_>) -> Result<()>,
+) -> Result<()> {
+    let offsets = sample_offsets(curves, samples_per_segment)?;
+    let dim = curves.dim();
+    let (mut points, mut derivs) = (Vec::new(), Vec::new());
+    let mut first = 0;
+    while first < curves.len() {
+        let end = offsets[first + 1..]
+            .partition_point(|&o| o - offsets[first] <= chunk_samples)
+            .max(1)
+            + first;
+        let len = (offsets[end] - offsets[first]) * dim;
+        ensure_fits(
+            "a chunk of samples",
+            len as u128 * 4 * (1 + u128::from(derivatives)),
+        )?;
+        points.resize(len, 0.0);
+        derivs.resize(if derivatives { len } else { 0 }, 0.0);
+        let d = derivatives.then_some(&mut derivs[..]);
+        evaluate_into(
+            curves,
+            samples_per_segment,
+            first,
+            &offsets[first..=end],
+            &mut points,
+            d,
+        );
+        sink(ChunkOut {
+            samples: offsets[first]..offsets[end],
+            points: &points,
+            derivatives: derivatives.then_some(&derivs[..]),
+        })?;
+        first = end;
+    }
+    Ok(())
 }
 
 /// The f64 reference: positions (and derivatives), `dim` per sample, laid out as

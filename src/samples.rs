@@ -55,6 +55,17 @@ impl Samples {
     }
 }
 
+/// One chunk of results, handed to a caller's sink in order by the streaming evaluators
+/// (`Gpu::evaluate_chunks`, `cpu::evaluate_chunks`).
+pub struct ChunkOut<'a> {
+    /// The chunk's range of the batch's samples.
+    pub samples: std::ops::Range<usize>,
+    /// Positions, `dim` per sample.
+    pub points: &'a [f32],
+    /// Derivatives, when asked for.
+    pub derivatives: Option<&'a [f32]>,
+}
+
 /// Checks `samples_per_segment` and returns where each spline's samples start (and the
 /// total at the end), refusing totals that overflow or could never fit in memory.
 pub fn sample_offsets(curves: &Curves, samples_per_segment: u32) -> Result<Vec<usize>> {
@@ -109,12 +120,16 @@ pub fn parameters(
     samples_per_segment: u32,
 ) -> impl Iterator<Item = (usize, f64)> + '_ {
     let x = curves.knots(s);
+    let count = (x.len() - 1) * samples_per_segment as usize + 1;
+    (0..count).map(move |i| parameter(x, i, samples_per_segment as usize))
+}
+
+/// Sample `i` of a spline with knots `x`: (its segment, its knot parameter).
+pub fn parameter(x: &[f64], i: usize, per: usize) -> (usize, f64) {
     let segments = x.len() - 1;
-    let per = samples_per_segment as usize;
-    (0..segments)
-        .flat_map(move |k| {
-            let h = x[k + 1] - x[k];
-            (0..per).map(move |j| (k, x[k] + j as f64 * h / per as f64))
-        })
-        .chain(std::iter::once((segments - 1, x[segments])))
+    if i >= segments * per {
+        return (segments - 1, x[segments]);
+    }
+    let (k, j) = (i / per, i % per);
+    (k, x[k] + j as f64 * (x[k + 1] - x[k]) / per as f64)
 }

@@ -94,27 +94,67 @@ pub(crate) fn split_runs<'a, T>(
     tasks
 }
 
-/// Work space reused across the splines of one task.
+/// Work space reused across the splines of one task, with the factorisation of the last
+/// matrix: for uniform knots it depends only on the end condition and the point count, so
+/// a batch of like splines factors once per task and then only substitutes.
 #[derive(Default)]
 struct Scratch {
     lower: Vec<f64>,
     diag: Vec<f64>,
     upper: Vec<f64>,
-    factor: Vec<f64>,
+    /// `1 / pivot` of each row.
+    inv_pivot: Vec<f64>,
+    /// `upper / pivot` of each row.
+    ratio: Vec<f64>,
+    /// Periodic: the Sherman–Morrison vector `z = T⁻¹ u`, and `(beta / gamma, 1 / denominator)`.
     z: Vec<[f64; 1]>,
+    correction: (f64, f64),
+    /// (end condition, rows) of the factorisation held, when its knots were uniform.
+    cached: Option<(u8, usize)>,
 }
 
 impl Scratch {
     fn rows(&mut self, n: usize) {
-        for v in [
-            &mut self.lower,
-            &mut self.diag,
-            &mut self.upper,
-            &mut self.factor,
-        ] {
+        for v in [&mut self.lower, &mut self.diag, &mut self.upper] {
             v.clear();
             v.resize(n, 0.0);
         }
+    }
+
+    /// Factors the tridiagonal matrix in `lower`, `diag`, `upper` (Thomas, no pivoting:
+    /// the systems here are diagonally dominant, or — not-a-knot's first row — become so
+    /// after one step).
+    fn factor(&mut self) {
+        let n = self.diag.len();
+        self.inv_pivot.resize(n, 0.0);
+        self.ratio.resize(n, 0.0);
+        let mut prev = 0.0;
+        for i in 0..n {
+            let w = 1.0 / (self.diag[i] - self.lower[i] * prev);
+            self.inv_pivot[i] = w;
+            prev = self.upper[i] * w;
+            self.ratio[i] = prev;
+        }
+    }
+
+    /// Solves the factored system in place: `m` holds the right-hand sides on entry.
+    fn substitute<const D: usize>(&self, m: &mut [[f64; D]]) {
+        let n = m.len();
+        let (lower, w, ratio) = (&self.lower[..n], &self.inv_pivot[..n], &self.ratio[..n]);
+        m[0] = m[0].map(|v| v * w[0]);
+        for i in 1..n {
+            let prev = m[i - 1];
+            m[i] = std::array::from_fn(|c| (m[i][c] - lower[i] * prev[c]) * w[i]);
+        }
+        for i in (0..n - 1).rev() {
+            let next = m[i + 1];
+            m[i] = std::array::from_fn(|c| m[i][c] - ratio[i] * next[c]);
+        }
+    }
+
+    /// Whether the held factorisation is that of (`kind`, `n`) with uniform knots.
+    fn holds(&self, uniform: bool, kind: u8, n: usize) -> bool {
+        uniform && self.cached == Some((kind, n))
     }
 }
 
@@ -146,6 +186,30 @@ fn catmull_rom<const D: usize>(x: &[f64], p: &[[f64; D]], m: &mut [[f64; D]]) {
     m[n - 1] = chord(&p[n - 2], &p[n - 1], x[n - 1] - x[n - 2]);
 }
 
+/// The interior right-hand sides `3 (h_i δ_{i-1} + h_{i-1} δ_i)` for rows `first..last`
+/// (indices wrap modulo `segments` for a periodic spline); returns whether every knot
+/// gap seen is exactly 1 (uniform knots).
+fn interior_rhs<const D: usize>(
+    x: &[f64],
+    p: &[[f64; D]],
+    m: &mut [[f64; D]],
+    rows: std::ops::Range<usize>,
+    segments: usize,
+) -> bool {
+    let prev = (rows.start + segments - 1) % segments;
+    let mut h_prev = x[prev + 1] - x[prev];
+    let mut d_prev = chord(&p[prev], &p[prev + 1], h_prev);
+    let mut uniform = h_prev == 1.0;
+    for i in rows {
+        let h = x[i + 1] - x[i];
+        let d = chord(&p[i], &p[i + 1], h);
+        m[i] = std::array::from_fn(|c| 3.0 * (h * d_prev[c] + h_prev * d[c]));
+        uniform &= h == 1.0;
+        (h_prev, d_prev) = (h, d);
+    }
+    uniform
+}
+
 /// Natural, clamped and not-a-knot splines: one tridiagonal system.
 fn open<const D: usize>(end: &End, x: &[f64], p: &[[f64; D]], m: &mut [[f64; D]], s: &mut Scratch) {
     let n = x.len();
@@ -157,123 +221,96 @@ fn open<const D: usize>(end: &End, x: &[f64], p: &[[f64; D]], m: &mut [[f64; D]]
         m[1] = m[0];
         return;
     }
-    s.rows(n);
-    let (lower, diag, upper) = (&mut s.lower, &mut s.diag, &mut s.upper);
-    let (mut d_prev, mut h_prev) = (delta(0), h(0));
-    for i in 1..n - 1 {
-        let (h_i, d_i) = (h(i), delta(i));
-        lower[i] = h_i;
-        diag[i] = 2.0 * (h_prev + h_i);
-        upper[i] = h_prev;
-        m[i] = std::array::from_fn(|c| 3.0 * (h_i * d_prev[c] + h_prev * d_i[c]));
-        (d_prev, h_prev) = (d_i, h_i);
-    }
     let last = n - 1;
+    let uniform = interior_rhs(x, p, m, 1..last, n - 1) && h(0) == 1.0;
+    // End rows: (diag, upper) of the first, (lower, diag) of the last, and their sides.
+    let kind;
+    let ((d0, u0), (ln, dn));
     match end {
         End::Clamped { start, end } => {
-            (diag[0], upper[0]) = (1.0, 0.0);
+            kind = 1;
+            ((d0, u0), (ln, dn)) = ((1.0, 0.0), (0.0, 1.0));
             m[0] = std::array::from_fn(|c| start[c]);
-            (lower[last], diag[last]) = (0.0, 1.0);
             m[last] = std::array::from_fn(|c| end[c]);
         }
         End::NotAKnot if n == 3 => {
             // As SciPy: both conditions fall on the one interior knot; one parabola.
-            let (d0, d1) = (delta(0), delta(1));
-            (diag[0], upper[0]) = (1.0, 1.0);
-            m[0] = std::array::from_fn(|c| 2.0 * d0[c]);
-            (lower[2], diag[2]) = (1.0, 1.0);
-            m[2] = std::array::from_fn(|c| 2.0 * d1[c]);
+            kind = 2;
+            ((d0, u0), (ln, dn)) = ((1.0, 1.0), (1.0, 1.0));
+            let (a, b) = (delta(0), delta(1));
+            m[0] = a.map(|v| 2.0 * v);
+            m[2] = b.map(|v| 2.0 * v);
         }
         End::NotAKnot => {
-            let (h0, h1, d0, d1) = (h(0), h(1), delta(0), delta(1));
+            kind = 2;
+            let (h0, h1, a, b) = (h(0), h(1), delta(0), delta(1));
             let d = h0 + h1;
-            (diag[0], upper[0]) = (h1, d);
-            m[0] = std::array::from_fn(|c| ((h0 + 2.0 * d) * h1 * d0[c] + h0 * h0 * d1[c]) / d);
-            let (ha, hb, da, db) = (h(n - 3), h(n - 2), delta(n - 3), delta(n - 2));
-            let d = ha + hb;
-            (lower[last], diag[last]) = (d, ha);
-            m[last] = std::array::from_fn(|c| (hb * hb * da[c] + (2.0 * d + hb) * ha * db[c]) / d);
+            m[0] = std::array::from_fn(|c| ((h0 + 2.0 * d) * h1 * a[c] + h0 * h0 * b[c]) / d);
+            let (ha, hb, a2, b2) = (h(n - 3), h(n - 2), delta(n - 3), delta(n - 2));
+            let e = ha + hb;
+            m[last] = std::array::from_fn(|c| (hb * hb * a2[c] + (2.0 * e + hb) * ha * b2[c]) / e);
+            ((d0, u0), (ln, dn)) = ((h1, d), (e, ha));
         }
         _ => {
             // Natural: second derivative zero at both ends.
-            let (d0, dl) = (delta(0), delta(n - 2));
-            (diag[0], upper[0]) = (2.0, 1.0);
-            m[0] = std::array::from_fn(|c| 3.0 * d0[c]);
-            (lower[last], diag[last]) = (1.0, 2.0);
-            m[last] = std::array::from_fn(|c| 3.0 * dl[c]);
+            kind = 0;
+            ((d0, u0), (ln, dn)) = ((2.0, 1.0), (1.0, 2.0));
+            let (a, b) = (delta(0), delta(n - 2));
+            m[0] = a.map(|v| 3.0 * v);
+            m[last] = b.map(|v| 3.0 * v);
         }
     }
-    thomas(lower, diag, upper, m, &mut s.factor);
+    if !s.holds(uniform, kind, n) {
+        s.rows(n);
+        for i in 1..last {
+            (s.lower[i], s.diag[i], s.upper[i]) = (h(i), 2.0 * (h(i - 1) + h(i)), h(i - 1));
+        }
+        (s.diag[0], s.upper[0], s.lower[last], s.diag[last]) = (d0, u0, ln, dn);
+        s.factor();
+        s.cached = uniform.then_some((kind, n));
+    }
+    s.substitute(m);
 }
 
 /// A closed curve of `n` segments (`n + 1` nodes, the last repeating the first): the rows
 /// wrap around, giving a cyclic tridiagonal system, solved by Sherman–Morrison on top of
-/// two Thomas solves.
+/// the Thomas factorisation of its tridiagonal part.
 fn periodic<const D: usize>(x: &[f64], p: &[[f64; D]], m: &mut [[f64; D]], s: &mut Scratch) {
     let n = x.len() - 1;
     let h = |i: usize| x[i + 1] - x[i];
-    let delta = |i: usize| chord(&p[i], &p[i + 1], h(i));
-    s.rows(n);
-    let (lower, diag, upper) = (&mut s.lower, &mut s.diag, &mut s.upper);
-    let (mut d_prev, mut h_prev) = (delta(n - 1), h(n - 1));
-    for i in 0..n {
-        let (h_i, d_i) = (h(i), delta(i));
-        lower[i] = h_i;
-        diag[i] = 2.0 * (h_prev + h_i);
-        upper[i] = h_prev;
-        m[i] = std::array::from_fn(|c| 3.0 * (h_i * d_prev[c] + h_prev * d_i[c]));
-        (d_prev, h_prev) = (d_i, h_i);
+    let uniform = interior_rhs(x, p, m, 0..n, n);
+    if !s.holds(uniform, 3, n) {
+        s.rows(n);
+        for i in 0..n {
+            let h_prev = h((i + n - 1) % n);
+            (s.lower[i], s.diag[i], s.upper[i]) = (h(i), 2.0 * (h_prev + h(i)), h_prev);
+        }
+        // A = T + u v^T with u = (gamma, 0, .., alpha), v = (1, 0, .., beta / gamma).
+        let (alpha, beta) = (s.upper[n - 1], s.lower[0]);
+        let gamma = -s.diag[0];
+        s.diag[0] -= gamma;
+        s.diag[n - 1] -= alpha * beta / gamma;
+        s.factor();
+        let mut z = std::mem::take(&mut s.z);
+        z.clear();
+        z.resize(n, [0.0]);
+        z[0] = [gamma];
+        z[n - 1] = [alpha];
+        s.substitute(&mut z);
+        let denom = 1.0 + z[0][0] + beta * z[n - 1][0] / gamma;
+        s.correction = (beta / gamma, 1.0 / denom);
+        s.z = z;
+        s.cached = uniform.then_some((3, n));
     }
-    // A = T + u v^T with u = (gamma, 0, .., alpha), v = (1, 0, .., beta / gamma).
-    let (alpha, beta) = (upper[n - 1], lower[0]);
-    let gamma = -diag[0];
-    diag[0] -= gamma;
-    diag[n - 1] -= alpha * beta / gamma;
-    s.z.clear();
-    s.z.resize(n, [0.0]);
-    s.z[0] = [gamma];
-    s.z[n - 1] = [alpha];
-    thomas(lower, diag, upper, &mut m[..n], &mut s.factor);
-    thomas(lower, diag, upper, &mut s.z, &mut s.factor);
-    let z = &s.z;
-    let denom = 1.0 + z[0][0] + beta * z[n - 1][0] / gamma;
-    let fact: [f64; D] = std::array::from_fn(|c| (m[0][c] + beta * m[n - 1][c] / gamma) / denom);
-    for (mi, zi) in m[..n].iter_mut().zip(z) {
+    s.substitute(&mut m[..n]);
+    let (ratio, inv_denom) = s.correction;
+    let fact: [f64; D] = std::array::from_fn(|c| (m[0][c] + ratio * m[n - 1][c]) * inv_denom);
+    for (mi, zi) in m[..n].iter_mut().zip(&s.z) {
         for c in 0..D {
             mi[c] -= fact[c] * zi[0];
         }
     }
     m[n] = m[0];
-}
-
-/// Solves `lower[i] m[i-1] + diag[i] m[i] + upper[i] m[i+1] = rhs[i]` in place (`m` holds
-/// the right-hand sides on entry), every coordinate at once. No pivoting: the systems
-/// here are diagonally dominant, or (not-a-knot's first row) become so after one step.
-fn thomas<const D: usize>(
-    lower: &[f64],
-    diag: &[f64],
-    upper: &[f64],
-    m: &mut [[f64; D]],
-    factor: &mut [f64],
-) {
-    let n = m.len();
-    let w = 1.0 / diag[0];
-    factor[0] = upper[0] * w;
-    m[0] = m[0].map(|v| v * w);
-    for i in 1..n {
-        let w = 1.0 / (diag[i] - lower[i] * factor[i - 1]);
-        factor[i] = upper[i] * w;
-        let prev = m[i - 1];
-        for c in 0..D {
-            m[i][c] = (m[i][c] - lower[i] * prev[c]) * w;
-        }
-    }
-    for i in (0..n - 1).rev() {
-        let next = m[i + 1];
-        for c in 0..D {
-            m[i][c] -= factor[i] * next[c];
-        }
-    }
 }
 
 #[cfg(test)]

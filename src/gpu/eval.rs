@@ -11,7 +11,7 @@ use super::layout::{Chunk, LAST_SEGMENT, Params, TILE, node_stride, pack, plan};
 use crate::basis::table;
 use crate::curves::Curves;
 use crate::error::{Error, Result};
-use crate::samples::{Samples, sample_offsets};
+use crate::samples::{ChunkOut, Samples, sample_offsets};
 
 /// The kernel source (`shaders/eval.wgsl`).
 pub const SHADER: &str = include_str!("../../shaders/eval.wgsl");
@@ -159,16 +159,6 @@ impl Buffer {
     fn get(&self) -> &wgpu::Buffer {
         self.0.as_ref().expect("sized before use")
     }
-}
-
-/// One chunk's results, handed to the caller in order.
-pub struct ChunkOut<'a> {
-    /// The chunk's range of the batch's samples.
-    pub samples: std::ops::Range<usize>,
-    /// Positions, `dim` per sample.
-    pub points: &'a [f32],
-    /// Derivatives, when asked for.
-    pub derivatives: Option<&'a [f32]>,
 }
 
 /// Where the time of a GPU evaluation went (CPU-side wall time of each phase; with two

@@ -4,5 +4,6 @@ pub mod device;
 pub mod eval;
 pub mod layout;
 
+pub use crate::samples::ChunkOut;
 pub use device::{Gpu, adapters};
-pub use eval::{ChunkOut, Kernel, SHADER, Shape, Timings};
+pub use eval::{Kernel, SHADER, Shape, Timings};

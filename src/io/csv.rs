@@ -7,7 +7,7 @@ use super::{AXES, Defaults};
 use crate::batch::{Batch, MAX_DIM};
 use crate::curves::Curves;
 use crate::error::{Error, Problem, Result};
-use crate::samples::{Samples, parameters};
+use crate::samples::{ChunkOut, Samples, parameter};
 
 /// Parses CSV rows into a batch; rows with the same label in the first column form one
 /// spline, in order. Every spline takes `defaults`. Bad rows are reported with their line.
@@ -90,38 +90,68 @@ fn first_line(text: &str) -> usize {
         .map_or(0, |i| i + 1)
 }
 
-/// Writes one row per sample: `spline,segment,t,x,y,...` (then `dx,dy,...` with derivatives).
-pub fn write(
-    out: &mut impl Write,
-    curves: &Curves,
-    samples_per_segment: u32,
-    samples: &Samples,
+/// Writes the header row: `spline,segment,t,x,y,...` (then `dx,dy,...` with derivatives).
+pub fn write_header(
+    out: &mut (impl Write + ?Sized),
+    dim: usize,
+    derivatives: bool,
 ) -> std::io::Result<()> {
-    let dim = samples.dim;
     write!(out, "spline,segment,t")?;
     for axis in &AXES[..dim] {
         write!(out, ",{axis}")?;
     }
-    if samples.derivatives.is_some() {
+    if derivatives {
         for axis in &AXES[..dim] {
             write!(out, ",d{axis}")?;
         }
     }
-    writeln!(out)?;
-    for s in 0..curves.len() {
-        for (i, (segment, t)) in parameters(curves, s, samples_per_segment).enumerate() {
-            let at = (samples.offsets[s] + i) * dim;
-            write!(out, "{s},{segment},{t}")?;
-            for v in &samples.points[at..at + dim] {
+    writeln!(out)
+}
+
+/// Writes one row per sample of `chunk` (`offsets` from `sample_offsets`).
+pub fn write_chunk(
+    out: &mut (impl Write + ?Sized),
+    curves: &Curves,
+    samples_per_segment: u32,
+    offsets: &[usize],
+    chunk: &ChunkOut<'_>,
+) -> std::io::Result<()> {
+    let dim = curves.dim();
+    let per = samples_per_segment as usize;
+    let mut s = offsets
+        .partition_point(|&o| o <= chunk.samples.start)
+        .saturating_sub(1);
+    for (n, i) in chunk.samples.clone().enumerate() {
+        while i >= offsets[s + 1] {
+            s += 1;
+        }
+        let (segment, t) = parameter(curves.knots(s), i - offsets[s], per);
+        write!(out, "{s},{segment},{t}")?;
+        for v in &chunk.points[n * dim..(n + 1) * dim] {
+            write!(out, ",{v}")?;
+        }
+        if let Some(d) = chunk.derivatives {
+            for v in &d[n * dim..(n + 1) * dim] {
                 write!(out, ",{v}")?;
             }
-            if let Some(d) = &samples.derivatives {
-                for v in &d[at..at + dim] {
-                    write!(out, ",{v}")?;
-                }
-            }
-            writeln!(out)?;
         }
+        writeln!(out)?;
     }
     Ok(())
+}
+
+/// Writes all of `samples`: the header, then one row per sample.
+pub fn write(
+    out: &mut (impl Write + ?Sized),
+    curves: &Curves,
+    samples_per_segment: u32,
+    samples: &Samples,
+) -> std::io::Result<()> {
+    write_header(out, samples.dim, samples.derivatives.is_some())?;
+    let chunk = ChunkOut {
+        samples: 0..samples.len(),
+        points: &samples.points,
+        derivatives: samples.derivatives.as_deref(),
+    };
+    write_chunk(out, curves, samples_per_segment, &samples.offsets, &chunk)
 }

@@ -146,7 +146,7 @@ fn convert(
 
 /// Writes samples as `{"splines": [{"t": [...], "points": [[...]], "derivatives": [[...]]}]}`.
 pub fn write(
-    out: &mut impl Write,
+    out: &mut (impl Write + ?Sized),
     curves: &Curves,
     samples_per_segment: u32,
     samples: &Samples,
@@ -178,7 +178,7 @@ pub fn write(
 }
 
 fn rows(
-    out: &mut impl Write,
+    out: &mut (impl Write + ?Sized),
     values: &[f32],
     dim: usize,
     range: std::ops::Range<usize>,

@@ -5,14 +5,16 @@ pub mod csv;
 pub mod json;
 pub mod npy;
 
-use std::io::Read;
+use std::io::{Read, Write};
 use std::path::Path;
 
 pub use atomic::AtomicFile;
 
 use crate::batch::{Batch, End};
+use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::knots::Knots;
+use crate::samples::{ChunkOut, Samples, sample_offsets};
 
 /// Defaults for splines that do not say (all CSV splines; JSON splines without the key).
 #[derive(Debug, Clone, Default)]
@@ -74,6 +76,102 @@ pub enum Format {
     Json,
     /// One float32 array of shape (samples, dim), offsets in a sibling `.offsets.npy`.
     Npy,
+}
+
+/// Writes evaluated samples in `format` to `path` (atomically: all files appear complete or
+/// none does) or, without a path, to standard output. `evaluate` runs an evaluator that
+/// hands its chunks to the given sink in order; CSV and NPY are written chunk by chunk, so
+/// memory stays bounded by the chunk size. Returns the number of samples written.
+pub fn write_samples(
+    path: Option<&Path>,
+    format: Format,
+    curves: &Curves,
+    samples_per_segment: u32,
+    derivatives: bool,
+    evaluate: impl FnOnce(&mut dyn FnMut(ChunkOut<'_>) -> Result<()>) -> Result<()>,
+) -> Result<usize> {
+    let offsets = sample_offsets(curves, samples_per_segment)?;
+    let total = offsets[curves.len()];
+    let dim = curves.dim();
+    let name = path.map_or(Path::new("standard output"), |p| p);
+    let err = |e| Error::io(name, e);
+    let mut main = path.map(AtomicFile::create).transpose()?;
+    let mut siblings = Vec::new();
+    let stdout = std::io::stdout();
+    let mut console;
+    let out: &mut dyn Write = match main.as_mut() {
+        Some(file) => file.writer(),
+        None if format == Format::Npy => {
+            return Err(Error::Invalid(
+                "npy output needs a file: give -o OUT.npy".into(),
+            ));
+        }
+        None => {
+            console = std::io::BufWriter::with_capacity(1 << 20, stdout.lock());
+            &mut console
+        }
+    };
+    match format {
+        Format::Json => {
+            let mut samples = Samples::zeroed(curves, samples_per_segment, derivatives)?;
+            evaluate(&mut |c| {
+                samples.points[c.samples.start * dim..c.samples.end * dim]
+                    .copy_from_slice(c.points);
+                if let (Some(d), Some(src)) = (samples.derivatives.as_mut(), c.derivatives) {
+                    d[c.samples.start * dim..c.samples.end * dim].copy_from_slice(src);
+                }
+                Ok(())
+            })?;
+            json::write(out, curves, samples_per_segment, &samples).map_err(err)?;
+        }
+        Format::Csv => {
+            csv::write_header(out, dim, derivatives).map_err(err)?;
+            evaluate(&mut |c| {
+                csv::write_chunk(out, curves, samples_per_segment, &offsets, &c).map_err(err)
+            })?;
+        }
+        Format::Npy => {
+            let path = path.expect("npy has a path");
+            let sibling = |suffix: &str| {
+                let stem = path
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                path.with_file_name(format!("{stem}.{suffix}.npy"))
+            };
+            let mut starts = AtomicFile::create(sibling("offsets"))?;
+            let starts_path = starts.path().to_path_buf();
+            let spline_starts: Vec<u64> =
+                offsets[..curves.len()].iter().map(|&o| o as u64).collect();
+            npy::write_u64(starts.writer(), &spline_starts)
+                .map_err(|e| Error::io(&starts_path, e))?;
+            let mut slopes = if derivatives {
+                Some(AtomicFile::create(sibling("derivatives"))?)
+            } else {
+                None
+            };
+            npy::header(out, "<f4", &[total, dim]).map_err(err)?;
+            if let Some(f) = slopes.as_mut() {
+                let p = f.path().to_path_buf();
+                npy::header(f.writer(), "<f4", &[total, dim]).map_err(|e| Error::io(&p, e))?;
+            }
+            evaluate(&mut |c| {
+                npy::write_data(out, c.points).map_err(err)?;
+                if let (Some(f), Some(d)) = (slopes.as_mut(), c.derivatives) {
+                    let p = f.path().to_path_buf();
+                    npy::write_data(f.writer(), d).map_err(|e| Error::io(&p, e))?;
+                }
+                Ok(())
+            })?;
+            siblings.push(starts);
+            siblings.extend(slopes);
+        }
+    }
+    out.flush().map_err(err)?;
+    main.into_iter()
+        .chain(siblings)
+        .try_for_each(AtomicFile::commit)?;
+    Ok(total)
 }
 
 /// Coordinate names for CSV headers.

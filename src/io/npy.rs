@@ -3,7 +3,11 @@
 use std::io::Write;
 
 /// Writes the `.npy` header for an array of `descr` (`<f4`, `<u8`) and `shape`.
-pub fn header(out: &mut impl Write, descr: &str, shape: &[usize]) -> std::io::Result<()> {
+pub fn header(
+    out: &mut (impl Write + ?Sized),
+    descr: &str,
+    shape: &[usize],
+) -> std::io::Result<()> {
     let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
     let shape = if dims.len() == 1 {
         format!("({},)", dims[0])
@@ -21,8 +25,17 @@ pub fn header(out: &mut impl Write, descr: &str, shape: &[usize]) -> std::io::Re
 }
 
 /// Writes a float32 array of shape `(values.len() / dim, dim)`.
-pub fn write_f32(out: &mut impl Write, values: &[f32], dim: usize) -> std::io::Result<()> {
+pub fn write_f32(
+    out: &mut (impl Write + ?Sized),
+    values: &[f32],
+    dim: usize,
+) -> std::io::Result<()> {
     header(out, "<f4", &[values.len() / dim, dim])?;
+    write_data(out, values)
+}
+
+/// Writes float32 values with no header (the body of an array, piece by piece).
+pub fn write_data(out: &mut (impl Write + ?Sized), values: &[f32]) -> std::io::Result<()> {
     if cfg!(target_endian = "little") {
         out.write_all(bytemuck::cast_slice(values))
     } else {
@@ -33,7 +46,7 @@ pub fn write_f32(out: &mut impl Write, values: &[f32], dim: usize) -> std::io::R
 }
 
 /// Writes a uint64 vector.
-pub fn write_u64(out: &mut impl Write, values: &[u64]) -> std::io::Result<()> {
+pub fn write_u64(out: &mut (impl Write + ?Sized), values: &[u64]) -> std::io::Result<()> {
     header(out, "<u8", &[values.len()])?;
     values
         .iter()

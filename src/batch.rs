@@ -1,6 +1,6 @@
 //! Many splines in flat arrays with offset tables, validated as they are added.
 
-use crate::error::{Error, Problem, Result};
+use crate::error::{Error, F32_LIMIT, Problem, Result};
 use crate::knots::Knots;
 
 /// The most coordinates a point may have.
@@ -197,10 +197,16 @@ impl Batch {
     }
 }
 
-/// Finds the first non-finite value, reporting the index of the point it belongs to.
+/// Finds the first non-finite value, or one beyond [`F32_LIMIT`], reporting the index of
+/// the point it belongs to.
 fn finite(what: &'static str, values: &[f64], dim: usize) -> Result<(), Problem> {
-    match values.iter().position(|v| !v.is_finite()) {
+    match values.iter().position(|v| !(v.abs() <= F32_LIMIT)) {
         None => Ok(()),
+        Some(i) if values[i].is_finite() => Err(Problem::OutOfRange {
+            what,
+            index: i / dim,
+            value: values[i],
+        }),
         Some(i) => Err(Problem::NotFinite {
             what,
             index: i / dim,
@@ -234,7 +240,7 @@ mod tests {
         let e = b.push(&[0.0, 0.0, 1.0, 1.0], End::Periodic, &Knots::Uniform);
         assert_eq!(
             e.unwrap_err().to_string(),
-            "spline 2: 2 points, but periodic needs at least 3"
+            "spline 2: periodic needs at least 3 points, got 2"
         );
         assert_eq!(b.len(), 2);
         assert!(Batch::new(5).is_err());

@@ -11,6 +11,7 @@ use crate::solve::split_runs;
 
 /// Samples every spline of `curves` with the fast f32 path.
 pub fn evaluate(curves: &Curves, samples_per_segment: u32, derivatives: bool) -> Result<Samples> {
+    curves.check_f32()?;
     let mut out = Samples::zeroed(curves, samples_per_segment, derivatives)?;
     evaluate_into(
         curves,
@@ -25,7 +26,8 @@ pub fn evaluate(curves: &Curves, samples_per_segment: u32, derivatives: bool) ->
 
 /// The fast f32 path into memory the caller owns: splines `first..first + offsets.len() - 1`,
 /// laid out by `offsets` (a window of [`sample_offsets`]; `points` holds exactly those
-/// samples), so that a large batch can be evaluated in bounded pieces. For each segment, per coordinate:
+/// samples), so that a large batch can be evaluated in bounded pieces. The caller checks
+/// [`Curves::check_f32`] first ([`evaluate`] and [`evaluate_chunks`] do). For each segment, per coordinate:
 /// `p = H0 p0 + H1 d0 + H2 d1 + H3 p1` with `d0 = h m_k`, `d1 = h m_{k+1}` rounded to
 /// f32 exactly as the GPU's packing does, and the bases from [`table`].
 pub fn evaluate_into(
@@ -87,6 +89,7 @@ pub fn evaluate_chunks(
     chunk_samples: usize,
     mut sink: impl FnMut(ChunkOut<'_>) -> Result<()>,
 ) -> Result<()> {
+    curves.check_f32()?;
     let offsets = sample_offsets(curves, samples_per_segment)?;
     let dim = curves.dim();
     let (mut points, mut derivs) = (Vec::new(), Vec::new());

@@ -3,6 +3,7 @@
 
 use crate::basis::{bases, bases_d1, bases_d2, combine};
 use crate::batch::MAX_DIM;
+use crate::error::{Error, Problem, Result};
 
 /// The solved batch. Spline `s` has nodes `node_offsets[s]..node_offsets[s + 1]`; node `i`
 /// has knot `knots[i]`, point `points[i * dim..][..dim]` and slope (derivative with respect
@@ -17,6 +18,8 @@ pub struct Curves {
     pub(crate) points: Vec<f64>,
     pub(crate) slopes: Vec<f64>,
     pub(crate) closed: Vec<bool>,
+    /// The first (spline, node, value) whose slope the f32 evaluators cannot represent.
+    pub(crate) out_of_range: Option<(usize, usize, f64)>,
 }
 
 /// A spline's value and derivatives at one parameter (the first `dim` entries are used).
@@ -31,6 +34,22 @@ pub struct Evaluation {
 }
 
 impl Curves {
+    /// Refuses curves whose slopes (or slopes times knot gaps) overflow f32: the f64
+    /// reference handles them, the f32 evaluators (GPU and fast CPU) call this first.
+    pub fn check_f32(&self) -> Result<()> {
+        match self.out_of_range {
+            None => Ok(()),
+            Some((spline, node, value)) => Err(Error::spline(
+                spline,
+                Problem::OutOfRange {
+                    what: "the solved slope at point",
+                    index: node,
+                    value,
+                },
+            )),
+        }
+    }
+
     /// Coordinates per point.
     pub fn dim(&self) -> usize {
         self.dim

@@ -51,7 +51,7 @@ pub enum Error {
 #[non_exhaustive]
 pub enum Problem {
     /// Fewer points than the end condition needs.
-    #[error("{found} points, but {end} needs at least {min}")]
+    #[error("{end} needs at least {min} points, got {found}")]
     TooFewPoints {
         /// Points given.
         found: usize,
@@ -80,6 +80,17 @@ pub enum Problem {
         /// The offending value.
         value: f64,
     },
+    /// A value (or, after solving, a slope) too large for the f32 arithmetic of the
+    /// evaluators: its samples would overflow.
+    #[error("{what} {index} ({value:e}) is beyond the f32 range samples are computed in (|v| <= {limit:e})", limit = F32_LIMIT)]
+    OutOfRange {
+        /// "point", "tangent", "slope at point", ...
+        what: &'static str,
+        /// Its index.
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
     /// Explicit knots that do not increase strictly.
     #[error("knots not increasing: knot {index} ({value}) <= knot {prev} ({prev_value})", prev = index - 1)]
     KnotsNotIncreasing {
@@ -101,10 +112,12 @@ pub enum Problem {
         span: f64,
     },
     /// Coincident consecutive points with chordal or centripetal knots.
-    #[error("points {index} and {next} coincide, so {knots} knots are undefined", next = index + 1)]
+    #[error("points {index} and {next} coincide, so {knots} knots are undefined")]
     ZeroChord {
         /// Index of the first point (for the closing chord of a periodic spline, the last point).
         index: usize,
+        /// Index of the second (0 for the closing chord of a periodic spline).
+        next: usize,
         /// "chordal" or "centripetal".
         knots: &'static str,
     },
@@ -134,6 +147,11 @@ pub enum Problem {
     #[error("{0}")]
     Conflict(String),
 }
+
+/// The largest magnitude a coordinate, slope or scaled slope may have: samples are
+/// computed in f32, and sums of up to four such terms (and slopes times `1/h`) must not
+/// overflow `f32::MAX`.
+pub const F32_LIMIT: f64 = (f32::MAX / 64.0) as f64;
 
 /// The library's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;

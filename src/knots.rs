@@ -110,6 +110,7 @@ impl Knots {
                     if d == 0.0 {
                         return Err(Problem::ZeroChord {
                             index: a,
+                            next: b,
                             knots: name,
                         });
                     }

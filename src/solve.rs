@@ -9,6 +9,7 @@ use rayon::prelude::*;
 
 use crate::batch::{Batch, End};
 use crate::curves::Curves;
+use crate::error::F32_LIMIT;
 
 /// Nodes (or samples) a parallel task handles at once: large enough to amortise scheduling.
 const ITEMS_PER_TASK: usize = 1 << 14;
@@ -24,10 +25,11 @@ pub fn solve(batch: Batch) -> Curves {
     };
     let mut slopes = vec![0.0; knots.len() * dim];
     let tasks = split_runs(&mut slopes, &node_offsets, dim);
-    tasks
+    let out_of_range = tasks
         .into_par_iter()
-        .for_each_init(Scratch::default, |scratch, (splines, out)| {
+        .map_init(Scratch::default, |scratch, (splines, out)| {
             let base = node_offsets[splines.start];
+            let mut first_bad = None;
             for s in splines {
                 let nodes = node_offsets[s]..node_offsets[s + 1];
                 let x = &knots[nodes.clone()];
@@ -39,8 +41,14 @@ pub fn solve(batch: Batch) -> Curves {
                     3 => spline::<3>(&ends[s], x, p, m, scratch),
                     _ => spline::<4>(&ends[s], x, p, m, scratch),
                 }
+                if first_bad.is_none() {
+                    first_bad = beyond_f32(x, m, dim).map(|(node, value)| (s, node, value));
+                }
             }
-        });
+            first_bad
+        })
+        .flatten()
+        .min_by_key(|bad| bad.0);
     let closed = ends.iter().map(End::is_closed).collect();
     Curves {
         dim,
@@ -49,7 +57,30 @@ pub fn solve(batch: Batch) -> Curves {
         points,
         slopes,
         closed,
+        out_of_range,
     }
+}
+
+/// The first node whose slope `m`, or `h m` for a neighbouring knot gap `h`, or `1 / h`,
+/// exceeds [`F32_LIMIT`]: the f32 evaluators would overflow there.
+fn beyond_f32(x: &[f64], m: &[f64], dim: usize) -> Option<(usize, f64)> {
+    for (i, slope) in m.chunks_exact(dim).enumerate() {
+        let before = if i > 0 { x[i] - x[i - 1] } else { 0.0 };
+        let after = if i + 1 < x.len() {
+            x[i + 1] - x[i]
+        } else {
+            0.0
+        };
+        let h = before.max(after).max(1.0);
+        let small = if i + 1 < x.len() { after } else { before };
+        if let Some(&v) = slope.iter().find(|v| !(v.abs() * h <= F32_LIMIT)) {
+            return Some((i, v));
+        }
+        if 1.0 / small > F32_LIMIT {
+            return Some((i, 1.0 / small));
+        }
+    }
+    None
 }
 
 /// Points in node layout: a periodic spline's first point is repeated as its last node.

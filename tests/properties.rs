@@ -16,8 +16,8 @@ const EXACT: f64 = 1e-12;
 
 /// Relative tolerance for continuity of derivatives across a knot: the two sides come from
 /// different segments and from slopes solved in f64, so they agree to rounding amplified by
-/// the solve's conditioning (generous, yet a wrong row gives O(1) jumps).
-const SMOOTH: f64 = 1e-9;
+/// the solve's conditioning (observed below 1e-14; a wrong row gives O(1) jumps).
+const SMOOTH: f64 = 1e-11;
 
 const PERIODIC: usize = 3;
 const END_NAMES: [&str; 6] = [
@@ -448,11 +448,12 @@ proptest! {
         for &a in &at {
             let t = first + a * (last - first);
             let e = curves.eval(0, t);
-            for c in 0..dim {
+            for (c, scale) in scales.iter().enumerate().take(dim) {
                 let want = f(c, t);
-                close(e.value[c], want[0], 1e-9, scales[c][0], &format!("value at {t}, coordinate {c}"))?;
-                close(e.d1[c], want[1], 1e-9, scales[c][1] + scales[c][0] / (last - first), &format!("d1 at {t}, coordinate {c}"))?;
-                close(e.d2[c], want[2], 1e-8, scales[c][2] + scales[c][0] / (last - first).powi(2), &format!("d2 at {t}, coordinate {c}"))?;
+                let span = last - first;
+                close(e.value[c], want[0], 1e-9, scale[0], &format!("value at {t}, coordinate {c}"))?;
+                close(e.d1[c], want[1], 1e-9, scale[1] + scale[0] / span, &format!("d1 at {t}, coordinate {c}"))?;
+                close(e.d2[c], want[2], 1e-8, scale[2] + scale[0] / (span * span), &format!("d2 at {t}, coordinate {c}"))?;
             }
         }
     }
@@ -493,10 +494,17 @@ proptest! {
     #[test]
     fn csv_rows_never_panic(
         header in any::<bool>(),
-        rows in prop::collection::vec(
-            (prop::sample::select(&["a", "b", "c", "0", "1", ""][..]),
-             prop::collection::vec(csv_token(), 0..6)),
-            0..40),
+        width in prop_oneof![8 => 1..=4usize, 1 => 0..=5usize],
+        splines in prop::collection::vec(
+            (
+                prop::bool::weighted(0.05),
+                prop::collection::vec(
+                    (prop::option::weighted(0.03, 0..=5usize), prop::collection::vec(csv_token(), 5)),
+                    1..12,
+                ),
+            ),
+            0..5,
+        ),
         end in 0..5usize,
         knots in 0..3usize,
     ) {
@@ -504,13 +512,17 @@ proptest! {
         if header {
             text.push_str("spline,x,y\n");
         }
-        for (label, values) in &rows {
-            text.push_str(label);
-            for v in values {
-                text.push(',');
-                text.push_str(v);
+        for (i, (reuse, rows)) in splines.iter().enumerate() {
+            // Each spline's rows are contiguous, but a label is now and then reused.
+            let label = if *reuse { "s0".to_string() } else { format!("s{i}") };
+            for (other_width, values) in rows {
+                text.push_str(&label);
+                for v in &values[..other_width.unwrap_or(width)] {
+                    text.push(',');
+                    text.push_str(v);
+                }
+                text.push('\n');
             }
-            text.push('\n');
         }
         if let Ok(batch) = hermite::io::csv::parse(&text, &defaults(end, knots)) {
             finite_samples(batch)?;
@@ -613,10 +625,10 @@ const JSON_TOKENS: &[&str] = &[
 /// A JSON number: mostly moderate, sometimes zero, repeated, tiny or out of range.
 fn number() -> impl Strategy<Value = serde_json::Value> {
     prop_oneof![
-        6 => (-1e3..1e3f64).prop_map(serde_json::Value::from),
-        2 => prop::sample::select(&[0.0, 1.0, -1.0, 2.0, 1e-300, 1e6, -1e6][..]).prop_map(serde_json::Value::from),
-        1 => Just(serde_json::Value::from("1")),
-        1 => Just(serde_json::Value::Null),
+        600 => (-1e3..1e3f64).prop_map(serde_json::Value::from),
+        200 => prop::sample::select(&[0.0, 1.0, -1.0, 2.0, 1e-300, 1e6, -1e6][..]).prop_map(serde_json::Value::from),
+        // One bad number spoils a whole file: keep them rare.
+        1 => prop_oneof![Just(serde_json::Value::from("1")), Just(serde_json::Value::Null)],
     ]
 }
 
@@ -625,9 +637,9 @@ fn row(dim: std::ops::RangeInclusive<usize>) -> impl Strategy<Value = serde_json
 }
 
 fn rows() -> impl Strategy<Value = serde_json::Value> {
-    (0..=5usize).prop_flat_map(|d| {
+    prop_oneof![8 => 1..=4usize, 1 => 0..=5usize].prop_flat_map(|d| {
         prop_oneof![
-            8 => prop::collection::vec(row(d..=d), 0..8),
+            16 => prop::collection::vec(row(d..=d), 0..8),
             1 => prop::collection::vec(row(0..=5), 0..8),
         ]
         .prop_map(serde_json::Value::from)
@@ -671,7 +683,7 @@ fn json_spline() -> impl Strategy<Value = serde_json::Value> {
                 )
             }),
         ]),
-        prop::option::of(Just(serde_json::Value::from(1))),
+        prop::option::weighted(0.03, Just(serde_json::Value::from(1))),
     )
         .prop_map(|(points, end, start, stop, tangents, knots, extra)| {
             let mut o = serde_json::Map::new();
@@ -700,7 +712,7 @@ fn json_spline() -> impl Strategy<Value = serde_json::Value> {
 
 fn json_file() -> impl Strategy<Value = serde_json::Value> {
     prop_oneof![
-        10 => prop::collection::vec(json_spline(), 0..5)
+        40 => prop::collection::vec(json_spline(), 0..5)
             .prop_map(|s| serde_json::json!({ "splines": s })),
         1 => Just(serde_json::json!({})),
         1 => Just(serde_json::json!([])),
@@ -710,9 +722,45 @@ fn json_file() -> impl Strategy<Value = serde_json::Value> {
 
 fn csv_token() -> impl Strategy<Value = String> {
     prop_oneof![
-        8 => (-1e3..1e3f64).prop_map(|v| v.to_string()),
-        3 => prop::sample::select(&["0", "1", "-1", "2", "1e-300"][..]).prop_map(String::from),
+        80 => (-1e3..1e3f64).prop_map(|v| v.to_string()),
+        30 => prop::sample::select(&["0", "1", "-1", "2", "1e-300"][..]).prop_map(String::from),
         1 => prop::sample::select(&["nan", "inf", "-inf", "NaN", "x", "", " 1 ", "1e999"][..])
             .prop_map(String::from),
     ]
+}
+
+/// Finite inputs too large for the f32 samples (or whose slopes overflow f64) must be
+/// refused, or else evaluate to finite samples: an accepted batch never yields NaN or inf.
+#[test]
+fn huge_finite_values_are_refused_or_evaluate_finite() {
+    let inputs = [
+        r#"{"splines":[{"points":[[0,0],[1e300,1],[2,2]]}]}"#,
+        r#"{"splines":[{"points":[[0],[1e39],[2]], "end":"catmull-rom"}]}"#,
+        r#"{"splines":[{"points":[[0,0],[1e30,1],[2,2]], "knots":[0, 1e-10, 1]}]}"#,
+    ];
+    let mut accepted_non_finite = Vec::new();
+    for text in inputs {
+        let Ok(batch) = hermite::io::json::parse(text, &Defaults::default()) else {
+            continue;
+        };
+        let curves = solve(batch);
+        // Refused after solving (the slopes overflow f32) counts as refused.
+        let Ok(samples) = hermite::cpu::evaluate(&curves, 4, true) else {
+            continue;
+        };
+        let bad = samples
+            .points
+            .iter()
+            .chain(samples.derivatives.as_ref().unwrap())
+            .filter(|v| !v.is_finite())
+            .count();
+        if bad > 0 {
+            accepted_non_finite.push(format!("{text}: {bad} non-finite sample values"));
+        }
+    }
+    assert!(
+        accepted_non_finite.is_empty(),
+        "accepted, then sampled to NaN/inf:\n{}",
+        accepted_non_finite.join("\n")
+    );
 }

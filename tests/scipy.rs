@@ -80,7 +80,9 @@ fn check_case(case: &Value) -> Vec<String> {
     let d1_scale = vanishing(scale_of([&d1, &slopes]), v_scale / h_min);
     let d2_scale = vanishing(scale_of([&d2]), v_scale / (h_min * h_min));
     let mut compare = |what: &str, at: String, got: f64, want: f64, scale: f64| {
-        if !((got - want).abs() <= TOLERANCE * scale) {
+        // Written so that a NaN fails.
+        let within = (got - want).abs() <= TOLERANCE * scale;
+        if !within {
             bad.push(format!(
                 "{what} {at}: got {got:e}, want {want:e} (diff {:e}, scale {scale:e})",
                 (got - want).abs()

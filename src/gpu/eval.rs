@@ -295,6 +295,7 @@ impl Gpu {
         kernel: Kernel,
         mut sink: impl FnMut(ChunkOut<'_>) -> Result<()>,
     ) -> Result<Timings> {
+        curves.check_f32()?;
         let dim = curves.dim();
         let offsets = sample_offsets(curves, samples_per_segment)?;
         let (max_samples, max_nodes, max_segments) = self.budgets(dim);

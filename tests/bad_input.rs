@@ -1,0 +1,872 @@
+//! The command line's contract for bad input (DESIGN §3): a one-line error naming the
+//! spline and the problem, a non-zero exit, no panic and no partial output file; and the
+//! happy path of every output format.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use hermite::{Batch, End, Error, Knots, Problem};
+
+const HERMITE: &str = env!("CARGO_BIN_EXE_hermite");
+
+/// Runs `hermite eval INPUT -o OUT --backend cpu ARGS...` in `dir`.
+fn eval(dir: &Path, input: &str, out: &str, args: &[&str]) -> Output {
+    std::fs::create_dir_all("/tmp/xdg").ok();
+    Command::new(HERMITE)
+        .current_dir(dir)
+        .env("XDG_RUNTIME_DIR", "/tmp/xdg")
+        .args(["eval", input, "-o", out, "--backend", "cpu"])
+        .args(args)
+        .output()
+        .expect("hermite runs")
+}
+
+/// The files in `dir`, sorted.
+fn listing(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+/// One bad input: its file name and contents, extra arguments, and what the error must say.
+struct Case {
+    what: &'static str,
+    file: &'static str,
+    text: &'static str,
+    args: &'static [&'static str],
+    /// Substrings the one-line error must contain (the spline index and the problem).
+    expect: &'static [&'static str],
+}
+
+const fn case(
+    what: &'static str,
+    file: &'static str,
+    text: &'static str,
+    args: &'static [&'static str],
+    expect: &'static [&'static str],
+) -> Case {
+    Case {
+        what,
+        file,
+        text,
+        args,
+        expect,
+    }
+}
+
+const CASES: &[Case] = &[
+    case(
+        "malformed JSON",
+        "in.json",
+        "{\"splines\": [\n  {\"points\": [[0, 0], [1, 1]]},\n  {\"points\": [[0, 0] [1, 1]]}\n]}",
+        &[],
+        &["in.json", "line 3", "column"],
+    ),
+    case(
+        "JSON cut short",
+        "in.json",
+        r#"{"splines": ["#,
+        &[],
+        &["in.json", "line 1", "column"],
+    ),
+    case(
+        "JSON NaN literal",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0],[NaN,1]]}]}"#,
+        &[],
+        &["line 1", "column"],
+    ),
+    case(
+        "JSON number out of range (1e999)",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0],[1e999,1]]}]}"#,
+        &[],
+        &["out of range", "line 1", "column"],
+    ),
+    case(
+        "JSON infinite knot (1e999)",
+        "in.json",
+        r#"{"splines":[{"points":[[0],[1],[2]],"knots":[0,1,1e999]}]}"#,
+        &[],
+        &["out of range", "line 1", "column"],
+    ),
+    case(
+        "malformed CSV row",
+        "in.csv",
+        "spline,x,y\n0,0,0\n0,1,1\n0,2,zero\n",
+        &[],
+        &["in.csv", "line 4", "not a number"],
+    ),
+    case(
+        "CSV rows of a spline not contiguous",
+        "in.csv",
+        "a,0,0\na,1,1\nb,0,0\nb,1,1\na,2,2\n",
+        &[],
+        &["line 5", "contiguous"],
+    ),
+    case("empty JSON file", "in.json", "", &[], &["in.json", "empty"]),
+    case(
+        "empty CSV file",
+        "in.csv",
+        "\n  \n",
+        &[],
+        &["in.csv", "empty"],
+    ),
+    case(
+        "unknown input format",
+        "in.txt",
+        "0,0,0\n0,1,1\n",
+        &[],
+        &["in.txt", "format"],
+    ),
+    case(
+        "dimension above 4 (JSON)",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0,0,0,0],[1,1,1,1,1]]}]}"#,
+        &[],
+        &["spline 0:", "5 coordinates", "1 to 4"],
+    ),
+    case(
+        "dimension above 4 (CSV)",
+        "in.csv",
+        "0,0,0,0,0,0\n0,1,1,1,1,1\n",
+        &[],
+        &["line 1", "5 coordinates"],
+    ),
+    case(
+        "mixed dimensions within a spline",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0],[1,1,1]]}]}"#,
+        &[],
+        &["spline 0:", "point 1", "3 coordinates", "expected 2"],
+    ),
+    case(
+        "mixed dimensions across splines (JSON)",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0],[1,1]]},{"points":[[0],[1]]}]}"#,
+        &[],
+        &["spline 1:", "point 0", "1 coordinates", "expected 2"],
+    ),
+    case(
+        "mixed dimensions across splines (CSV)",
+        "in.csv",
+        "0,0,0\n0,1,1\n1,0\n1,1\n",
+        &[],
+        &["spline 1:", "point 0", "expected 2"],
+    ),
+    case(
+        "NaN value (CSV)",
+        "in.csv",
+        "0,0,0\n0,1,1\n1,0,0\n1,nan,1\n",
+        &[],
+        &["spline 1:", "point 1", "not finite", "NaN"],
+    ),
+    case(
+        "infinite value (CSV)",
+        "in.csv",
+        "0,0,0\n0,1,inf\n",
+        &[],
+        &["spline 0:", "point 1", "not finite", "inf"],
+    ),
+    case(
+        "explicit knots of the wrong count",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0],[1,1],[2,0]],"knots":[0,1]}]}"#,
+        &[],
+        &["spline 0:", "2 knots", "expected 3"],
+    ),
+    case(
+        "periodic explicit knots need n + 1",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0],[1,1],[2,0]]},{"points":[[0,0],[1,1],[2,0]],"end":"periodic","knots":[0,1,2]}]}"#,
+        &[],
+        &["spline 1:", "3 knots", "expected 4"],
+    ),
+    case(
+        "periodic with fewer than 3 points",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0],[1,1]],"end":"periodic"}]}"#,
+        &[],
+        &["spline 0:", "got 2", "periodic", "at least 3"],
+    ),
+    case(
+        "coincident points with chordal knots",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0],[1,1]]},{"points":[[0,0],[1,1],[1,1],[2,0]],"knots":"chordal"}]}"#,
+        &[],
+        &["spline 1:", "points 1 and 2", "coincide", "chordal"],
+    ),
+    case(
+        "coincident points with centripetal knots",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0],[1,1],[1,1],[2,0]],"knots":"centripetal"}]}"#,
+        &[],
+        &["spline 0:", "points 1 and 2", "coincide", "centripetal"],
+    ),
+    case(
+        "coincident points with chordal knots from --knots (CSV)",
+        "in.csv",
+        "0,0\n0,1\n0,1\n",
+        &["--knots", "chordal"],
+        &["spline 0:", "points 1 and 2", "coincide", "chordal"],
+    ),
+    case(
+        "periodic closing chord of zero length (last point = first)",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0],[1,1]]},{"points":[[0,0],[1,1],[0,0]],"end":"periodic","knots":"centripetal"}]}"#,
+        &[],
+        &["spline 1:", "coincide", "centripetal"],
+    ),
+    case(
+        "knots too close",
+        "in.json",
+        r#"{"splines":[{"points":[[0],[1],[2],[3]],"knots":[0,1,1.00000000000001,2]}]}"#,
+        &[],
+        &["spline 0:", "knots 1 and 2", "too close"],
+    ),
+    case(
+        "fewer than 2 points",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0],[1,1]]},{"points":[[0,0],[1,1]]},{"points":[[0,0]]}]}"#,
+        &[],
+        &["spline 2:", "got 1", "at least 2"],
+    ),
+    case(
+        "no points",
+        "in.json",
+        r#"{"splines":[{"points":[]}]}"#,
+        &[],
+        &["spline 0:", "got 0", "at least 2"],
+    ),
+    case(
+        "fewer than 2 points (CSV)",
+        "in.csv",
+        "0,0,0\n0,1,1\n1,5,5\n",
+        &[],
+        &["spline 1:", "got 1", "at least 2"],
+    ),
+    case(
+        "knots not increasing",
+        "in.json",
+        r#"{"splines":[{"points":[[0],[1],[2]],"knots":[0,2,1]}]}"#,
+        &[],
+        &["spline 0:", "knots not increasing", "knot 2"],
+    ),
+    case(
+        "knots repeated",
+        "in.json",
+        r#"{"splines":[{"points":[[0],[1],[2],[3]],"knots":[0,1,1,2]}]}"#,
+        &[],
+        &["spline 0:", "knots not increasing", "knot 2"],
+    ),
+    case(
+        "wrong tangent count",
+        "in.json",
+        r#"{"splines":[{"points":[[0],[1],[2]],"tangents":[[0],[1]]}]}"#,
+        &[],
+        &["spline 0:", "2 tangents", "3 points"],
+    ),
+    case(
+        "tangent of the wrong dimension",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0],[1,1]],"tangents":[[0,0],[1]]}]}"#,
+        &[],
+        &["spline 0:", "tangent 1", "coordinates"],
+    ),
+    case(
+        "start_tangent of the wrong dimension",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0],[1,1]],"end":"clamped","start_tangent":[1,2,3]}]}"#,
+        &[],
+        &["spline 0:", "start_tangent", "coordinates"],
+    ),
+    case(
+        "tangents together with end",
+        "in.json",
+        r#"{"splines":[{"points":[[0],[1]],"tangents":[[0],[1]],"end":"natural"}]}"#,
+        &[],
+        &["spline 0:", "tangents", "end"],
+    ),
+    case(
+        "unknown end",
+        "in.json",
+        r#"{"splines":[{"points":[[0],[1],[2]]},{"points":[[0],[1],[2]],"end":"loose"}]}"#,
+        &[],
+        &["spline 1:", "unknown end", "loose"],
+    ),
+    case(
+        "unknown end from --end",
+        "in.csv",
+        "0,0\n0,1\n",
+        &["--end", "loose"],
+        &["--end", "unknown end", "loose"],
+    ),
+    case(
+        "unknown knots",
+        "in.json",
+        r#"{"splines":[{"points":[[0],[1],[2]],"knots":"even"}]}"#,
+        &[],
+        &["spline 0:", "unknown knots", "even"],
+    ),
+    case(
+        "unknown key",
+        "in.json",
+        r#"{"splines":[{"points":[[0],[1]],"colour":"red"}]}"#,
+        &[],
+        &["unknown field", "colour", "line 1"],
+    ),
+    case(
+        "--samples 0",
+        "in.json",
+        r#"{"splines":[{"points":[[0],[1],[2]]}]}"#,
+        &["--samples", "0"],
+        &["samples", "at least 1"],
+    ),
+    case(
+        "output too large for memory",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0],[1,1],[2,0]]},{"points":[[0,0],[1,1],[2,0],[3,3]]},{"points":[[0,0],[1,1],[2,0]],"end":"periodic"}]}"#,
+        &["--samples", "4000000000"],
+        &["too large", "bytes"],
+    ),
+    case(
+        "output too large for memory (npy, with derivatives)",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0],[1,1],[2,0]]},{"points":[[0,0],[1,1],[2,0]]}]}"#,
+        &[
+            "--samples",
+            "4000000000",
+            "--format",
+            "npy",
+            "--derivatives",
+        ],
+        &["too large", "bytes"],
+    ),
+];
+
+/// One check of one case; returns what is wrong.
+fn check(case: &Case) -> Vec<String> {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join(case.file), case.text).unwrap();
+    let out = eval(dir.path(), case.file, "out.csv", case.args);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    let mut bad = Vec::new();
+    match out.status.code() {
+        Some(0) => bad.push("exit code 0".to_string()),
+        Some(101) => bad.push("exit code 101 (a panic)".to_string()),
+        None => bad.push(format!("killed: {:?}", out.status)),
+        _ => {}
+    }
+    let lines: Vec<&str> = stderr.lines().collect();
+    if lines.len() != 1 || !stderr.ends_with('\n') {
+        bad.push(format!("stderr is not one line: {stderr:?}"));
+    }
+    for want in case.expect {
+        if !stderr.contains(want) {
+            bad.push(format!("stderr lacks {want:?}: {stderr:?}"));
+        }
+    }
+    if stderr.contains("panicked") {
+        bad.push(format!("panic: {stderr:?}"));
+    }
+    if dir.path().join("out.csv").exists() {
+        bad.push("OUT exists".into());
+    }
+    let files = listing(dir.path());
+    if files != [case.file] {
+        bad.push(format!("files left behind: {files:?}"));
+    }
+    bad
+}
+
+#[test]
+fn bad_inputs_fail_with_one_line_and_no_output() {
+    let mut failures = Vec::new();
+    for case in CASES {
+        let bad = check(case);
+        if !bad.is_empty() {
+            failures.push(format!("{}: {}", case.what, bad.join("; ")));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} bad inputs mishandled:\n{}",
+        failures.len(),
+        CASES.len(),
+        failures.join("\n")
+    );
+}
+
+/// A periodic spline whose last point equals its first has a zero closing chord: the
+/// error must name the two points that coincide, the last (2) and the first (0), not a
+/// point 3 that does not exist.
+#[test]
+fn periodic_closing_chord_names_existing_points() {
+    let case = case(
+        "periodic closing chord of zero length (last point = first)",
+        "in.json",
+        r#"{"splines":[{"points":[[0,0],[1,1],[0,0]],"end":"periodic","knots":"chordal"}]}"#,
+        &[],
+        &["spline 0:", "points 2 and 0", "coincide", "chordal"],
+    );
+    let bad = check(&case);
+    assert!(bad.is_empty(), "{}", bad.join("; "));
+}
+
+/// The too-large refusal comes before any allocation: it is immediate, and the byte count
+/// it names is what was being sized: all the samples (9·S + 3 of them, dim 2, f32), or, where
+/// output is streamed, one chunk — at least the smallest spline's samples (2·S + 1).
+#[test]
+fn too_large_is_refused_before_allocating_and_names_the_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    // Three splines of 2, 3 and 4 segments, dim 2: (9 · S + 3) samples.
+    let text = r#"{"splines":[{"points":[[0,0],[1,1],[2,0]]},{"points":[[0,0],[1,1],[2,0],[3,3]]},{"points":[[0,0],[1,1],[2,0],[4,4]],"end":"periodic"}]}"#;
+    std::fs::write(dir.path().join("in.json"), text).unwrap();
+    for out_name in ["out.npy", "out.csv", "out.json"] {
+        let started = std::time::Instant::now();
+        let out = eval(
+            dir.path(),
+            "in.json",
+            out_name,
+            &["--samples", "4000000000"],
+        );
+        assert!(
+            started.elapsed().as_secs() < 20,
+            "refusal took {:?}",
+            started.elapsed()
+        );
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_ne!(out.status.code(), Some(0), "{stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{stderr:?}");
+        let s = 4_000_000_000u128;
+        let (smallest, total) = ((2 * s + 1) * 8, (9 * s + 3) * 8);
+        let named: u128 = stderr
+            .split("needs ")
+            .nth(1)
+            .and_then(|r| r.split(" bytes").next())
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("no 'needs N bytes' in {stderr:?}"));
+        assert!(
+            (smallest..=total).contains(&named),
+            "{named} bytes named, expected {smallest} to {total}: {stderr:?}"
+        );
+        assert_eq!(listing(dir.path()), ["in.json"], "{out_name}");
+    }
+}
+
+/// The library refuses too: sizes are checked before anything is allocated.
+#[test]
+fn library_refuses_too_large_before_allocating() {
+    let mut batch = Batch::new(4).unwrap();
+    let points: Vec<f64> = (0..400).map(f64::from).collect();
+    for _ in 0..10 {
+        batch.push(&points, End::Natural, &Knots::Uniform).unwrap();
+    }
+    let curves = hermite::solve(batch);
+    // 10 splines x 99 segments x (2^32 - 1) samples x 4 coordinates x 4 bytes, twice.
+    let want = (990 * u128::from(u32::MAX) + 10) * 16 * 2;
+    let e = hermite::cpu::evaluate(&curves, u32::MAX, true).unwrap_err();
+    assert!(
+        matches!(e, Error::TooLarge { bytes, .. } if bytes == want),
+        "{e}"
+    );
+    assert!(e.to_string().contains(&format!("{want} bytes")), "{e}");
+    let e = hermite::cpu::reference(&curves, u32::MAX, false).unwrap_err();
+    assert!(matches!(e, Error::TooLarge { .. }), "{e}");
+    let e = hermite::samples::sample_offsets(&curves, 0).unwrap_err();
+    assert!(e.to_string().contains("at least 1"), "{e}");
+}
+
+/// NaN tangents cannot be written in CSV (and JSON has no NaN): through the API they are
+/// refused, naming the spline and the tangent.
+#[test]
+fn nan_tangents_are_refused_by_the_api() {
+    let mut batch = Batch::new(2).unwrap();
+    batch
+        .push(&[0.0, 0.0, 1.0, 1.0], End::Natural, &Knots::Uniform)
+        .unwrap();
+    let e = batch
+        .push(
+            &[0.0, 0.0, 1.0, 1.0, 2.0, 0.0],
+            End::Tangents(vec![1.0, 0.0, f64::NAN, 1.0, 0.0, 0.0]),
+            &Knots::Uniform,
+        )
+        .unwrap_err();
+    assert_eq!(e.to_string(), "spline 1: tangent 1 is not finite (NaN)");
+    let e = batch
+        .push(
+            &[0.0, 0.0, 1.0, 1.0],
+            End::Clamped {
+                start: [0.0; 4],
+                end: [f64::INFINITY, 0.0, 0.0, 0.0],
+            },
+            &Knots::Uniform,
+        )
+        .unwrap_err();
+    assert!(matches!(
+        e,
+        Error::Spline {
+            spline: 1,
+            problem: Problem::NotFinite {
+                what: "end_tangent",
+                ..
+            }
+        }
+    ));
+    // Only the first `dim` entries of a clamped tangent are used, so junk beyond is fine.
+    batch
+        .push(
+            &[0.0, 0.0, 1.0, 1.0],
+            End::Clamped {
+                start: [0.0, 0.0, f64::NAN, f64::NAN],
+                end: [0.0; 4],
+            },
+            &Knots::Uniform,
+        )
+        .unwrap();
+    let e = batch
+        .push(
+            &[0.0, 0.0, 1.0, 1.0],
+            End::Natural,
+            &Knots::Explicit(vec![0.0, f64::NAN]),
+        )
+        .unwrap_err();
+    assert_eq!(e.to_string(), "spline 2: knot 1 is not finite (NaN)");
+    assert_eq!(batch.len(), 2, "refused splines are not added");
+}
+
+/// A failing run leaves an existing OUT (and an existing NPY sibling) byte for byte as it was.
+#[test]
+fn failing_run_leaves_existing_output_untouched() {
+    let bad: &[(&str, &str, &[&str])] = &[
+        ("in.json", r#"{"splines": [{"points": [[0,0],"#, &[]),
+        ("in.json", r#"{"splines":[{"points":[[0,0]]}]}"#, &[]),
+        ("in.csv", "0,0,0\n0,nan,1\n", &[]),
+        (
+            "in.json",
+            r#"{"splines":[{"points":[[0],[1],[2]]}]}"#,
+            &["--samples", "0"],
+        ),
+        (
+            "in.json",
+            r#"{"splines":[{"points":[[0],[1],[2]]}]}"#,
+            &["--samples", "4000000000"],
+        ),
+    ];
+    for out_name in ["out.csv", "out.json", "out.npy"] {
+        for (file, text, args) in bad {
+            let dir = tempfile::tempdir().unwrap();
+            std::fs::write(dir.path().join(file), text).unwrap();
+            let before = b"precious bytes\n\x00\x01 not to be lost".to_vec();
+            std::fs::write(dir.path().join(out_name), &before).unwrap();
+            let sibling = dir.path().join("out.offsets.npy");
+            if out_name == "out.npy" {
+                std::fs::write(&sibling, &before).unwrap();
+            }
+            let out = eval(dir.path(), file, out_name, args);
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert_ne!(out.status.code(), Some(0), "{file} {text}: {stderr}");
+            assert_eq!(stderr.lines().count(), 1, "{stderr:?}");
+            assert_eq!(
+                std::fs::read(dir.path().join(out_name)).unwrap(),
+                before,
+                "{out_name} changed by a failing run on {text}"
+            );
+            let mut want = vec![file.to_string(), out_name.to_string()];
+            if out_name == "out.npy" {
+                assert_eq!(std::fs::read(&sibling).unwrap(), before);
+                want.push("out.offsets.npy".into());
+            }
+            want.sort();
+            assert_eq!(listing(dir.path()), want, "{text}");
+        }
+    }
+}
+
+/// An output path that cannot be created gives a one-line I/O error and no stray file.
+#[test]
+fn unwritable_output_is_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("in.json"),
+        r#"{"splines":[{"points":[[0],[1],[2]]}]}"#,
+    )
+    .unwrap();
+    let out = eval(dir.path(), "in.json", "missing/dir/out.csv", &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_ne!(out.status.code(), Some(0));
+    assert_ne!(out.status.code(), Some(101), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr:?}");
+    assert!(stderr.contains("missing/dir/out.csv"), "{stderr:?}");
+    assert_eq!(listing(dir.path()), ["in.json"]);
+}
+
+// ---- the happy path -------------------------------------------------------------------
+
+/// Three splines: natural with 4 points (3 segments), periodic with 3 points and chordal
+/// knots (3 segments), explicit tangents with 2 points (1 segment).
+const GOOD: &str = r#"{"splines": [
+  {"points": [[0, 0], [1, 2], [3, 3], [6, 3]]},
+  {"points": [[0, 0], [4, 0], [4, 3]], "end": "periodic", "knots": "chordal"},
+  {"points": [[1, 1], [2, 5]], "tangents": [[1, 0], [0, 1]]}
+]}"#;
+const SEGMENTS: [usize; 3] = [3, 3, 1];
+const FIRST: [[f32; 2]; 3] = [[0.0, 0.0], [0.0, 0.0], [1.0, 1.0]];
+/// The final sample of each spline: its last point (periodic: the first point again).
+const LAST: [[f32; 2]; 3] = [[6.0, 3.0], [0.0, 0.0], [2.0, 5.0]];
+/// The final knot of each spline (periodic chordal: 4 + 3 + 5).
+const LAST_T: [f64; 3] = [3.0, 12.0, 1.0];
+
+fn good_dir() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("in.json"), GOOD).unwrap();
+    dir
+}
+
+fn succeed(dir: &Path, input: &str, out: &str, args: &[&str]) {
+    let run = eval(dir, input, out, args);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(0), "{stderr}");
+    assert!(stderr.lines().count() <= 1, "{stderr:?}");
+}
+
+fn close(a: f32, b: f32) -> bool {
+    (a - b).abs() <= 1e-5 * (1.0 + b.abs())
+}
+
+#[test]
+fn csv_output() {
+    let dir = good_dir();
+    let per = 5;
+    succeed(dir.path(), "in.json", "out.csv", &["--samples", "5"]);
+    let text = std::fs::read_to_string(dir.path().join("out.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("spline,segment,t,x,y"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    for (s, &m) in SEGMENTS.iter().enumerate() {
+        let mine: Vec<&Vec<f64>> = rows.iter().filter(|r| r[0] == s as f64).collect();
+        assert_eq!(mine.len(), m * per + 1, "spline {s}");
+        let (first, last) = (mine[0], mine[mine.len() - 1]);
+        assert_eq!((first[1], first[2]), (0.0, 0.0));
+        assert_eq!(
+            last[1],
+            (m - 1) as f64,
+            "last sample is in the last segment"
+        );
+        assert!(
+            (last[2] - LAST_T[s]).abs() < 1e-12,
+            "spline {s} ends at t {}",
+            last[2]
+        );
+        for c in 0..2 {
+            assert!(
+                close(first[3 + c] as f32, FIRST[s][c]),
+                "spline {s}: {first:?}"
+            );
+            assert!(
+                close(last[3 + c] as f32, LAST[s][c]),
+                "spline {s}: {last:?}"
+            );
+        }
+        // t rises through each spline; segment numbers run 0..m in order.
+        assert!(
+            mine.windows(2)
+                .all(|w| w[1][2] > w[0][2] && w[1][1] >= w[0][1])
+        );
+    }
+    assert_eq!(rows.len(), 3 * 5 + 1 + 3 * 5 + 1 + 5 + 1);
+}
+
+#[test]
+fn csv_output_with_derivatives_from_csv_input() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("in.csv"),
+        "spline,x,y\na,0,0\na,1,2\na,3,3\nb,5,5\nb,6,6\n",
+    )
+    .unwrap();
+    succeed(
+        dir.path(),
+        "in.csv",
+        "out.csv",
+        &["--samples", "4", "--derivatives", "--end", "not-a-knot"],
+    );
+    let text = std::fs::read_to_string(dir.path().join("out.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("spline,segment,t,x,y,dx,dy"));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), (2 * 4 + 1) + (4 + 1));
+    // Spline 1 is the line from (5, 5) to (6, 6): slope (1, 1) everywhere.
+    for r in rows.iter().filter(|r| r.starts_with("1,")) {
+        let v: Vec<f32> = r.split(',').map(|v| v.parse().unwrap()).collect();
+        assert!(close(v[5], 1.0) && close(v[6], 1.0), "{r}");
+    }
+}
+
+#[test]
+fn json_output() {
+    let dir = good_dir();
+    succeed(dir.path(), "in.json", "out.json", &["--samples", "7"]);
+    let text = std::fs::read_to_string(dir.path().join("out.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).expect("output is JSON");
+    let splines = v["splines"].as_array().unwrap();
+    assert_eq!(splines.len(), 3);
+    for (s, &m) in SEGMENTS.iter().enumerate() {
+        let t = splines[s]["t"].as_array().unwrap();
+        let points = splines[s]["points"].as_array().unwrap();
+        assert_eq!(t.len(), m * 7 + 1, "spline {s}");
+        assert_eq!(points.len(), m * 7 + 1, "spline {s}");
+        assert!(points.iter().all(|p| p.as_array().unwrap().len() == 2));
+        assert!((t[t.len() - 1].as_f64().unwrap() - LAST_T[s]).abs() < 1e-12);
+        let last = points[points.len() - 1].as_array().unwrap();
+        for c in 0..2 {
+            assert!(close(last[c].as_f64().unwrap() as f32, LAST[s][c]));
+        }
+        assert!(splines[s].get("derivatives").is_none());
+    }
+    succeed(
+        dir.path(),
+        "in.json",
+        "d.json",
+        &["--samples", "2", "--derivatives"],
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("d.json")).unwrap()).unwrap();
+    for (s, &m) in SEGMENTS.iter().enumerate() {
+        let d = v["splines"][s]["derivatives"].as_array().unwrap();
+        assert_eq!(d.len(), m * 2 + 1);
+    }
+}
+
+/// Parses a version-1.0 `.npy` file: (descr, shape, data bytes).
+fn npy(path: &Path) -> (String, Vec<usize>, Vec<u8>) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00", "{}", path.display());
+    let len = usize::from(u16::from_le_bytes([bytes[8], bytes[9]]));
+    assert_eq!((10 + len) % 64, 0, "header is aligned");
+    let header = std::str::from_utf8(&bytes[10..10 + len]).unwrap();
+    assert!(header.ends_with('\n'));
+    let descr = header.split("'descr': '").nth(1).unwrap();
+    let descr = descr[..descr.find('\'').unwrap()].to_string();
+    assert!(header.contains("'fortran_order': False"));
+    let shape = header.split("'shape': (").nth(1).unwrap();
+    let shape: Vec<usize> = shape[..shape.find(')').unwrap()]
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().unwrap())
+        .collect();
+    (descr, shape, bytes[10 + len..].to_vec())
+}
+
+#[test]
+fn npy_output_with_offsets_sibling() {
+    let dir = good_dir();
+    let per = 6;
+    succeed(dir.path(), "in.json", "out.npy", &["--samples", "6"]);
+    assert_eq!(
+        listing(dir.path()),
+        ["in.json", "out.npy", "out.offsets.npy"]
+    );
+    let total: usize = SEGMENTS.iter().map(|m| m * per + 1).sum();
+    let (descr, shape, data) = npy(&dir.path().join("out.npy"));
+    assert_eq!(descr, "<f4");
+    assert_eq!(shape, [total, 2]);
+    assert_eq!(data.len(), total * 2 * 4);
+    let values: Vec<f32> = data
+        .chunks_exact(4)
+        .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
+        .collect();
+    let (descr, shape, data) = npy(&dir.path().join("out.offsets.npy"));
+    assert_eq!(descr, "<u8");
+    assert_eq!(shape, [3]);
+    let offsets: Vec<u64> = data
+        .chunks_exact(8)
+        .map(|b| u64::from_le_bytes(b.try_into().unwrap()))
+        .collect();
+    let mut want = vec![0u64];
+    for m in &SEGMENTS[..2] {
+        want.push(want[want.len() - 1] + (m * per + 1) as u64);
+    }
+    assert_eq!(offsets, want);
+    for s in 0..3 {
+        let start = offsets[s] as usize;
+        let end = offsets.get(s + 1).map_or(total, |&o| o as usize);
+        for c in 0..2 {
+            assert!(close(values[start * 2 + c], FIRST[s][c]), "spline {s}");
+            assert!(close(values[(end - 1) * 2 + c], LAST[s][c]), "spline {s}");
+        }
+    }
+    // --format npy overrides the extension; derivatives go to a third sibling.
+    succeed(
+        dir.path(),
+        "in.json",
+        "d.bin",
+        &["--samples", "6", "--format", "npy", "--derivatives"],
+    );
+    let (_, shape, _) = npy(&dir.path().join("d.bin"));
+    assert_eq!(shape, [total, 2]);
+    let (_, shape, _) = npy(&dir.path().join("d.derivatives.npy"));
+    assert_eq!(shape, [total, 2]);
+    let (_, shape, _) = npy(&dir.path().join("d.offsets.npy"));
+    assert_eq!(shape, [3]);
+}
+
+/// An empty `splines` list is valid: exit 0, a CSV of the header only, an empty JSON list.
+#[test]
+fn empty_splines_list_is_valid() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("in.json"), r#"{"splines": []}"#).unwrap();
+    succeed(dir.path(), "in.json", "out.csv", &[]);
+    let text = std::fs::read_to_string(dir.path().join("out.csv")).unwrap();
+    assert_eq!(text.lines().collect::<Vec<_>>(), ["spline,segment,t,x,y"]);
+    succeed(dir.path(), "in.json", "out.json", &[]);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("out.json")).unwrap())
+            .unwrap();
+    assert_eq!(v["splines"].as_array().map(Vec::len), Some(0));
+}
+
+/// INPUT `-` reads standard input (JSON when it starts with `{`).
+#[test]
+fn standard_input() {
+    use std::io::Write;
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = Command::new(HERMITE)
+        .current_dir(dir.path())
+        .env("XDG_RUNTIME_DIR", "/tmp/xdg")
+        .args([
+            "eval",
+            "-",
+            "-o",
+            "out.csv",
+            "--backend",
+            "cpu",
+            "--samples",
+            "3",
+        ])
+        .stdin(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(GOOD.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(dir.path().join("out.csv")).unwrap();
+    assert_eq!(text.lines().count(), 1 + (3 * 3 + 1) * 2 + (3 + 1));
+}

@@ -8,7 +8,7 @@ mod common;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use hermite::check::F32_TOLERANCE;
-use hermite::gpu::{Gpu, Kernel};
+use hermite::gpu::{Gpu, Kernel, Shape};
 use hermite::random::{Rng, mixed, uniform};
 use hermite::{Batch, Curves, End, Error, Knots, Samples, cpu, solve};
 
@@ -17,30 +17,45 @@ use common::{assert_agree, assert_matches_reference};
 /// Samples per segment tried throughout: 1, 2, an odd count, and the tile size.
 const SAMPLE_COUNTS: [u32; 4] = [1, 2, 7, 64];
 
-/// Evaluates on the GPU and checks the result against the reference and the CPU path.
-fn check(gpu: &Gpu, curves: &Curves, per: u32, derivatives: bool, what: &str) -> Samples {
-    let samples = gpu
-        .evaluate(curves, per, derivatives)
-        .unwrap_or_else(|e| panic!("{what}: GPU evaluation failed: {e}"));
-    assert_eq!(samples.derivatives.is_some(), derivatives, "{what}");
-    assert_matches_reference(curves, per, &samples, what);
+/// Evaluates on the GPU with both kernel shapes (tiles and lanes) and checks each result
+/// against the reference and the CPU path; returns the result of the adapter's own shape.
+fn check(gpu: &mut Gpu, curves: &Curves, per: u32, derivatives: bool, what: &str) -> Samples {
+    let own = gpu.shape();
     let fast = cpu::evaluate(curves, per, derivatives).unwrap();
-    assert_agree(
-        curves,
-        per,
-        &samples,
-        &fast,
-        F32_TOLERANCE,
-        &format!("{what}, GPU vs CPU f32"),
-    );
-    samples
+    let mut result = None;
+    for shape in [Shape::Tiles, Shape::Lanes] {
+        gpu.set_shape(shape);
+        let what = format!("{what}, {shape:?} kernel");
+        let samples = gpu
+            .evaluate(curves, per, derivatives)
+            .unwrap_or_else(|e| panic!("{what}: GPU evaluation failed: {e}"));
+        assert_eq!(samples.derivatives.is_some(), derivatives, "{what}");
+        assert_matches_reference(curves, per, &samples, &what);
+        assert_agree(
+            curves,
+            per,
+            &samples,
+            &fast,
+            F32_TOLERANCE,
+            &format!("{what}, GPU vs CPU f32"),
+        );
+        if shape == own {
+            result = Some(samples);
+        }
+    }
+    gpu.set_shape(own);
+    result.expect("the adapter's shape is one of the two")
 }
 
 #[test]
 fn adapter_is_named() {
     let Some(gpu) = common::gpu() else { return };
     let name = &gpu.info().name;
-    println!("GPU tests on adapter: {}", gpu.describe());
+    println!(
+        "GPU tests on adapter: {}, {:?} kernel",
+        gpu.describe(),
+        gpu.shape()
+    );
     assert!(
         !name.trim().is_empty(),
         "the adapter has no name: {}",
@@ -52,7 +67,7 @@ fn adapter_is_named() {
 /// The seed's five points (DESIGN.md §1): p(0.5) = (0.433036, 1.09375).
 #[test]
 fn seed_example_known_answer() {
-    let Some(gpu) = common::gpu() else { return };
+    let Some(mut gpu) = common::gpu() else { return };
     let mut batch = Batch::new(2).unwrap();
     batch
         .push(
@@ -62,7 +77,7 @@ fn seed_example_known_answer() {
         )
         .unwrap();
     let curves = solve(batch);
-    let samples = check(&gpu, &curves, 2, true, "seed example");
+    let samples = check(&mut gpu, &curves, 2, true, "seed example");
     assert_eq!(samples.offsets, [0, 9]);
     let p = &samples.points[2..4];
     assert!((f64::from(p[0]) - 0.433036).abs() < 1e-5, "p(0.5) = {p:?}");
@@ -84,7 +99,7 @@ fn seed_example_known_answer() {
 /// hold every one of the 24 combinations twice, in every dimension.
 #[test]
 fn every_end_condition_knot_spacing_and_dimension() {
-    let Some(gpu) = common::gpu() else { return };
+    let Some(mut gpu) = common::gpu() else { return };
     for dim in 1..=4 {
         let batch = mixed(dim, 48, 100 + dim as u64);
         let mut seen = std::collections::HashSet::new();
@@ -95,7 +110,7 @@ fn every_end_condition_knot_spacing_and_dimension() {
         let curves = solve(batch);
         for per in SAMPLE_COUNTS {
             check(
-                &gpu,
+                &mut gpu,
                 &curves,
                 per,
                 true,
@@ -103,7 +118,7 @@ fn every_end_condition_knot_spacing_and_dimension() {
             );
         }
         check(
-            &gpu,
+            &mut gpu,
             &curves,
             5,
             false,
@@ -205,7 +220,7 @@ fn with_segments(dim: usize, total: usize, shape: usize, seed: u64) -> Curves {
 /// The kernel tiles 64 segments per workgroup: 1, 63, 64, 65, 127, 128, 129 segments.
 #[test]
 fn sizes_around_the_workgroup_tile() {
-    let Some(gpu) = common::gpu() else { return };
+    let Some(mut gpu) = common::gpu() else { return };
     let mut case = 0;
     for total in [1, 63, 64, 65, 127, 128, 129] {
         for shape in 0..3 {
@@ -213,11 +228,11 @@ fn sizes_around_the_workgroup_tile() {
             let curves = with_segments(dim, total, shape, 1000 + case as u64);
             for per in SAMPLE_COUNTS {
                 let what = format!("{total} segments, shape {shape}, dim {dim}, S = {per}");
-                let samples = check(&gpu, &curves, per, true, &what);
+                let samples = check(&mut gpu, &curves, per, true, &what);
                 assert_eq!(samples.len(), total * per as usize + curves.len(), "{what}");
             }
             check(
-                &gpu,
+                &mut gpu,
                 &curves,
                 3,
                 false,
@@ -228,15 +243,16 @@ fn sizes_around_the_workgroup_tile() {
     }
 }
 
-/// The smallest chunk limit the evaluator accepts for (dim, S): one segment's samples of
+/// The smallest chunk limit that holds one segment for (dim, S): its `S + 1` samples of
 /// output, two nodes of control data (`2 dim + 1` f32 each), and the basis table
-/// (`32 (S + 1)` bytes), which is held to the same per-binding limit.
+/// (`32 (S + 1)` bytes), which the evaluator holds to the same limit rounded down to
+/// whole samples.
 fn smallest_chunk(dim: usize, per: u32) -> u64 {
     let per = u64::from(per);
-    let dim = dim as u64;
-    ((per + 1) * dim * 4)
-        .max(8 * (2 * dim + 1))
-        .max(32 * (per + 1))
+    let sample = 4 * dim as u64;
+    ((per + 1) * sample)
+        .max(8 * (2 * dim as u64 + 1))
+        .max((32 * (per + 1)).div_ceil(sample) * sample)
 }
 
 /// Small chunk limits split the batch inside splines, many times over: the result is laid
@@ -258,7 +274,7 @@ fn chunk_boundaries_inside_splines() {
             ] {
                 let what = format!("dim {dim}, S = {per}, chunks of at most {bytes} bytes");
                 gpu.set_max_chunk_bytes(Some(bytes));
-                let samples = check(&gpu, &curves, per, true, &what);
+                let samples = check(&mut gpu, &curves, per, true, &what);
                 // The chunks as evaluate_chunks hands them over: contiguous, in order,
                 // within the limit, and (for small limits) starting inside splines.
                 let (mut next, mut inside) = (0, 0);
@@ -280,7 +296,9 @@ fn chunk_boundaries_inside_splines() {
                     })
                     .unwrap();
                 assert_eq!(next, samples.len(), "{what}: chunks do not cover the batch");
-                assert!(timings.chunks > 1, "{what}: one chunk only");
+                if (samples.len() * dim * 4) as u64 > bytes {
+                    assert!(timings.chunks > 1, "{what}: one chunk only");
+                }
                 if bytes < 5000 {
                     assert!(inside > 0, "{what}: no chunk starts inside a spline");
                 }
@@ -317,7 +335,9 @@ fn tiny_chunk_limits_are_refused_or_work_never_panic() {
                         assert!(!m.is_empty() && !m.contains('\n'), "{what}: {m:?}");
                         if bytes >= smallest_chunk(dim, per) {
                             panics.push(format!("{what}: refused although it is enough: {m}"));
-                        } else if bytes >= u64::from(per + 1) * dim as u64 * 4 {
+                        } else if bytes >= u64::from(per + 1) * dim as u64 * 4
+                            && bytes >= 8 * (2 * dim as u64 + 1)
+                        {
                             refused_above_output.push(what);
                         }
                     }
@@ -329,8 +349,8 @@ fn tiny_chunk_limits_are_refused_or_work_never_panic() {
     gpu.set_max_chunk_bytes(None);
     if !refused_above_output.is_empty() {
         eprintln!(
-            "note: {} limits that hold one segment's output were refused (the basis table is \
-             held to the same limit), e.g. {}",
+            "note: {} limits that hold one segment's output and nodes were refused (the basis \
+             table is held to the same limit), e.g. {}",
             refused_above_output.len(),
             refused_above_output[0]
         );
@@ -391,9 +411,26 @@ fn batch_larger_than_three_storage_bindings() {
         F32_TOLERANCE,
         "55 M samples, GPU vs CPU f32",
     );
+    // The other kernel shape, through `evaluate`, agrees with the CPU path as well.
+    let own = gpu.shape();
+    gpu.set_shape(if own == Shape::Lanes {
+        Shape::Tiles
+    } else {
+        Shape::Lanes
+    });
+    drop(samples);
+    let other = gpu.evaluate(&curves, per, true).unwrap();
+    assert_agree(
+        &curves,
+        per,
+        &other,
+        &fast,
+        F32_TOLERANCE,
+        &format!("55 M samples, {:?} kernel vs CPU f32", gpu.shape()),
+    );
     eprintln!(
-        "{} samples in {} chunks: solve + GPU {:.2} s, total {:.2} s",
-        samples.len(),
+        "{} samples in {} chunks ({own:?} kernel): solve + GPU {:.2} s, total {:.2} s",
+        other.len(),
         timings.chunks,
         gpu_time.as_secs_f64(),
         t.elapsed().as_secs_f64()
@@ -409,8 +446,7 @@ fn command_line_gpu_matches_cpu_in_every_format() {
     for dim in [1, 2, 3] {
         let batch = mixed(dim, 36, 500 + dim as u64);
         let input = dir.path().join(format!("input{dim}.json"));
-        common::write_input(&input, &batch, common::mixed_knots);
-        let curves = solve(batch);
+        let curves = common::write_input(&input, &batch, common::mixed_knots);
         let per = 7;
         let run = |backend: &str, name: &str| {
             let out = dir.path().join(name);
@@ -482,12 +518,26 @@ fn command_line_gpu_matches_cpu_in_every_format() {
             F32_TOLERANCE,
             &format!("dim {dim}: npy"),
         );
-        // The t column is the knot parameter of each sample, within each spline's span.
+        // The segment and t columns are the knot parameters of DESIGN.md §3: exactly so in
+        // CSV (Rust parses the shortest round-trip text exactly); within an ulp or two in
+        // JSON (read back with serde_json, whose default float parsing is not exact).
+        let mut rows = grows.iter();
         for (s, t) in gt.iter().enumerate() {
-            let x = curves.knots(s);
             assert_eq!(t.len(), curves.segments(s) * per as usize + 1);
-            assert_eq!(t[0], x[0]);
-            assert_eq!(*t.last().unwrap(), x[x.len() - 1]);
+            for ((segment, want), got) in hermite::samples::parameters(&curves, s, per).zip(t) {
+                let (rs, rk, rt) = rows.next().expect("a csv row per sample");
+                assert_eq!((*rs, *rk), (s, segment), "csv spline and segment columns");
+                assert_eq!(rt.parse::<f64>().unwrap(), want, "csv t of spline {s}");
+                assert!(
+                    (got - want).abs() <= 1e-15 * want.abs().max(1.0),
+                    "json t of spline {s}"
+                );
+            }
+            // The final sample sits on the last knot (for periodic: where the loop closes).
+            let x = curves.knots(s);
+            let last = &grows[gpu_csv.offsets[s + 1] - 1];
+            assert_eq!(last.2.parse::<f64>().unwrap(), x[x.len() - 1], "spline {s}");
         }
+        assert!(rows.next().is_none(), "more csv rows than samples");
     }
 }

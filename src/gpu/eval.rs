@@ -202,20 +202,33 @@ impl Gpu {
         self.shape = shape;
     }
 
-    /// The per-chunk budgets: (samples, nodes, segments).
-    fn budgets(&self, dim: usize) -> (usize, usize, usize) {
-        let binding = self
+    /// The chunks `curves` is cut into on this device (see [`plan`]), refusing sample
+    /// counts that cannot fit one chunk.
+    fn chunks(&self, curves: &Curves, samples_per_segment: u32) -> Result<Vec<Chunk>> {
+        let dim = curves.dim() as u64;
+        let device = self
             .limits
             .max_storage_buffer_binding_size
             .min(self.limits.max_buffer_size)
-            .min(u64::from(u32::MAX))
-            .min(self.max_chunk_bytes.unwrap_or(u64::MAX));
-        let samples = binding / (4 * dim as u64);
-        let nodes = binding / (4 * node_stride(dim) as u64);
-        let segments = (u64::from(self.limits.max_compute_workgroups_per_dimension)
-            * u64::from(TILE))
-        .min(binding / 4);
-        (samples as usize, nodes as usize, segments as usize)
+            .min(u64::from(u32::MAX));
+        let binding = device.min(self.max_chunk_bytes.unwrap_or(u64::MAX));
+        let samples = (binding / (4 * dim)) as usize;
+        let nodes = (binding / (4 * node_stride(dim as usize) as u64)) as usize;
+        let workgroups = u64::from(self.limits.max_compute_workgroups_per_dimension);
+        let segments = (workgroups * u64::from(TILE)).min(binding / 4) as usize;
+        let per = samples_per_segment as usize;
+        // One segment (with its spline's final sample) must fit a chunk.
+        if per + 1 > samples
+            || nodes < 2
+            || segments < 1
+            || table_bytes(samples_per_segment) > device
+        {
+            return Err(Error::Invalid(format!(
+                "{samples_per_segment} samples per segment do not fit one GPU chunk of {binding} bytes"
+            )));
+        }
+        let offsets = sample_offsets(curves, samples_per_segment)?;
+        Ok(plan(curves, per, &offsets, samples, nodes, segments))
     }
 
     fn pipeline(
@@ -297,18 +310,7 @@ impl Gpu {
     ) -> Result<Timings> {
         curves.check_f32()?;
         let dim = curves.dim();
-        let offsets = sample_offsets(curves, samples_per_segment)?;
-        let (max_samples, max_nodes, max_segments) = self.budgets(dim);
-        let per = samples_per_segment as usize;
-        if per + 1 > max_samples
-            || table_bytes(samples_per_segment) > max_samples as u64 * 4 * dim as u64
-        {
-            return Err(Error::Invalid(format!(
-                "{samples_per_segment} samples per segment do not fit one GPU buffer of {} bytes",
-                max_samples * 4 * dim
-            )));
-        }
-        let chunks = plan(curves, per, &offsets, max_samples, max_nodes, max_segments);
+        let chunks = self.chunks(curves, samples_per_segment)?;
         let mut timings = Timings {
             chunks: chunks.len(),
             ..Timings::default()
@@ -559,7 +561,9 @@ impl Gpu {
         self.wait(f.submission)?;
         timings.wait += t.elapsed();
         for _ in 0..1 + usize::from(derivatives) {
-            match f.mapped.try_recv() {
+            // Another thread's poll may be the one that runs this map's callback: wait for
+            // it, within the bound, rather than assume it has already run.
+            match f.mapped.recv_timeout(self.wait_bound) {
                 Ok(Ok(())) => {}
                 Ok(Err(e)) => {
                     return Err(Error::Gpu(format!("reading results back: {}", one_line(e))));
@@ -613,17 +617,9 @@ impl Gpu {
         derivatives: bool,
         kernel: Kernel,
     ) -> Result<Duration> {
+        curves.check_f32()?;
         let dim = curves.dim();
-        let offsets = sample_offsets(curves, samples_per_segment)?;
-        let (max_samples, max_nodes, max_segments) = self.budgets(dim);
-        let chunks = plan(
-            curves,
-            samples_per_segment as usize,
-            &offsets,
-            max_samples,
-            max_nodes,
-            max_segments,
-        );
+        let chunks = self.chunks(curves, samples_per_segment)?;
         let pipeline = self.pipeline(kernel, dim, samples_per_segment, derivatives)?;
         let largest = |f: fn(&Chunk) -> usize| chunks.iter().map(f).max().unwrap_or(0) as u64;
         let mut slots = self.take_slots();

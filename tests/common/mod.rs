@@ -167,17 +167,45 @@ pub fn mixed_knots(s: usize) -> Option<&'static str> {
         .copied()
 }
 
-/// Writes `batch` as a JSON input file at `path` and checks that it reads back unchanged.
-pub fn write_input(path: &Path, batch: &Batch, knots: impl Fn(usize) -> Option<&'static str>) {
+/// Writes `batch` as a JSON input file at `path` and returns the curves the binary will
+/// see: the file read back and solved. The values read back must be within a few ulps of
+/// the batch's (the JSON parser is not guaranteed to round-trip every f64 exactly).
+pub fn write_input(
+    path: &Path,
+    batch: &Batch,
+    knots: impl Fn(usize) -> Option<&'static str>,
+) -> Curves {
     std::fs::write(path, input_json(batch, knots)).expect("write input");
     let back = hermite::io::read_input(path.to_str().unwrap(), &Default::default())
         .expect("the input file reads back");
+    assert_eq!(back.len(), batch.len(), "{}: spline count", path.display());
     assert_eq!(
-        &back,
-        batch,
-        "{}: the input does not read back as written",
+        back.node_offsets(),
+        batch.node_offsets(),
+        "{}",
         path.display()
     );
+    let close = |a: &[f64], b: &[f64]| {
+        a.len() == b.len()
+            && a.iter()
+                .zip(b)
+                .all(|(x, y)| (x - y).abs() <= 1e-14 * x.abs().max(y.abs()))
+    };
+    for s in 0..batch.len() {
+        assert_eq!(back.end(s).name(), batch.end(s).name(), "spline {s}: end");
+        assert!(
+            close(back.points(s), batch.points(s)),
+            "spline {s}: points differ"
+        );
+        assert!(
+            close(back.knots(s), batch.knots(s)),
+            "spline {s}: knots differ"
+        );
+        if let (End::Tangents(a), End::Tangents(b)) = (back.end(s), batch.end(s)) {
+            assert!(close(a, b), "spline {s}: tangents differ");
+        }
+    }
+    hermite::solve(back)
 }
 
 /// Runs the `hermite` binary with `args` and extra environment variables.

@@ -1,0 +1,199 @@
+//! GPU faults come back as errors, not panics or hangs: a validation error, a wait past
+//! its bound, and no adapter at all (on the command line: `--backend gpu` fails with a
+//! one-line hint, `--backend auto` falls back to the CPU).
+
+mod common;
+
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use hermite::gpu::Gpu;
+use hermite::random::{mixed, uniform};
+use hermite::{Error, solve};
+
+use common::assert_matches_reference;
+
+/// Evaluates a small mixed batch and checks it against the reference.
+fn evaluates_correctly(gpu: &Gpu, what: &str) {
+    let curves = solve(mixed(3, 30, 9));
+    let samples = gpu
+        .evaluate(&curves, 7, true)
+        .unwrap_or_else(|e| panic!("{what}: {e}"));
+    assert_matches_reference(&curves, 7, &samples, what);
+}
+
+#[test]
+fn validation_error_is_an_error_and_the_gpu_stays_usable() {
+    let Some(gpu) = common::gpu() else { return };
+    evaluates_correctly(&gpu, "before the fault");
+    for attempt in 0..2 {
+        match gpu.inject_validation_error() {
+            Err(Error::Gpu(m)) => {
+                assert!(!m.trim().is_empty(), "empty message");
+                assert!(!m.contains('\n'), "a message of several lines: {m:?}");
+                let shown = Error::Gpu(m.clone()).to_string();
+                assert!(
+                    shown.starts_with("GPU: ") && !shown.contains('\n'),
+                    "{shown:?}"
+                );
+                eprintln!("injected fault {attempt}: {shown}");
+            }
+            other => panic!("attempt {attempt}: expected Err(Error::Gpu(..)), got {other:?}"),
+        }
+        evaluates_correctly(
+            &gpu,
+            &format!("the same Gpu after injected fault {attempt}"),
+        );
+    }
+}
+
+/// A wait bound of one nanosecond on a batch that takes lavapipe tens of milliseconds:
+/// `evaluate` returns `Error::Gpu` naming the bound, without panicking or hanging; a
+/// fresh `Gpu`, and the same one with its bound restored, evaluate fine afterwards.
+///
+/// The batch fits one chunk (34 000 splines × 15 segments × 64 samples + 1 each = 32.7 M
+/// f32, 125 MiB, under lavapipe's 128 MiB binding), so the wait follows its submission at
+/// once; with two chunks the CPU's packing and copying can outlast the device's work and
+/// the 1 ns wait may then succeed. Up to three tries allow for a device that is quick.
+#[test]
+fn wait_past_its_bound_is_an_error_not_a_hang() {
+    let Some(mut gpu) = common::gpu() else { return };
+    gpu.set_wait_bound(Duration::from_nanos(1));
+    let curves = std::sync::Arc::new(solve(uniform(1, 34_000, 16, 5)));
+    let mut outcomes = Vec::new();
+    for attempt in 0..3 {
+        let (tx, rx) = mpsc::channel();
+        let started = Instant::now();
+        let c = std::sync::Arc::clone(&curves);
+        let worker = std::thread::spawn(move || {
+            let r = gpu.evaluate(&c, 64, true).map(|s| s.len());
+            let _ = tx.send(r);
+            gpu
+        });
+        let result = rx
+            .recv_timeout(Duration::from_secs(120))
+            .expect("evaluate with a 1 ns wait bound hung for 2 minutes");
+        gpu = worker.join().expect("no panic");
+        match result {
+            Err(Error::Gpu(m)) => {
+                assert!(m.contains("did not finish within"), "{m}");
+                assert!(m.contains("1ns"), "the message names the bound: {m}");
+                assert!(!m.contains('\n'), "{m:?}");
+                eprintln!(
+                    "bounded wait, attempt {attempt}: {} after {:.3} s",
+                    Error::Gpu(m.clone()),
+                    started.elapsed().as_secs_f64()
+                );
+                outcomes.clear();
+                break;
+            }
+            Ok(n) => outcomes.push(format!("attempt {attempt}: Ok({n} samples)")),
+            Err(e) => panic!("expected Err(Error::Gpu(..)) past a 1 ns bound, got {e:?}"),
+        }
+    }
+    assert!(
+        outcomes.is_empty(),
+        "a 1 ns wait bound never expired: {outcomes:?}"
+    );
+    // A fresh device evaluates fine.
+    let fresh = Gpu::new().expect("a fresh Gpu after the timeout");
+    evaluates_correctly(&fresh, "a fresh Gpu after a timed-out wait");
+    // The timed-out one, given its default bound back, evaluates fine too.
+    gpu.set_wait_bound(hermite::gpu::device::DEFAULT_WAIT_BOUND);
+    evaluates_correctly(&gpu, "the timed-out Gpu with its default bound back");
+}
+
+/// A small JSON input for the command-line tests.
+fn input(dir: &std::path::Path) -> std::path::PathBuf {
+    let path = dir.join("input.json");
+    common::write_input(&path, &mixed(2, 12, 77), common::mixed_knots);
+    path
+}
+
+/// No adapter matches: `--backend gpu` fails with one line naming the Vulkan driver to
+/// install, and writes no output file. (Needs no GPU.)
+#[test]
+fn backend_gpu_without_an_adapter_fails_with_one_line() {
+    let dir = common::temp_dir();
+    let input = input(dir.path());
+    let out = dir.path().join("out.csv");
+    let o = common::hermite(
+        &[
+            "eval",
+            input.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "gpu",
+        ],
+        &[("WGPU_ADAPTER_NAME", "no-such-adapter")],
+    );
+    let lines = common::stderr_lines(&o);
+    assert!(!o.status.success(), "exit status {}", o.status);
+    assert_eq!(lines.len(), 1, "stderr: {lines:#?}");
+    assert!(lines[0].contains("mesa-vulkan-drivers"), "{}", lines[0]);
+    assert!(
+        lines[0].contains("no-such-adapter"),
+        "names the filter: {}",
+        lines[0]
+    );
+    assert!(!out.exists(), "an output file was written");
+    assert!(o.stdout.is_empty());
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n != "input.json")
+        .collect();
+    assert!(leftovers.is_empty(), "files left behind: {leftovers:?}");
+}
+
+/// No adapter matches: `--backend auto` evaluates on the CPU after a one-line notice, and
+/// its output is the `--backend cpu` output. (Needs no GPU.)
+#[test]
+fn backend_auto_without_an_adapter_falls_back_to_the_cpu() {
+    let dir = common::temp_dir();
+    let input = input(dir.path());
+    let input = input.to_str().unwrap();
+    let no_adapter = [("WGPU_ADAPTER_NAME", "no-such-adapter")];
+    // To standard output: the notice is the only line on standard error.
+    let auto = common::hermite(
+        &["eval", input, "--backend", "auto", "--samples", "5"],
+        &no_adapter,
+    );
+    common::assert_success(&auto, "--backend auto without an adapter");
+    let lines = common::stderr_lines(&auto);
+    assert_eq!(lines.len(), 1, "stderr: {lines:#?}");
+    assert!(
+        lines[0].contains("CPU"),
+        "the notice says where it evaluates: {}",
+        lines[0]
+    );
+    let cpu = common::hermite(&["eval", input, "--backend", "cpu", "--samples", "5"], &[]);
+    common::assert_success(&cpu, "--backend cpu");
+    assert!(!auto.stdout.is_empty());
+    assert!(
+        auto.stdout == cpu.stdout,
+        "--backend auto (fallen back) differs from --backend cpu"
+    );
+    // To a file: the notice, then the usual summary naming the CPU.
+    let out = dir.path().join("auto.csv");
+    let o = common::hermite(
+        &[
+            "eval",
+            input,
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "auto",
+            "--samples",
+            "5",
+        ],
+        &no_adapter,
+    );
+    common::assert_success(&o, "--backend auto -o auto.csv");
+    let lines = common::stderr_lines(&o);
+    assert_eq!(lines.len(), 2, "stderr: {lines:#?}");
+    assert!(lines[0].contains("CPU"), "{}", lines[0]);
+    assert!(lines[1].contains(" on cpu "), "{}", lines[1]);
+    assert_eq!(std::fs::read(&out).unwrap(), cpu.stdout);
+}

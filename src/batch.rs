@@ -81,6 +81,8 @@ pub struct Batch {
     knots: Vec<f64>,
     node_offsets: Vec<usize>,
     ends: Vec<End>,
+    /// Whether each spline has uniform knots (the solve then need not read them).
+    uniform: Vec<bool>,
 }
 
 impl Batch {
@@ -98,6 +100,7 @@ impl Batch {
             knots: Vec::new(),
             node_offsets: vec![0],
             ends: Vec::new(),
+            uniform: Vec::new(),
         })
     }
 
@@ -112,6 +115,7 @@ impl Batch {
         self.point_offsets.push(self.points.len() / self.dim);
         self.node_offsets.push(self.knots.len());
         self.ends.push(end);
+        self.uniform.push(*knots == Knots::Uniform);
         Ok(())
     }
 
@@ -191,9 +195,19 @@ impl Batch {
         &self.node_offsets
     }
 
-    /// Takes the flat arrays apart: (points, knots, node offsets, ends).
-    pub(crate) fn into_parts(self) -> (Vec<f64>, Vec<f64>, Vec<usize>, Vec<End>) {
-        (self.points, self.knots, self.node_offsets, self.ends)
+    /// Takes the flat arrays apart: (points, knots, node offsets, ends, uniform knots).
+    #[expect(
+        clippy::type_complexity,
+        reason = "private; destructured at once by the solve"
+    )]
+    pub(crate) fn into_parts(self) -> (Vec<f64>, Vec<f64>, Vec<usize>, Vec<End>, Vec<bool>) {
+        (
+            self.points,
+            self.knots,
+            self.node_offsets,
+            self.ends,
+            self.uniform,
+        )
     }
 }
 

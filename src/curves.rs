@@ -50,6 +50,11 @@ impl Curves {
         }
     }
 
+    /// Gives up the curves, keeping the memory of the slopes for [`crate::solve::solve_reusing`].
+    pub fn into_spare(self) -> Vec<f64> {
+        self.slopes
+    }
+
     /// Coordinates per point.
     pub fn dim(&self) -> usize {
         self.dim

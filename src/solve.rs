@@ -16,14 +16,25 @@ const ITEMS_PER_TASK: usize = 1 << 14;
 
 /// Solves the slopes of every spline of `batch`.
 pub fn solve(batch: Batch) -> Curves {
+    solve_reusing(batch, Vec::new())
+}
+
+/// Solves like [`solve`], writing the slopes into `spare` (the memory of an earlier
+/// result, from [`Curves::into_spare`]) when it is large enough. Fresh memory costs a page
+/// fault per 4 KiB on first touch — on a 2-core VM more than the solve itself — so a
+/// caller that solves batch after batch should hand the memory back.
+pub fn solve_reusing(batch: Batch, spare: Vec<f64>) -> Curves {
     let dim = batch.dim();
-    let (points, knots, node_offsets, ends) = batch.into_parts();
+    let (points, knots, node_offsets, ends, uniform) = batch.into_parts();
     let points = if ends.iter().any(End::is_closed) {
         close_loops(&points, &node_offsets, &ends, dim)
     } else {
         points
     };
-    let mut slopes = vec![0.0; knots.len() * dim];
+    // Every slope is written below: only growth needs initialising.
+    let mut slopes = spare;
+    slopes.resize(knots.len() * dim, 0.0);
+    slopes.truncate(knots.len() * dim);
     let tasks = split_runs(&mut slopes, &node_offsets, dim);
     let out_of_range = tasks
         .into_par_iter()
@@ -32,17 +43,21 @@ pub fn solve(batch: Batch) -> Curves {
             let mut first_bad = None;
             for s in splines {
                 let nodes = node_offsets[s]..node_offsets[s + 1];
-                let x = &knots[nodes.clone()];
                 let p = &points[nodes.start * dim..nodes.end * dim];
                 let m = &mut out[(nodes.start - base) * dim..(nodes.end - base) * dim];
-                match dim {
-                    1 => spline::<1>(&ends[s], x, p, m, scratch),
-                    2 => spline::<2>(&ends[s], x, p, m, scratch),
-                    3 => spline::<3>(&ends[s], x, p, m, scratch),
-                    _ => spline::<4>(&ends[s], x, p, m, scratch),
-                }
+                let (e, x) = (&ends[s], Knotted(&knots[nodes.clone()]));
+                let bad = match (dim, uniform[s]) {
+                    (1, true) => spline::<1, _>(e, Unit, p, m, scratch),
+                    (2, true) => spline::<2, _>(e, Unit, p, m, scratch),
+                    (3, true) => spline::<3, _>(e, Unit, p, m, scratch),
+                    (_, true) => spline::<4, _>(e, Unit, p, m, scratch),
+                    (1, false) => spline::<1, _>(e, x, p, m, scratch),
+                    (2, false) => spline::<2, _>(e, x, p, m, scratch),
+                    (3, false) => spline::<3, _>(e, x, p, m, scratch),
+                    (_, false) => spline::<4, _>(e, x, p, m, scratch),
+                };
                 if first_bad.is_none() {
-                    first_bad = beyond_f32(x, m, dim).map(|(node, value)| (s, node, value));
+                    first_bad = bad.map(|(node, value)| (s, node, value));
                 }
             }
             first_bad
@@ -62,22 +77,34 @@ pub fn solve(batch: Batch) -> Curves {
 }
 
 /// The first node whose slope `m`, or `h m` for a neighbouring knot gap `h`, or `1 / h`,
-/// exceeds [`F32_LIMIT`]: the f32 evaluators would overflow there.
-fn beyond_f32(x: &[f64], m: &[f64], dim: usize) -> Option<(usize, f64)> {
+/// exceeds [`F32_LIMIT`]: the f32 evaluators would overflow there. One pass of maxima;
+/// the node is looked for only when a bound fails.
+fn beyond_f32<G: Gaps>(g: G, nodes: usize, m: &[f64], dim: usize) -> Option<(usize, f64)> {
+    let (mut h_min, mut h_max) = (1.0f64, 1.0f64);
+    if !G::UNIFORM {
+        h_min = f64::INFINITY;
+        for i in 0..nodes - 1 {
+            h_min = h_min.min(g.h(i));
+            h_max = h_max.max(g.h(i));
+        }
+    }
+    let m_max = m
+        .iter()
+        .fold(0.0f64, |a, v| if v.abs() > a { v.abs() } else { a });
+    if m_max * h_max <= F32_LIMIT && h_min * F32_LIMIT >= 1.0 {
+        return None;
+    }
     for (i, slope) in m.chunks_exact(dim).enumerate() {
-        let before = if i > 0 { x[i] - x[i - 1] } else { 0.0 };
-        let after = if i + 1 < x.len() {
-            x[i + 1] - x[i]
-        } else {
-            0.0
-        };
-        let h = before.max(after).max(1.0);
-        let small = if i + 1 < x.len() { after } else { before };
-        if let Some(&v) = slope.iter().find(|v| !(v.abs() * h <= F32_LIMIT)) {
+        let near = g.h(if i + 1 < nodes { i } else { i - 1 });
+        let far = if i > 0 { g.h(i - 1).max(near) } else { near };
+        if let Some(&v) = slope
+            .iter()
+            .find(|v| !(v.abs() * far.max(1.0) <= F32_LIMIT))
+        {
             return Some((i, v));
         }
-        if 1.0 / small > F32_LIMIT {
-            return Some((i, 1.0 / small));
+        if near * F32_LIMIT < 1.0 {
+            return Some((i, 1.0 / near));
         }
     }
     None
@@ -137,6 +164,8 @@ struct Scratch {
     inv_pivot: Vec<f64>,
     /// `upper / pivot` of each row.
     ratio: Vec<f64>,
+    /// `lower / pivot` of each row.
+    elimination: Vec<f64>,
     /// Periodic: the Sherman–Morrison vector `z = T⁻¹ u`, and `(beta / gamma, 1 / denominator)`.
     z: Vec<[f64; 1]>,
     correction: (f64, f64),
@@ -159,10 +188,12 @@ impl Scratch {
         let n = self.diag.len();
         self.inv_pivot.resize(n, 0.0);
         self.ratio.resize(n, 0.0);
+        self.elimination.resize(n, 0.0);
         let mut prev = 0.0;
         for i in 0..n {
             let w = 1.0 / (self.diag[i] - self.lower[i] * prev);
             self.inv_pivot[i] = w;
+            self.elimination[i] = self.lower[i] * w;
             prev = self.upper[i] * w;
             self.ratio[i] = prev;
         }
@@ -171,15 +202,21 @@ impl Scratch {
     /// Solves the factored system in place: `m` holds the right-hand sides on entry.
     fn substitute<const D: usize>(&self, m: &mut [[f64; D]]) {
         let n = m.len();
-        let (lower, w, ratio) = (&self.lower[..n], &self.inv_pivot[..n], &self.ratio[..n]);
-        m[0] = m[0].map(|v| v * w[0]);
-        for i in 1..n {
-            let prev = m[i - 1];
-            m[i] = std::array::from_fn(|c| (m[i][c] - lower[i] * prev[c]) * w[i]);
+        let (e, w, ratio) = (
+            &self.elimination[..n],
+            &self.inv_pivot[..n],
+            &self.ratio[..n],
+        );
+        // (rhs - lower m[i-1]) / pivot, with the products off the dependency chain.
+        let mut prev = [0.0; D];
+        for ((mi, &w), &e) in m.iter_mut().zip(w).zip(e) {
+            *mi = std::array::from_fn(|c| mi[c] * w - e * prev[c]);
+            prev = *mi;
         }
-        for i in (0..n - 1).rev() {
-            let next = m[i + 1];
-            m[i] = std::array::from_fn(|c| m[i][c] - ratio[i] * next[c]);
+        let mut next = [0.0; D];
+        for (mi, &r) in m.iter_mut().zip(ratio).rev() {
+            *mi = std::array::from_fn(|c| mi[c] - r * next[c]);
+            next = *mi;
         }
     }
 
@@ -189,16 +226,24 @@ impl Scratch {
     }
 }
 
-/// The slopes `m` of one spline with knots `x` and points `p` (one per node).
-fn spline<const D: usize>(end: &End, x: &[f64], p: &[f64], m: &mut [f64], s: &mut Scratch) {
+/// The slopes `m` of one spline with knot gaps `g` and points `p` (one per node); returns
+/// the first node the f32 evaluators could not represent (see [`beyond_f32`]).
+fn spline<const D: usize, G: Gaps>(
+    end: &End,
+    g: G,
+    p: &[f64],
+    m: &mut [f64],
+    s: &mut Scratch,
+) -> Option<(usize, f64)> {
     let p: &[[f64; D]] = bytemuck::cast_slice(p);
-    let m: &mut [[f64; D]] = bytemuck::cast_slice_mut(m);
+    let mv: &mut [[f64; D]] = bytemuck::cast_slice_mut(m);
     match end {
-        End::Tangents(t) => m.copy_from_slice(bytemuck::cast_slice(t)),
-        End::CatmullRom => catmull_rom(x, p, m),
-        End::Periodic => periodic(x, p, m, s),
-        End::Natural | End::Clamped { .. } | End::NotAKnot => open(end, x, p, m, s),
+        End::Tangents(t) => mv.copy_from_slice(bytemuck::cast_slice(t)),
+        End::CatmullRom => catmull_rom(g, p, mv),
+        End::Periodic => periodic(g, p, mv, s),
+        End::Natural | End::Clamped { .. } | End::NotAKnot => open(end, g, p, mv, s),
     }
+    beyond_f32(g, m.len() / D, m, D)
 }
 
 /// `(b - a) / h`, per coordinate.
@@ -208,43 +253,82 @@ fn chord<const D: usize>(a: &[f64; D], b: &[f64; D], h: f64) -> [f64; D] {
 }
 
 /// `m_i = (P_{i+1} - P_{i-1}) / (x_{i+1} - x_{i-1})`, one-sided at the ends.
-fn catmull_rom<const D: usize>(x: &[f64], p: &[[f64; D]], m: &mut [[f64; D]]) {
-    let n = x.len();
-    m[0] = chord(&p[0], &p[1], x[1] - x[0]);
+fn catmull_rom<const D: usize, G: Gaps>(g: G, p: &[[f64; D]], m: &mut [[f64; D]]) {
+    let n = m.len();
+    m[0] = chord(&p[0], &p[1], g.h(0));
     for i in 1..n - 1 {
-        m[i] = chord(&p[i - 1], &p[i + 1], x[i + 1] - x[i - 1]);
+        m[i] = chord(&p[i - 1], &p[i + 1], g.h(i - 1) + g.h(i));
     }
-    m[n - 1] = chord(&p[n - 2], &p[n - 1], x[n - 1] - x[n - 2]);
+    m[n - 1] = chord(&p[n - 2], &p[n - 1], g.h(n - 2));
 }
 
-/// The interior right-hand sides `3 (h_i δ_{i-1} + h_{i-1} δ_i)` for rows `first..last`
-/// (indices wrap modulo `segments` for a periodic spline); returns whether every knot
-/// gap seen is exactly 1 (uniform knots).
-fn interior_rhs<const D: usize>(
-    x: &[f64],
+/// The knot gaps `h_i` of one spline: read from its knots, or all 1 for uniform knots,
+/// which are then not read at all (they are a sixth of the solve's memory traffic) and
+/// whose factorisations are reused from spline to spline.
+trait Gaps: Copy {
+    /// Whether every gap is 1 (knots `0, 1, 2, ...`).
+    const UNIFORM: bool;
+    /// `x_{i+1} - x_i`.
+    fn h(self, i: usize) -> f64;
+}
+
+/// Uniform knots.
+#[derive(Clone, Copy)]
+struct Unit;
+
+impl Gaps for Unit {
+    const UNIFORM: bool = true;
+    #[inline]
+    fn h(self, _: usize) -> f64 {
+        1.0
+    }
+}
+
+/// Knots as given.
+#[derive(Clone, Copy)]
+struct Knotted<'a>(&'a [f64]);
+
+impl Gaps for Knotted<'_> {
+    const UNIFORM: bool = false;
+    #[inline]
+    fn h(self, i: usize) -> f64 {
+        self.0[i + 1] - self.0[i]
+    }
+}
+
+/// The interior right-hand sides `3 (h_i δ_{i-1} + h_{i-1} δ_i)` for rows `rows`
+/// (indices wrap modulo `segments` for a periodic spline).
+fn interior_rhs<const D: usize, G: Gaps>(
+    g: G,
     p: &[[f64; D]],
     m: &mut [[f64; D]],
     rows: std::ops::Range<usize>,
     segments: usize,
-) -> bool {
+) {
     let prev = (rows.start + segments - 1) % segments;
-    let mut h_prev = x[prev + 1] - x[prev];
+    let mut h_prev = g.h(prev);
     let mut d_prev = chord(&p[prev], &p[prev + 1], h_prev);
-    let mut uniform = h_prev == 1.0;
-    for i in rows {
-        let h = x[i + 1] - x[i];
-        let d = chord(&p[i], &p[i + 1], h);
-        m[i] = std::array::from_fn(|c| 3.0 * (h * d_prev[c] + h_prev * d[c]));
-        uniform &= h == 1.0;
+    let first = rows.start;
+    let p = &p[rows.start..=rows.end];
+    for (i, (pw, mi)) in p.windows(2).zip(&mut m[rows]).enumerate() {
+        let h = g.h(first + i);
+        let inv_h = 1.0 / h;
+        let d: [f64; D] = std::array::from_fn(|c| (pw[1][c] - pw[0][c]) * inv_h);
+        *mi = std::array::from_fn(|c| 3.0 * (h * d_prev[c] + h_prev * d[c]));
         (h_prev, d_prev) = (h, d);
     }
-    uniform
 }
 
 /// Natural, clamped and not-a-knot splines: one tridiagonal system.
-fn open<const D: usize>(end: &End, x: &[f64], p: &[[f64; D]], m: &mut [[f64; D]], s: &mut Scratch) {
-    let n = x.len();
-    let h = |i: usize| x[i + 1] - x[i];
+fn open<const D: usize, G: Gaps>(
+    end: &End,
+    g: G,
+    p: &[[f64; D]],
+    m: &mut [[f64; D]],
+    s: &mut Scratch,
+) {
+    let n = m.len();
+    let h = |i: usize| g.h(i);
     let delta = |i: usize| chord(&p[i], &p[i + 1], h(i));
     if n == 2 && *end == End::NotAKnot {
         // As SciPy: two points make a straight line.
@@ -253,7 +337,7 @@ fn open<const D: usize>(end: &End, x: &[f64], p: &[[f64; D]], m: &mut [[f64; D]]
         return;
     }
     let last = n - 1;
-    let uniform = interior_rhs(x, p, m, 1..last, n - 1) && h(0) == 1.0;
+    interior_rhs(g, p, m, 1..last, n - 1);
     // End rows: (diag, upper) of the first, (lower, diag) of the last, and their sides.
     let kind;
     let ((d0, u0), (ln, dn));
@@ -291,14 +375,14 @@ fn open<const D: usize>(end: &End, x: &[f64], p: &[[f64; D]], m: &mut [[f64; D]]
             m[last] = b.map(|v| 3.0 * v);
         }
     }
-    if !s.holds(uniform, kind, n) {
+    if !s.holds(G::UNIFORM, kind, n) {
         s.rows(n);
         for i in 1..last {
             (s.lower[i], s.diag[i], s.upper[i]) = (h(i), 2.0 * (h(i - 1) + h(i)), h(i - 1));
         }
         (s.diag[0], s.upper[0], s.lower[last], s.diag[last]) = (d0, u0, ln, dn);
         s.factor();
-        s.cached = uniform.then_some((kind, n));
+        s.cached = G::UNIFORM.then_some((kind, n));
     }
     s.substitute(m);
 }
@@ -306,11 +390,11 @@ fn open<const D: usize>(end: &End, x: &[f64], p: &[[f64; D]], m: &mut [[f64; D]]
 /// A closed curve of `n` segments (`n + 1` nodes, the last repeating the first): the rows
 /// wrap around, giving a cyclic tridiagonal system, solved by Sherman–Morrison on top of
 /// the Thomas factorisation of its tridiagonal part.
-fn periodic<const D: usize>(x: &[f64], p: &[[f64; D]], m: &mut [[f64; D]], s: &mut Scratch) {
-    let n = x.len() - 1;
-    let h = |i: usize| x[i + 1] - x[i];
-    let uniform = interior_rhs(x, p, m, 0..n, n);
-    if !s.holds(uniform, 3, n) {
+fn periodic<const D: usize, G: Gaps>(g: G, p: &[[f64; D]], m: &mut [[f64; D]], s: &mut Scratch) {
+    let n = m.len() - 1;
+    let h = |i: usize| g.h(i);
+    interior_rhs(g, p, m, 0..n, n);
+    if !s.holds(G::UNIFORM, 3, n) {
         s.rows(n);
         for i in 0..n {
             let h_prev = h((i + n - 1) % n);
@@ -331,7 +415,7 @@ fn periodic<const D: usize>(x: &[f64], p: &[[f64; D]], m: &mut [[f64; D]], s: &m
         let denom = 1.0 + z[0][0] + beta * z[n - 1][0] / gamma;
         s.correction = (beta / gamma, 1.0 / denom);
         s.z = z;
-        s.cached = uniform.then_some((3, n));
+        s.cached = G::UNIFORM.then_some((3, n));
     }
     s.substitute(&mut m[..n]);
     let (ratio, inv_denom) = s.correction;

@@ -2,7 +2,7 @@
 // of every spline whose last segment is in the chunk. The CPU twin is `fast` in src/cpu.rs.
 //
 // Each workgroup takes a tile of TILE consecutive segments. Phase 1: invocation i stages
-// segment i's control data (p0, d0 = h m0, d1 = h m1, p1, 1/h, first sample) in workgroup
+// segment i's control data (p0, p1 - p0, d0 = h m0, d1 = h m1, 1/h, first sample) in workgroup
 // memory. Phase 2: the tile's S·TILE samples are contiguous in the output (but for the
 // final knots), so invocation i writes samples i, i + TILE, ...: neighbouring invocations
 // write neighbouring samples (coalesced), and the bases come from a table shared by all.
@@ -35,7 +35,7 @@ struct Params {
 var<workgroup> tile_p0: array<vec4<f32>, TILE>;
 var<workgroup> tile_d0: array<vec4<f32>, TILE>;
 var<workgroup> tile_d1: array<vec4<f32>, TILE>;
-var<workgroup> tile_p1: array<vec4<f32>, TILE>;
+var<workgroup> tile_dp: array<vec4<f32>, TILE>;
 var<workgroup> tile_inv_h: array<f32, TILE>;
 var<workgroup> tile_first: array<u32, TILE>;
 
@@ -47,17 +47,31 @@ fn load(at: u32) -> vec4<f32> {
     return v;
 }
 
-// (H0, H1, H2, H3)(u), as `bases` in src/basis.rs.
+// (H0, H1, H2, H3)(u), as `bases` in src/basis.rs, factored:
+// H1 = u (u - 1)², H2 = u² (u - 1), H3 = u² (3 - 2u), H0 = 1 - H3.
 fn bases(u: f32) -> vec4<f32> {
-    let u2 = u * u;
-    let u3 = u2 * u;
-    return vec4<f32>(1.0 - 3.0 * u2 + 2.0 * u3, u - 2.0 * u2 + u3, u3 - u2, 3.0 * u2 - 2.0 * u3);
+    let v = u - 1.0;
+    let uv = u * v;
+    let h3 = u * u * (3.0 - 2.0 * u);
+    return vec4<f32>(1.0 - h3, uv * v, uv * u, h3);
 }
 
-// Their derivatives, as `bases_d1` in src/basis.rs.
+// Their derivatives, as `bases_d1` in src/basis.rs:
+// H1' = (u - 1)(3u - 1), H2' = u (3u - 2), H3' = 6u (1 - u), H0' = -H3'.
 fn bases_d1(u: f32) -> vec4<f32> {
-    let u2 = u * u;
-    return vec4<f32>(6.0 * u2 - 6.0 * u, 1.0 - 4.0 * u + 3.0 * u2, 3.0 * u2 - 2.0 * u, 6.0 * u - 6.0 * u2);
+    let h3 = 6.0 * u * (1.0 - u);
+    return vec4<f32>(-h3, (u - 1.0) * (3.0 * u - 1.0), u * (3.0 * u - 2.0), h3);
+}
+
+// H0 p0 + H1 d0 + H2 d1 + H3 p1 with H0 = 1 - H3 folded in: p0 + H3 (p1 - p0) + H1 d0 + H2 d1
+// (three multiply-adds a coordinate, and exact where p1 = p0). Twin of `fast` in src/cpu.rs.
+fn hermite(w: vec4<f32>, p0: vec4<f32>, dp: vec4<f32>, d0: vec4<f32>, d1: vec4<f32>) -> vec4<f32> {
+    return p0 + w.w * dp + w.y * d0 + w.z * d1;
+}
+
+// Its derivative with respect to u (H0' = -H3'): H3' (p1 - p0) + H1' d0 + H2' d1.
+fn hermite_d1(dw: vec4<f32>, dp: vec4<f32>, d0: vec4<f32>, d1: vec4<f32>) -> vec4<f32> {
+    return dw.w * dp + dw.y * d0 + dw.z * d1;
 }
 
 fn store(sample: u32, value: vec4<f32>, derivative: vec4<f32>) {
@@ -83,7 +97,7 @@ fn stage(first_segment: u32, i: u32) -> u32 {
         let h = nodes[base + 2u * DIM];
         tile_p0[i] = load(base);
         tile_d0[i] = h * load(base + DIM);
-        tile_p1[i] = load(base + stride);
+        tile_dp[i] = load(base + stride) - tile_p0[i];
         tile_d1[i] = h * load(base + stride + DIM);
         tile_inv_h[i] = 1.0 / h;
         // Every spline finished before this segment added one final sample.
@@ -101,11 +115,11 @@ fn eval(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) i
         let l = r / SAMPLES;
         let j = r - l * SAMPLES;
         let w = table[2u * j];
-        let value = w.x * tile_p0[l] + w.y * tile_d0[l] + w.z * tile_d1[l] + w.w * tile_p1[l];
+        let value = hermite(w, tile_p0[l], tile_dp[l], tile_d0[l], tile_d1[l]);
         var derivative = vec4<f32>(0.0);
         if DERIVATIVES {
             let dw = table[2u * j + 1u];
-            derivative = (dw.x * tile_p0[l] + dw.y * tile_d0[l] + dw.z * tile_d1[l] + dw.w * tile_p1[l]) * tile_inv_h[l];
+            derivative = hermite_d1(dw, tile_dp[l], tile_d0[l], tile_d1[l]) * tile_inv_h[l];
         }
         store(tile_first[l] + j, value, derivative);
     }
@@ -113,8 +127,8 @@ fn eval(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) i
     if i < count && (segments[first_segment + i] & LAST_SEGMENT) != 0u {
         let w = table[2u * SAMPLES];
         let dw = table[2u * SAMPLES + 1u];
-        let value = w.x * tile_p0[i] + w.y * tile_d0[i] + w.z * tile_d1[i] + w.w * tile_p1[i];
-        let derivative = (dw.x * tile_p0[i] + dw.y * tile_d0[i] + dw.z * tile_d1[i] + dw.w * tile_p1[i]) * tile_inv_h[i];
+        let value = hermite(w, tile_p0[i], tile_dp[i], tile_d0[i], tile_d1[i]);
+        let derivative = hermite_d1(dw, tile_dp[i], tile_d0[i], tile_d1[i]) * tile_inv_h[i];
         store(tile_first[i] + SAMPLES, value, derivative);
     }
 }
@@ -135,23 +149,31 @@ fn eval_lanes(@builtin(global_invocation_id) id: vec3<u32>) {
     let h = nodes[base + 2u * DIM];
     let p0 = load(base);
     let d0 = h * load(base + DIM);
-    let p1 = load(base + stride);
+    let dp = load(base + stride) - p0;
     let d1 = h * load(base + stride + DIM);
     let inv_h = 1.0 / h;
     let first = g * SAMPLES + (node - g);
-    let count = SAMPLES + select(0u, 1u, (entry & LAST_SEGMENT) != 0u);
-    for (var j = 0u; j < count; j++) {
-        // The bases are computed, not loaded: a table load here is a gather per lane.
+    // A trip count fixed at pipeline creation: the compiler may unroll it and fold the
+    // bases at each u = j / S into constants. (A table load here would be a gather per lane.)
+    for (var j = 0u; j < SAMPLES; j++) {
         let u = f32(j) * (1.0 / f32(SAMPLES));
-        let w = bases(u);
-        let value = w.x * p0 + w.y * d0 + w.z * d1 + w.w * p1;
-        var derivative = vec4<f32>(0.0);
-        if DERIVATIVES {
-            let dw = bases_d1(u);
-            derivative = (dw.x * p0 + dw.y * d0 + dw.z * d1 + dw.w * p1) * inv_h;
-        }
-        store(first + j, value, derivative);
+        sample_lanes(first + j, u, p0, dp, d0, d1, inv_h);
     }
+    if (entry & LAST_SEGMENT) != 0u {
+        sample_lanes(first + SAMPLES, 1.0, p0, dp, d0, d1, inv_h);
+    }
+}
+
+// One sample of `eval_lanes`.
+fn sample_lanes(sample: u32, u: f32, p0: vec4<f32>, dp: vec4<f32>, d0: vec4<f32>, d1: vec4<f32>, inv_h: f32) {
+    let w = bases(u);
+    let value = hermite(w, p0, dp, d0, d1);
+    var derivative = vec4<f32>(0.0);
+    if DERIVATIVES {
+        let dw = bases_d1(u);
+        derivative = hermite_d1(dw, dp, d0, d1) * inv_h;
+    }
+    store(sample, value, derivative);
 }
 
 // The ceiling for `eval_lanes`: the same shape and stores, no loads or arithmetic.

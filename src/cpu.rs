@@ -251,18 +251,20 @@ fn fast<const D: usize>(
     let h = c.h as f32;
     let p0 = c.p0.map(|v| v as f32);
     let p1 = c.p1.map(|v| v as f32);
+    let dp: [f32; D] = std::array::from_fn(|i| p1[i] - p0[i]);
     let d0 = c.m0.map(|v| v as f32 * h);
     let d1 = c.m1.map(|v| v as f32 * h);
+    // p0 + H3 (p1 - p0) + H1 d0 + H2 d1, as `hermite` in the shader (H0 = 1 - H3).
     for (o, w) in out.iter_mut().zip(table) {
         for i in 0..D {
-            o[i] = w[0] * p0[i] + w[1] * d0[i] + w[2] * d1[i] + w[3] * p1[i];
+            o[i] = p0[i] + w[3] * dp[i] + w[1] * d0[i] + w[2] * d1[i];
         }
     }
     if let Some(derivs) = derivs {
         let inv_h = 1.0 / h;
         for (o, w) in derivs.iter_mut().zip(table) {
             for i in 0..D {
-                o[i] = (w[4] * p0[i] + w[5] * d0[i] + w[6] * d1[i] + w[7] * p1[i]) * inv_h;
+                o[i] = (w[7] * dp[i] + w[5] * d0[i] + w[6] * d1[i]) * inv_h;
             }
         }
     }

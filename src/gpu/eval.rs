@@ -364,7 +364,7 @@ impl Gpu {
                     derivatives,
                     dim,
                     &mut timings,
-                );
+                )?;
                 in_flight[at] = Some(f);
             }
             for at in [chunks_order(&in_flight), 1 - chunks_order(&in_flight)] {
@@ -425,7 +425,11 @@ impl Gpu {
     ) -> wgpu::BindGroup {
         use wgpu::BufferUsages as U;
         let d = &self.device;
-        let read = U::STORAGE | U::COPY_DST;
+        let read = if self.mappable_storage {
+            U::STORAGE | U::MAP_WRITE
+        } else {
+            U::STORAGE | U::COPY_DST
+        };
         let out = if self.mappable_storage {
             U::STORAGE | U::MAP_READ
         } else {
@@ -481,33 +485,8 @@ impl Gpu {
         derivatives: bool,
         dim: usize,
         timings: &mut Timings,
-    ) -> InFlight {
-        let t = Instant::now();
-        pack(
-            curves,
-            &chunk,
-            &mut slot.packed_nodes,
-            &mut slot.packed_segments,
-        );
-        timings.pack += t.elapsed();
-        let t = Instant::now();
-        let params = Params {
-            segments: chunk.segments as u32,
-            _pad: [0; 3],
-        };
-        self.queue
-            .write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
-        self.queue.write_buffer(
-            slot.nodes.get(),
-            0,
-            bytemuck::cast_slice(&slot.packed_nodes),
-        );
-        self.queue.write_buffer(
-            slot.segments.get(),
-            0,
-            bytemuck::cast_slice(&slot.packed_segments),
-        );
-        timings.upload += t.elapsed();
+    ) -> Result<InFlight> {
+        self.upload(slot, curves, &chunk, timings)?;
         let bytes = (chunk.samples.len() * dim * 4) as u64;
         let mut encoder = self
             .device
@@ -539,12 +518,103 @@ impl Gpu {
                 let _ = tx.send(r);
             });
         }
-        InFlight {
+        Ok(InFlight {
             chunk,
             submission,
             mapped: rx,
             bytes,
+        })
+    }
+
+    /// Packs a chunk's control data and hands it to the slot's node and segment tables:
+    /// copied straight into the mapped buffers on unified memory, else through the queue
+    /// (which copies twice: into its staging memory, then into the buffer).
+    fn upload(
+        &self,
+        slot: &mut Slot,
+        curves: &Curves,
+        chunk: &Chunk,
+        timings: &mut Timings,
+    ) -> Result<()> {
+        let params = Params {
+            segments: chunk.segments as u32,
+            _pad: [0; 3],
+        };
+        self.queue
+            .write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
+        let node_floats = chunk.nodes.len() * node_stride(curves.dim());
+        let t = Instant::now();
+        slot.packed_nodes.resize(node_floats, 0.0);
+        slot.packed_segments.resize(chunk.segments, 0);
+        pack(
+            curves,
+            chunk,
+            &mut slot.packed_nodes,
+            &mut slot.packed_segments,
+        );
+        timings.pack += t.elapsed();
+        if !self.mappable_storage {
+            let t = Instant::now();
+            self.queue.write_buffer(
+                slot.nodes.get(),
+                0,
+                bytemuck::cast_slice(&slot.packed_nodes),
+            );
+            self.queue.write_buffer(
+                slot.segments.get(),
+                0,
+                bytemuck::cast_slice(&slot.packed_segments),
+            );
+            timings.upload += t.elapsed();
+            return Ok(());
         }
+        let t = Instant::now();
+        let (nodes, segments) = (slot.nodes.get(), slot.segments.get());
+        let (node_bytes, segment_bytes) = ((node_floats * 4) as u64, (chunk.segments * 4) as u64);
+        let (tx, rx) = mpsc::channel();
+        for (buffer, bytes) in [(nodes, node_bytes), (segments, segment_bytes)] {
+            let tx = tx.clone();
+            buffer.map_async(wgpu::MapMode::Write, ..bytes, move |r| {
+                let _ = tx.send(r);
+            });
+        }
+        // The slot's buffers are idle (its last chunk was read back): the maps complete
+        // on the next poll.
+        let started = Instant::now();
+        let mut ready = 0;
+        while ready < 2 {
+            let _ = self.device.poll(wgpu::PollType::Poll);
+            match rx.try_recv() {
+                Ok(Ok(())) => ready += 1,
+                Ok(Err(e)) => {
+                    return Err(Error::Gpu(format!("mapping for upload: {}", one_line(e))));
+                }
+                Err(_) if started.elapsed() > self.wait_bound => {
+                    return Err(Error::Gpu(format!(
+                        "mapping for upload did not finish within {:?}",
+                        self.wait_bound
+                    )));
+                }
+                Err(_) => std::thread::yield_now(),
+            }
+        }
+        for (buffer, bytes, data) in [
+            (nodes, node_bytes, bytemuck::cast_slice(&slot.packed_nodes)),
+            (
+                segments,
+                segment_bytes,
+                bytemuck::cast_slice(&slot.packed_segments),
+            ),
+        ] {
+            let mut view = buffer
+                .get_mapped_range_mut(..bytes)
+                .map_err(|e| Error::Gpu(one_line(e)))?;
+            view.copy_from_slice(data);
+            drop(view);
+            buffer.unmap();
+        }
+        timings.upload += t.elapsed();
+        Ok(())
     }
 
     /// Waits for a chunk, hands its mapped results to `sink`, and unmaps.
@@ -646,28 +716,7 @@ impl Gpu {
             );
             let mut total = Duration::ZERO;
             for chunk in &chunks {
-                pack(
-                    curves,
-                    chunk,
-                    &mut slot.packed_nodes,
-                    &mut slot.packed_segments,
-                );
-                let params = Params {
-                    segments: chunk.segments as u32,
-                    _pad: [0; 3],
-                };
-                self.queue
-                    .write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
-                self.queue.write_buffer(
-                    slot.nodes.get(),
-                    0,
-                    bytemuck::cast_slice(&slot.packed_nodes),
-                );
-                self.queue.write_buffer(
-                    slot.segments.get(),
-                    0,
-                    bytemuck::cast_slice(&slot.packed_segments),
-                );
+                self.upload(slot, curves, chunk, &mut Timings::default())?;
                 self.wait(self.queue.submit([]))?;
                 let mut encoder =
                     self.device
@@ -697,10 +746,16 @@ impl Gpu {
 }
 
 /// Copies `src` into `dst` on every core: one thread cannot saturate memory bandwidth.
+/// One piece per thread, so that each `memcpy` is large enough for the C library to use
+/// streaming (non-temporal) stores, which skip reading the destination first.
 pub fn parallel_copy(dst: &mut [f32], src: &[f32]) {
     use rayon::prelude::*;
-    dst.par_chunks_mut(1 << 16)
-        .zip(src.par_chunks(1 << 16))
+    let piece = dst
+        .len()
+        .div_ceil(rayon::current_num_threads())
+        .max(1 << 16);
+    dst.par_chunks_mut(piece)
+        .zip(src.par_chunks(piece))
         .for_each(|(d, s)| d.copy_from_slice(s));
 }
 

@@ -101,11 +101,19 @@ pub fn plan(
 
 /// Packs a chunk: `nodes` gets [`node_stride`] f32 per node, `segments` one entry per
 /// segment (its first node, local to the chunk, `| LAST_SEGMENT` for a spline's last).
-pub fn pack(curves: &Curves, chunk: &Chunk, nodes: &mut Vec<f32>, segments: &mut Vec<u32>) {
+pub fn pack(curves: &Curves, chunk: &Chunk, nodes: &mut [f32], segments: &mut [u32]) {
     let dim = curves.dim;
     let stride = node_stride(dim);
-    nodes.clear();
-    nodes.resize(chunk.nodes.len() * stride, 0.0);
+    assert_eq!(
+        nodes.len(),
+        chunk.nodes.len() * stride,
+        "node table sized for the chunk"
+    );
+    assert_eq!(
+        segments.len(),
+        chunk.segments,
+        "segment table sized for the chunk"
+    );
     let (x, p, m) = (&curves.knots, &curves.points, &curves.slopes);
     use rayon::prelude::*;
     nodes
@@ -122,12 +130,11 @@ pub fn pack(curves: &Curves, chunk: &Chunk, nodes: &mut Vec<f32>, segments: &mut
                 node[2 * dim] = x.get(i + 1).map_or(0.0, |next| (next - x[i]) as f32);
             }
         });
-    segments.clear();
     let (mut s, mut k) = chunk.start;
-    for _ in 0..chunk.segments {
+    for entry in segments {
         let node = curves.node_offsets[s] + k - chunk.nodes.start;
         let last = k + 1 == curves.segments(s);
-        segments.push(node as u32 | if last { LAST_SEGMENT } else { 0 });
+        *entry = node as u32 | if last { LAST_SEGMENT } else { 0 };
         if last {
             (s, k) = (s + 1, 0);
         } else {
@@ -205,8 +212,8 @@ mod tests {
 
     /// Splines with a segment in the chunk (each brings one node more than segments).
     fn splines_touched(curves: &Curves, c: &Chunk) -> usize {
-        let mut nodes = Vec::new();
-        let mut segments = Vec::new();
+        let mut nodes = vec![0.0; c.nodes.len() * node_stride(curves.dim)];
+        let mut segments = vec![0; c.segments];
         pack(curves, c, &mut nodes, &mut segments);
         let ends = segments.iter().filter(|&&s| s & LAST_SEGMENT != 0).count();
         let open_tail = usize::from(segments.last().is_some_and(|&s| s & LAST_SEGMENT == 0));

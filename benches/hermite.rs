@@ -2,6 +2,11 @@
 //! on DESIGN's batch (100 000 splines × 16 points, 2-D; 32 samples per segment).
 //! `cargo bench`; `hermite bench` reports the same phases against measured ceilings.
 
+#![expect(
+    missing_docs,
+    reason = "criterion_main! generates an undocumented main"
+)]
+
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use hermite::gpu::{Gpu, Kernel};
 

@@ -121,7 +121,7 @@ impl Batch {
 
     fn check(&self, points: &[f64], end: &End) -> Result<(), Problem> {
         let dim = self.dim;
-        if points.len() % dim != 0 {
+        if !points.len().is_multiple_of(dim) {
             return Err(Problem::Dimension {
                 point: points.len() / dim,
                 found: points.len() % dim,
@@ -214,7 +214,10 @@ impl Batch {
 /// Finds the first non-finite value, or one beyond [`F32_LIMIT`], reporting the index of
 /// the point it belongs to.
 fn finite(what: &'static str, values: &[f64], dim: usize) -> Result<(), Problem> {
-    match values.iter().position(|v| !(v.abs() <= F32_LIMIT)) {
+    match values
+        .iter()
+        .position(|v| v.is_nan() || v.abs() > F32_LIMIT)
+    {
         None => Ok(()),
         Some(i) if values[i].is_finite() => Err(Problem::OutOfRange {
             what,

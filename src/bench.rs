@@ -81,8 +81,12 @@ struct Figures {
     dim: usize,
     samples: usize,
     output_bytes: usize,
+    /// The solve reusing the memory of the previous result (steady state).
     solve_s: f64,
     solve_knots_per_s: f64,
+    /// The solve into freshly allocated memory (page faults included).
+    solve_fresh_memory_s: f64,
+    solve_fresh_memory_knots_per_s: f64,
     /// Measured in the same run: the plain CPU store loop into touched memory.
     cpu_store_ceiling_samples_per_s: f64,
     /// GPU only: the store-only kernel, same output, same dispatch shape.
@@ -113,12 +117,25 @@ pub fn run(o: &Options) -> Result<ExitCode> {
     }
     let batch = crate::random::uniform(o.dim, o.splines, o.points, 1);
     let knots = batch.total_points();
-    let solve = median(o.runs, || {
+    let fresh = median(o.runs, || {
         let b = batch.clone();
         let t = Instant::now();
         let c = crate::solve(b);
         let d = t.elapsed();
         drop(c);
+        Ok(d)
+    })?;
+    // Steady state: a caller solving batch after batch hands the slopes' memory back.
+    let mut spare = crate::solve(batch.clone()).into_spare();
+    let solve_again = |spare: &mut Vec<f64>| {
+        let b = batch.clone();
+        let t = Instant::now();
+        let c = crate::solve::solve_reusing(b, std::mem::take(spare));
+        (c, t.elapsed())
+    };
+    let solve = median(o.runs, || {
+        let (c, d) = solve_again(&mut spare);
+        spare = c.into_spare();
         Ok(d)
     })?;
     let curves = crate::solve(batch.clone());
@@ -140,6 +157,8 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         output_bytes: floats * 4,
         solve_s: solve.as_secs_f64(),
         solve_knots_per_s: knots as f64 / solve.as_secs_f64(),
+        solve_fresh_memory_s: fresh.as_secs_f64(),
+        solve_fresh_memory_knots_per_s: knots as f64 / fresh.as_secs_f64(),
         cpu_store_ceiling_samples_per_s: rate(ceiling),
         gpu_store_ceiling_samples_per_s: None,
         upload_s: None,
@@ -169,11 +188,12 @@ pub fn run(o: &Options) -> Result<ExitCode> {
             Ok(d)
         })?;
         let e2e = median(o.runs, || {
-            let b = batch.clone();
+            let (c, solved) = solve_again(&mut spare);
             let t = Instant::now();
-            let c = crate::solve(b);
             crate::cpu::evaluate_into(&c, o.samples, 0, &offsets, &mut out, None);
-            Ok(t.elapsed())
+            let d = solved + t.elapsed();
+            spare = c.into_spare();
+            Ok(d)
         })?;
         let mut f = base("cpu".into());
         f.kernel_s = kernel.as_secs_f64();
@@ -198,9 +218,8 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         })?;
         let mut phases = Vec::new();
         let e2e = median(o.runs, || {
-            let b = batch.clone();
+            let (c, solved) = solve_again(&mut spare);
             let t = Instant::now();
-            let c = crate::solve(b);
             let dim = o.dim;
             let timings = gpu.evaluate_chunks(&c, o.samples, false, Kernel::Eval, |chunk| {
                 crate::gpu::eval::parallel_copy(
@@ -209,7 +228,8 @@ pub fn run(o: &Options) -> Result<ExitCode> {
                 );
                 Ok(())
             })?;
-            let d = t.elapsed();
+            let d = solved + t.elapsed();
+            spare = c.into_spare();
             phases.push((d, timings));
             Ok(d)
         })?;
@@ -227,6 +247,9 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         f.end_to_end_fraction_of_ceiling = store.as_secs_f64() / e2e.as_secs_f64();
         f.chunks = timings.chunks;
         results.push(f);
+    }
+    for f in &mut results {
+        f.end_to_end_gb_per_s = f.output_bytes as f64 / f.end_to_end_s / 1e9;
     }
     for f in &results {
         if o.json {
@@ -253,9 +276,11 @@ fn print_table(f: &Figures) {
         f.chunks
     );
     println!(
-        "solve            {}  {:8.0} M knots/s",
+        "solve            {}  {:8.0} M knots/s  (reusing memory; into fresh memory {:.2} ms, {:.0} M knots/s)",
         ms(f.solve_s),
-        f.solve_knots_per_s / 1e6
+        f.solve_knots_per_s / 1e6,
+        f.solve_fresh_memory_s * 1e3,
+        f.solve_fresh_memory_knots_per_s / 1e6
     );
     println!(
         "cpu store loop   {}  (memory-write ceiling, touched memory)",
@@ -288,18 +313,12 @@ fn print_table(f: &Figures) {
         println!("readback         {}", ms(r));
     }
     println!(
-        "end to end       {}  {}  {:5.2} GB/s  {:5.1}% of ceiling",
+        "end to end       {}  {}  {:5.2} GB/s  {:5.1}% of ceiling  (solve + evaluate into the caller's memory)",
         ms(f.end_to_end_s),
         m(f.end_to_end_samples_per_s),
-        f.end_to_end_gb_per_s_value(),
+        f.end_to_end_gb_per_s,
         100.0 * f.end_to_end_fraction_of_ceiling
     );
-}
-
-impl Figures {
-    fn end_to_end_gb_per_s_value(&self) -> f64 {
-        self.output_bytes as f64 / self.end_to_end_s / 1e9
-    }
 }
 
 /// Peak resident memory of this process so far (`VmHWM`), in bytes, where Linux reports it.

@@ -125,13 +125,17 @@ pub fn evaluate_chunks(
     Ok(())
 }
 
+/// The f64 reference samples: (offsets per spline, positions, derivatives), laid out as
+/// [`Samples`].
+pub type Reference = (Vec<usize>, Vec<f64>, Option<Vec<f64>>);
+
 /// The f64 reference: positions (and derivatives), `dim` per sample, laid out as
 /// [`Samples`], each computed from the bases at `u = j / S` in f64.
 pub fn reference(
     curves: &Curves,
     samples_per_segment: u32,
     derivatives: bool,
-) -> Result<(Vec<usize>, Vec<f64>, Option<Vec<f64>>)> {
+) -> Result<Reference> {
     let offsets = sample_offsets(curves, samples_per_segment)?;
     let floats = offsets[curves.len()] * curves.dim();
     ensure_fits(
@@ -171,7 +175,7 @@ struct Control<const D: usize> {
 
 /// Runs `segment` over every segment of every spline in parallel, handing it the
 /// segment's samples (`S`, or `S + 1` for a spline's last segment).
-fn drive<const D: usize, T: Send>(
+fn drive<const D: usize, T>(
     curves: &Curves,
     first: usize,
     per: usize,
@@ -181,7 +185,7 @@ fn drive<const D: usize, T: Send>(
     segment: impl Fn(&Control<D>, &mut [[T; D]], Option<&mut [[T; D]]>) + Sync,
 ) where
     [T; D]: bytemuck::Pod,
-    T: bytemuck::Pod,
+    T: bytemuck::Pod + Send,
 {
     let tasks = split_runs(points, offsets, D);
     let dtasks = match derivatives {

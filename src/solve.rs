@@ -36,31 +36,20 @@ pub fn solve_reusing(batch: Batch, spare: Vec<f64>) -> Curves {
     slopes.resize(knots.len() * dim, 0.0);
     slopes.truncate(knots.len() * dim);
     let tasks = split_runs(&mut slopes, &node_offsets, dim);
+    let parts = Parts {
+        points: &points,
+        knots: &knots,
+        node_offsets: &node_offsets,
+        ends: &ends,
+        uniform: &uniform,
+    };
     let out_of_range = tasks
         .into_par_iter()
-        .map_init(Scratch::default, |scratch, (splines, out)| {
-            let base = node_offsets[splines.start];
-            let mut first_bad = None;
-            for s in splines {
-                let nodes = node_offsets[s]..node_offsets[s + 1];
-                let p = &points[nodes.start * dim..nodes.end * dim];
-                let m = &mut out[(nodes.start - base) * dim..(nodes.end - base) * dim];
-                let (e, x) = (&ends[s], Knotted(&knots[nodes.clone()]));
-                let bad = match (dim, uniform[s]) {
-                    (1, true) => spline::<1, _>(e, Unit, p, m, scratch),
-                    (2, true) => spline::<2, _>(e, Unit, p, m, scratch),
-                    (3, true) => spline::<3, _>(e, Unit, p, m, scratch),
-                    (_, true) => spline::<4, _>(e, Unit, p, m, scratch),
-                    (1, false) => spline::<1, _>(e, x, p, m, scratch),
-                    (2, false) => spline::<2, _>(e, x, p, m, scratch),
-                    (3, false) => spline::<3, _>(e, x, p, m, scratch),
-                    (_, false) => spline::<4, _>(e, x, p, m, scratch),
-                };
-                if first_bad.is_none() {
-                    first_bad = bad.map(|(node, value)| (s, node, value));
-                }
-            }
-            first_bad
+        .map_init(Scratch::default, |scratch, (splines, out)| match dim {
+            1 => task::<1>(&parts, splines, out, scratch),
+            2 => task::<2>(&parts, splines, out, scratch),
+            3 => task::<3>(&parts, splines, out, scratch),
+            _ => task::<4>(&parts, splines, out, scratch),
         })
         .flatten()
         .min_by_key(|bad| bad.0);
@@ -74,6 +63,98 @@ pub fn solve_reusing(batch: Batch, spare: Vec<f64>) -> Curves {
         closed,
         out_of_range,
     }
+}
+
+/// The batch, read-only, as the parallel tasks see it.
+struct Parts<'a> {
+    points: &'a [f64],
+    knots: &'a [f64],
+    node_offsets: &'a [usize],
+    ends: &'a [End],
+    uniform: &'a [bool],
+}
+
+/// Like splines solved together: uniform knots, one end condition, one length.
+struct Group {
+    key: (u8, usize),
+    /// First node of the group, relative to the task's output.
+    start: usize,
+    splines: std::ops::Range<usize>,
+}
+
+/// Splines of one group substituted together: their rows interleaved, so that the
+/// dependency chains of the substitution run side by side.
+const GROUP: usize = 4;
+
+/// The factorisation key of a spline whose substitution can wait for its group.
+fn group_key(end: &End, uniform: bool, n: usize) -> Option<(u8, usize)> {
+    let kind = match end {
+        End::Natural => 0,
+        End::Clamped { .. } => 1,
+        End::NotAKnot if n > 2 => 2,
+        _ => return None,
+    };
+    uniform.then_some((kind, n))
+}
+
+/// Solves the splines of one parallel task into `out` (their slopes); returns the first
+/// (spline, node, value) the f32 evaluators could not represent.
+fn task<const D: usize>(
+    parts: &Parts<'_>,
+    splines: std::ops::Range<usize>,
+    out: &mut [f64],
+    s: &mut Scratch,
+) -> Option<(usize, usize, f64)> {
+    let offsets = parts.node_offsets;
+    let base = offsets[splines.start];
+    let mut first_bad = None;
+    let mut group: Option<Group> = None;
+    let flush = |group: Group,
+                 out: &mut [f64],
+                 s: &Scratch,
+                 first_bad: &mut Option<(usize, usize, f64)>| {
+        let n = group.key.1;
+        let m = &mut out[group.start * D..(group.start + group.splines.len() * n) * D];
+        s.substitute_group::<D>(bytemuck::cast_slice_mut(m), n);
+        for (spline, m) in group.splines.zip(m.chunks_exact(n * D)) {
+            if first_bad.is_none() {
+                *first_bad = beyond_f32(Unit, n, m, D).map(|(node, value)| (spline, node, value));
+            }
+        }
+    };
+    for sp in splines {
+        let nodes = offsets[sp]..offsets[sp + 1];
+        let (end, uniform) = (&parts.ends[sp], parts.uniform[sp]);
+        let key = group_key(end, uniform, nodes.len());
+        if let Some(g) = group.take_if(|g| Some(g.key) != key || g.splines.len() == GROUP) {
+            flush(g, out, s, &mut first_bad);
+        }
+        let p = &parts.points[nodes.start * D..nodes.end * D];
+        let m = &mut out[(nodes.start - base) * D..(nodes.end - base) * D];
+        let bad = if uniform {
+            spline::<D, _>(end, Unit, p, m, s, key.is_some())
+        } else {
+            spline::<D, _>(end, Knotted(&parts.knots[nodes.clone()]), p, m, s, false)
+        };
+        match (key, &mut group) {
+            (Some(_), Some(g)) => g.splines.end += 1,
+            (Some(key), None) => {
+                group = Some(Group {
+                    key,
+                    start: nodes.start - base,
+                    splines: sp..sp + 1,
+                })
+            }
+            (None, _) if first_bad.is_none() => {
+                first_bad = bad.map(|(node, value)| (sp, node, value))
+            }
+            (None, _) => {}
+        }
+    }
+    if let Some(g) = group {
+        flush(g, out, s, &mut first_bad);
+    }
+    first_bad
 }
 
 /// The first node whose slope `m`, or `h m` for a neighbouring knot gap `h`, or `1 / h`,
@@ -99,7 +180,7 @@ fn beyond_f32<G: Gaps>(g: G, nodes: usize, m: &[f64], dim: usize) -> Option<(usi
         let far = if i > 0 { g.h(i - 1).max(near) } else { near };
         if let Some(&v) = slope
             .iter()
-            .find(|v| !(v.abs() * far.max(1.0) <= F32_LIMIT))
+            .find(|v| v.is_nan() || v.abs() * far.max(1.0) > F32_LIMIT)
         {
             return Some((i, v));
         }
@@ -220,6 +301,45 @@ impl Scratch {
         }
     }
 
+    /// Substitutes a group of splines of `n` nodes each, laid end to end in `m`, all with
+    /// the held factorisation: [`GROUP`] at a time with their rows interleaved.
+    fn substitute_group<const D: usize>(&self, m: &mut [[f64; D]], n: usize) {
+        for block in m.chunks_mut(GROUP * n) {
+            if block.len() == GROUP * n {
+                self.substitute_wide::<D, GROUP>(block, n);
+            } else {
+                block
+                    .chunks_exact_mut(n)
+                    .for_each(|one| self.substitute(one));
+            }
+        }
+    }
+
+    /// [`Scratch::substitute`] on `K` splines at once.
+    fn substitute_wide<const D: usize, const K: usize>(&self, block: &mut [[f64; D]], n: usize) {
+        let (e, w, ratio) = (
+            &self.elimination[..n],
+            &self.inv_pivot[..n],
+            &self.ratio[..n],
+        );
+        let mut prev = [[0.0; D]; K];
+        for i in 0..n {
+            for (k, prev) in prev.iter_mut().enumerate() {
+                let v = &mut block[k * n + i];
+                *v = std::array::from_fn(|c| v[c] * w[i] - e[i] * prev[c]);
+                *prev = *v;
+            }
+        }
+        let mut next = [[0.0; D]; K];
+        for i in (0..n).rev() {
+            for (k, next) in next.iter_mut().enumerate() {
+                let v = &mut block[k * n + i];
+                *v = std::array::from_fn(|c| v[c] - ratio[i] * next[c]);
+                *next = *v;
+            }
+        }
+    }
+
     /// Whether the held factorisation is that of (`kind`, `n`) with uniform knots.
     fn holds(&self, uniform: bool, kind: u8, n: usize) -> bool {
         uniform && self.cached == Some((kind, n))
@@ -227,13 +347,15 @@ impl Scratch {
 }
 
 /// The slopes `m` of one spline with knot gaps `g` and points `p` (one per node); returns
-/// the first node the f32 evaluators could not represent (see [`beyond_f32`]).
+/// the first node the f32 evaluators could not represent (see [`beyond_f32`]). With
+/// `defer`, only the right-hand sides are formed: the caller substitutes the group.
 fn spline<const D: usize, G: Gaps>(
     end: &End,
     g: G,
     p: &[f64],
     m: &mut [f64],
     s: &mut Scratch,
+    defer: bool,
 ) -> Option<(usize, f64)> {
     let p: &[[f64; D]] = bytemuck::cast_slice(p);
     let mv: &mut [[f64; D]] = bytemuck::cast_slice_mut(m);
@@ -241,7 +363,10 @@ fn spline<const D: usize, G: Gaps>(
         End::Tangents(t) => mv.copy_from_slice(bytemuck::cast_slice(t)),
         End::CatmullRom => catmull_rom(g, p, mv),
         End::Periodic => periodic(g, p, mv, s),
-        End::Natural | End::Clamped { .. } | End::NotAKnot => open(end, g, p, mv, s),
+        End::Natural | End::Clamped { .. } | End::NotAKnot => open(end, g, p, mv, s, defer),
+    }
+    if defer {
+        return None; // checked when its group is substituted
     }
     beyond_f32(g, m.len() / D, m, D)
 }
@@ -326,6 +451,7 @@ fn open<const D: usize, G: Gaps>(
     p: &[[f64; D]],
     m: &mut [[f64; D]],
     s: &mut Scratch,
+    defer: bool,
 ) {
     let n = m.len();
     let h = |i: usize| g.h(i);
@@ -384,7 +510,9 @@ fn open<const D: usize, G: Gaps>(
         s.factor();
         s.cached = G::UNIFORM.then_some((kind, n));
     }
-    s.substitute(m);
+    if !defer {
+        s.substitute(m);
+    }
 }
 
 /// A closed curve of `n` segments (`n + 1` nodes, the last repeating the first): the rows
@@ -458,6 +586,40 @@ mod tests {
         let e = c.eval(0, 0.5);
         assert!((e.value[0] - 0.433036).abs() < 5e-7);
         assert!((e.value[1] - 1.09375).abs() < 1e-12);
+    }
+
+    /// Splines solved in groups (uniform knots, one end, one length) get the slopes each
+    /// gets alone, whatever the grouping around them.
+    #[test]
+    fn groups_match_single_solves() {
+        let mut rng = crate::random::Rng::new(5);
+        let ends = [End::Natural, End::NotAKnot, End::Periodic, End::CatmullRom];
+        let mut batch = Batch::new(2).unwrap();
+        let mut singles = Vec::new();
+        for i in 0..200 {
+            let n = [2, 3, 6, 9][(i / 9) % 4];
+            let end = ends[(i / 7) % ends.len()].clone();
+            let n = if end == End::Periodic { n.max(3) } else { n };
+            let p: Vec<f64> = (0..2 * n).map(|_| rng.uniform(-5.0, 5.0)).collect();
+            let knots = if i % 13 == 0 {
+                Knots::Chordal
+            } else {
+                Knots::Uniform
+            };
+            batch.push(&p, end.clone(), &knots).unwrap();
+            let mut one = Batch::new(2).unwrap();
+            one.push(&p, end, &knots).unwrap();
+            singles.push(solve(one));
+        }
+        let all = solve(batch);
+        for (s, one) in singles.iter().enumerate() {
+            for (a, b) in all.slopes(s).iter().zip(one.slopes(0)) {
+                assert!(
+                    (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+                    "spline {s}: {a} vs {b}"
+                );
+            }
+        }
     }
 
     /// Parallel tasks cover every spline exactly once.

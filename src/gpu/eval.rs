@@ -58,13 +58,16 @@ impl Shape {
     }
 }
 
+/// A pipeline's entry point and override constants (dim, S, derivatives).
+type PipelineKey = (&'static str, usize, u32, bool);
+
 /// The shader module, its layout, and one pipeline per (kernel, dim, S, derivatives),
 /// made on first use.
 pub(crate) struct Kernels {
     module: wgpu::ShaderModule,
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    pipelines: Mutex<HashMap<(&'static str, usize, u32, bool), wgpu::ComputePipeline>>,
+    pipelines: Mutex<HashMap<PipelineKey, wgpu::ComputePipeline>>,
     slots: Mutex<Vec<Slot>>,
 }
 

@@ -64,7 +64,7 @@ pub fn plan(
         let (mut samples, mut nodes, mut segments) = (0, 1, 0);
         while s < curves.len() {
             let left = curves.segments(s) - k;
-            if samples + left * per + 1 <= max_samples
+            if samples + left * per < max_samples
                 && nodes + left <= max_nodes
                 && segments + left <= max_segments
             {

@@ -74,7 +74,10 @@ fn store_loop(out: &mut [f32]) {
 /// The figures of one backend.
 #[derive(Debug, Clone, serde::Serialize)]
 struct Figures {
-    backend: String,
+    /// "cpu" or "gpu".
+    backend: &'static str,
+    /// What ran it: the adapter, or the CPU's thread count.
+    device: String,
     splines: usize,
     points: usize,
     samples_per_segment: u32,
@@ -91,7 +94,12 @@ struct Figures {
     cpu_store_ceiling_samples_per_s: f64,
     /// GPU only: the store-only kernel, same output, same dispatch shape.
     gpu_store_ceiling_samples_per_s: Option<f64>,
+    /// GPU: packing control data into f32 tables and handing them to the device.
     upload_s: Option<f64>,
+    /// GPU: of which packing.
+    pack_s: Option<f64>,
+    /// GPU: time the CPU spent waiting for the device (the rest overlaps).
+    wait_s: Option<f64>,
     kernel_s: f64,
     kernel_samples_per_s: f64,
     readback_s: Option<f64>,
@@ -147,8 +155,9 @@ pub fn run(o: &Options) -> Result<ExitCode> {
     store_loop(&mut out); // touch every page once, outside the timings
     let ceiling = median(o.runs, || Ok(time(|| store_loop(&mut out))))?;
     let rate = |d: Duration| total as f64 / d.as_secs_f64();
-    let base = |backend: String| Figures {
+    let base = |backend: &'static str, device: String| Figures {
         backend,
+        device,
         splines: o.splines,
         points: o.points,
         samples_per_segment: o.samples,
@@ -162,6 +171,8 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         cpu_store_ceiling_samples_per_s: rate(ceiling),
         gpu_store_ceiling_samples_per_s: None,
         upload_s: None,
+        pack_s: None,
+        wait_s: None,
         kernel_s: 0.0,
         kernel_samples_per_s: 0.0,
         readback_s: None,
@@ -195,7 +206,7 @@ pub fn run(o: &Options) -> Result<ExitCode> {
             spare = c.into_spare();
             Ok(d)
         })?;
-        let mut f = base("cpu".into());
+        let mut f = base("cpu", format!("{} threads", rayon::current_num_threads()));
         f.kernel_s = kernel.as_secs_f64();
         f.kernel_samples_per_s = rate(kernel);
         f.end_to_end_s = e2e.as_secs_f64();
@@ -235,9 +246,11 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         })?;
         phases.sort_by_key(|p| p.0);
         let timings = phases[phases.len() / 2].1;
-        let mut f = base(gpu.describe());
+        let mut f = base("gpu", gpu.describe());
         f.gpu_store_ceiling_samples_per_s = Some(rate(store));
         f.upload_s = Some((timings.pack + timings.upload).as_secs_f64());
+        f.pack_s = Some(timings.pack.as_secs_f64());
+        f.wait_s = Some(timings.wait.as_secs_f64());
         f.kernel_s = kernel.as_secs_f64();
         f.kernel_samples_per_s = rate(kernel);
         f.readback_s = Some(timings.readback.as_secs_f64());
@@ -264,7 +277,7 @@ pub fn run(o: &Options) -> Result<ExitCode> {
 fn print_table(f: &Figures) {
     let ms = |s: f64| format!("{:9.2} ms", s * 1e3);
     let m = |r: f64| format!("{:8.0} M samples/s", r / 1e6);
-    println!("== {} ==", f.backend);
+    println!("== {} on {} ==", f.backend, f.device);
     println!(
         "batch: {} splines x {} points, {} samples per segment, dim {}: {} samples, {:.1} MB out, {} chunk(s)",
         f.splines,
@@ -292,8 +305,8 @@ fn print_table(f: &Figures) {
             m(g)
         );
     }
-    if let Some(u) = f.upload_s {
-        println!("pack + upload    {}", ms(u));
+    if let (Some(u), Some(p)) = (f.upload_s, f.pack_s) {
+        println!("pack + upload    {}  (packing {:.2} ms)", ms(u), p * 1e3);
     }
     println!(
         "{}       {}  {}  {:5.1}% of ceiling",
@@ -309,8 +322,12 @@ fn print_table(f: &Figures) {
     if let Some(r) = f.fresh_memory_samples_per_s {
         println!("evaluate (fresh memory, page faults included)    {}", m(r));
     }
-    if let Some(r) = f.readback_s {
-        println!("readback         {}", ms(r));
+    if let (Some(r), Some(w)) = (f.readback_s, f.wait_s) {
+        println!(
+            "readback         {}  (and {:.2} ms waiting for the device)",
+            ms(r),
+            w * 1e3
+        );
     }
     println!(
         "end to end       {}  {}  {:5.2} GB/s  {:5.1}% of ceiling  (solve + evaluate into the caller's memory)",

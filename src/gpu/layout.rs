@@ -114,33 +114,76 @@ pub fn pack(curves: &Curves, chunk: &Chunk, nodes: &mut [f32], segments: &mut [u
         chunk.segments,
         "segment table sized for the chunk"
     );
-    let (x, p, m) = (&curves.knots, &curves.points, &curves.slopes);
+    rayon::join(
+        || match dim {
+            1 => pack_nodes::<1>(curves, chunk.nodes.start, nodes),
+            2 => pack_nodes::<2>(curves, chunk.nodes.start, nodes),
+            3 => pack_nodes::<3>(curves, chunk.nodes.start, nodes),
+            _ => pack_nodes::<4>(curves, chunk.nodes.start, nodes),
+        },
+        || pack_segments(curves, chunk, segments),
+    );
+}
+
+/// Nodes packed by one parallel task.
+const NODES_PER_TASK: usize = 1 << 13;
+
+/// The node table from node `first` on: point, slope, and `h` of the segment it starts
+/// (a spline's last node starts none: its `h` is never read).
+fn pack_nodes<const D: usize>(curves: &Curves, first: usize, nodes: &mut [f32]) {
     use rayon::prelude::*;
+    let stride = 2 * D + 1;
     nodes
-        .par_chunks_mut(stride * 4096)
+        .par_chunks_mut(stride * NODES_PER_TASK)
         .enumerate()
-        .for_each(|(block, out)| {
-            for (j, node) in out.chunks_exact_mut(stride).enumerate() {
-                let i = chunk.nodes.start + block * 4096 + j;
-                for c in 0..dim {
-                    node[c] = p[i * dim + c] as f32;
-                    node[dim + c] = m[i * dim + c] as f32;
+        .for_each(|(task, out)| {
+            let start = first + task * NODES_PER_TASK;
+            let end = start + out.len() / stride;
+            let p: &[[f64; D]] = bytemuck::cast_slice(&curves.points[start * D..end * D]);
+            let m: &[[f64; D]] = bytemuck::cast_slice(&curves.slopes[start * D..end * D]);
+            let gaps = curves.knots[start..]
+                .windows(2)
+                .map(|w| w[1] - w[0])
+                .chain(std::iter::once(0.0));
+            for (((node, p), m), h) in out.chunks_exact_mut(stride).zip(p).zip(m).zip(gaps) {
+                for c in 0..D {
+                    node[c] = p[c] as f32;
+                    node[D + c] = m[c] as f32;
                 }
-                // A spline's last node starts no segment: its h is never read.
-                node[2 * dim] = x.get(i + 1).map_or(0.0, |next| (next - x[i]) as f32);
+                node[2 * D] = h as f32;
             }
         });
-    let (mut s, mut k) = chunk.start;
-    for entry in segments {
-        let node = curves.node_offsets[s] + k - chunk.nodes.start;
-        let last = k + 1 == curves.segments(s);
-        *entry = node as u32 | if last { LAST_SEGMENT } else { 0 };
-        if last {
-            (s, k) = (s + 1, 0);
-        } else {
-            k += 1;
-        }
+}
+
+/// The segment table: each segment's first node, local to the chunk, `| LAST_SEGMENT`
+/// for a spline's last segment.
+fn pack_segments(curves: &Curves, chunk: &Chunk, segments: &mut [u32]) {
+    use rayon::prelude::*;
+    // Where each touched spline's run of segments starts in the table.
+    let (first, k0) = chunk.start;
+    let mut runs = vec![0];
+    let mut s = first;
+    while *runs.last().expect("non-empty") < chunk.segments {
+        let left = curves.segments(s) - if s == first { k0 } else { 0 };
+        runs.push((runs[runs.len() - 1] + left).min(chunk.segments));
+        s += 1;
     }
+    let tasks = crate::solve::split_runs(segments, &runs, 1);
+    tasks.into_par_iter().for_each(|(splines, out)| {
+        let mut out = out.iter_mut();
+        for r in splines {
+            let s = first + r;
+            let k_start = if r == 0 { k0 } else { 0 };
+            let k_end = k_start + runs[r + 1] - runs[r];
+            // The node of segment k_start, local to the chunk.
+            let base = curves.node_offsets[s] + k_start - chunk.nodes.start;
+            let last = curves.segments(s) - 1;
+            for (k, entry) in (k_start..k_end).zip(&mut out) {
+                let node = base + (k - k_start);
+                *entry = node as u32 | if k == last { LAST_SEGMENT } else { 0 };
+            }
+        }
+    });
 }
 
 #[cfg(test)]

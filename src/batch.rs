@@ -29,7 +29,30 @@ pub enum End {
     Tangents(Vec<f64>),
 }
 
+/// An end condition without its data: what the solve dispatches on, one byte a spline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Kind {
+    Natural,
+    Clamped,
+    NotAKnot,
+    Periodic,
+    CatmullRom,
+    Tangents,
+}
+
 impl End {
+    /// Its [`Kind`].
+    pub(crate) fn kind(&self) -> Kind {
+        match self {
+            End::Natural => Kind::Natural,
+            End::Clamped { .. } => Kind::Clamped,
+            End::NotAKnot => Kind::NotAKnot,
+            End::Periodic => Kind::Periodic,
+            End::CatmullRom => Kind::CatmullRom,
+            End::Tangents(_) => Kind::Tangents,
+        }
+    }
+
     /// The name used in input files (`tangents` for explicit slopes).
     pub fn name(&self) -> &'static str {
         match self {
@@ -81,8 +104,21 @@ pub struct Batch {
     knots: Vec<f64>,
     node_offsets: Vec<usize>,
     ends: Vec<End>,
+    /// Each spline's end condition without its data (the solve's hot loop reads these,
+    /// not the larger `ends`).
+    kinds: Vec<Kind>,
     /// Whether each spline has uniform knots (the solve then need not read them).
     uniform: Vec<bool>,
+}
+
+/// A batch taken apart for the solve.
+pub(crate) struct Parts {
+    pub points: Vec<f64>,
+    pub knots: Vec<f64>,
+    pub node_offsets: Vec<usize>,
+    pub ends: Vec<End>,
+    pub kinds: Vec<Kind>,
+    pub uniform: Vec<bool>,
 }
 
 impl Batch {
@@ -100,6 +136,7 @@ impl Batch {
             knots: Vec::new(),
             node_offsets: vec![0],
             ends: Vec::new(),
+            kinds: Vec::new(),
             uniform: Vec::new(),
         })
     }
@@ -114,6 +151,7 @@ impl Batch {
         self.points.extend_from_slice(points);
         self.point_offsets.push(self.points.len() / self.dim);
         self.node_offsets.push(self.knots.len());
+        self.kinds.push(end.kind());
         self.ends.push(end);
         self.uniform.push(*knots == Knots::Uniform);
         Ok(())
@@ -195,19 +233,16 @@ impl Batch {
         &self.node_offsets
     }
 
-    /// Takes the flat arrays apart: (points, knots, node offsets, ends, uniform knots).
-    #[expect(
-        clippy::type_complexity,
-        reason = "private; destructured at once by the solve"
-    )]
-    pub(crate) fn into_parts(self) -> (Vec<f64>, Vec<f64>, Vec<usize>, Vec<End>, Vec<bool>) {
-        (
-            self.points,
-            self.knots,
-            self.node_offsets,
-            self.ends,
-            self.uniform,
-        )
+    /// Takes the flat arrays apart for the solve.
+    pub(crate) fn into_parts(self) -> Parts {
+        Parts {
+            points: self.points,
+            knots: self.knots,
+            node_offsets: self.node_offsets,
+            ends: self.ends,
+            kinds: self.kinds,
+            uniform: self.uniform,
+        }
     }
 }
 

@@ -7,7 +7,7 @@
 
 use rayon::prelude::*;
 
-use crate::batch::{Batch, End};
+use crate::batch::{Batch, End, Kind, Parts};
 use crate::curves::Curves;
 use crate::error::F32_LIMIT;
 
@@ -25,24 +25,15 @@ pub fn solve(batch: Batch) -> Curves {
 /// caller that solves batch after batch should hand the memory back.
 pub fn solve_reusing(batch: Batch, spare: Vec<f64>) -> Curves {
     let dim = batch.dim();
-    let (points, knots, node_offsets, ends, uniform) = batch.into_parts();
-    let points = if ends.iter().any(End::is_closed) {
-        close_loops(&points, &node_offsets, &ends, dim)
-    } else {
-        points
-    };
+    let mut parts = batch.into_parts();
+    if parts.kinds.contains(&Kind::Periodic) {
+        parts.points = close_loops(&parts.points, &parts.node_offsets, &parts.kinds, dim);
+    }
     // Every slope is written below: only growth needs initialising.
     let mut slopes = spare;
-    slopes.resize(knots.len() * dim, 0.0);
-    slopes.truncate(knots.len() * dim);
-    let tasks = split_runs(&mut slopes, &node_offsets, dim);
-    let parts = Parts {
-        points: &points,
-        knots: &knots,
-        node_offsets: &node_offsets,
-        ends: &ends,
-        uniform: &uniform,
-    };
+    slopes.resize(parts.knots.len() * dim, 0.0);
+    slopes.truncate(parts.knots.len() * dim);
+    let tasks = split_runs(&mut slopes, &parts.node_offsets, dim);
     let out_of_range = tasks
         .into_par_iter()
         .map_init(Scratch::default, |scratch, (splines, out)| match dim {
@@ -53,25 +44,15 @@ pub fn solve_reusing(batch: Batch, spare: Vec<f64>) -> Curves {
         })
         .flatten()
         .min_by_key(|bad| bad.0);
-    let closed = ends.iter().map(End::is_closed).collect();
     Curves {
         dim,
-        node_offsets,
-        knots,
-        points,
+        closed: parts.kinds.iter().map(|&k| k == Kind::Periodic).collect(),
+        node_offsets: parts.node_offsets,
+        knots: parts.knots,
+        points: parts.points,
         slopes,
-        closed,
         out_of_range,
     }
-}
-
-/// The batch, read-only, as the parallel tasks see it.
-struct Parts<'a> {
-    points: &'a [f64],
-    knots: &'a [f64],
-    node_offsets: &'a [usize],
-    ends: &'a [End],
-    uniform: &'a [bool],
 }
 
 /// Like splines solved together: uniform knots, one end condition, one length.
@@ -87,11 +68,11 @@ struct Group {
 const GROUP: usize = 4;
 
 /// The factorisation key of a spline whose substitution can wait for its group.
-fn group_key(end: &End, uniform: bool, n: usize) -> Option<(u8, usize)> {
-    let kind = match end {
-        End::Natural => 0,
-        End::Clamped { .. } => 1,
-        End::NotAKnot if n > 2 => 2,
+fn group_key(kind: Kind, uniform: bool, n: usize) -> Option<(u8, usize)> {
+    let kind = match kind {
+        Kind::Natural => 0,
+        Kind::Clamped => 1,
+        Kind::NotAKnot if n > 2 => 2,
         _ => return None,
     };
     uniform.then_some((kind, n))
@@ -100,12 +81,12 @@ fn group_key(end: &End, uniform: bool, n: usize) -> Option<(u8, usize)> {
 /// Solves the splines of one parallel task into `out` (their slopes); returns the first
 /// (spline, node, value) the f32 evaluators could not represent.
 fn task<const D: usize>(
-    parts: &Parts<'_>,
+    parts: &Parts,
     splines: std::ops::Range<usize>,
     out: &mut [f64],
     s: &mut Scratch,
 ) -> Option<(usize, usize, f64)> {
-    let offsets = parts.node_offsets;
+    let offsets = &parts.node_offsets;
     let base = offsets[splines.start];
     let mut first_bad = None;
     let mut group: Option<Group> = None;
@@ -124,8 +105,16 @@ fn task<const D: usize>(
     };
     for sp in splines {
         let nodes = offsets[sp]..offsets[sp + 1];
-        let (end, uniform) = (&parts.ends[sp], parts.uniform[sp]);
-        let key = group_key(end, uniform, nodes.len());
+        let (kind, uniform) = (parts.kinds[sp], parts.uniform[sp]);
+        let key = group_key(kind, uniform, nodes.len());
+        // Only clamped and explicit tangents need the end's data.
+        let end = match kind {
+            Kind::Natural => &End::Natural,
+            Kind::NotAKnot => &End::NotAKnot,
+            Kind::Periodic => &End::Periodic,
+            Kind::CatmullRom => &End::CatmullRom,
+            Kind::Clamped | Kind::Tangents => &parts.ends[sp],
+        };
         if let Some(g) = group.take_if(|g| Some(g.key) != key || g.splines.len() == GROUP) {
             flush(g, out, s, &mut first_bad);
         }
@@ -192,14 +181,15 @@ fn beyond_f32<G: Gaps>(g: G, nodes: usize, m: &[f64], dim: usize) -> Option<(usi
 }
 
 /// Points in node layout: a periodic spline's first point is repeated as its last node.
-fn close_loops(points: &[f64], node_offsets: &[usize], ends: &[End], dim: usize) -> Vec<f64> {
-    let mut out = Vec::with_capacity(node_offsets[ends.len()] * dim);
+fn close_loops(points: &[f64], node_offsets: &[usize], kinds: &[Kind], dim: usize) -> Vec<f64> {
+    let mut out = Vec::with_capacity(node_offsets[kinds.len()] * dim);
     let mut start = 0;
-    for (s, end) in ends.iter().enumerate() {
-        let n = node_offsets[s + 1] - node_offsets[s] - usize::from(end.is_closed());
+    for (s, &kind) in kinds.iter().enumerate() {
+        let closed = kind == Kind::Periodic;
+        let n = node_offsets[s + 1] - node_offsets[s] - usize::from(closed);
         let p = &points[start * dim..(start + n) * dim];
         out.extend_from_slice(p);
-        if end.is_closed() {
+        if closed {
             out.extend_from_slice(&p[..dim]);
         }
         start += n;

@@ -233,7 +233,7 @@ pub fn run(o: &Options) -> Result<ExitCode> {
             let t = Instant::now();
             let dim = o.dim;
             let timings = gpu.evaluate_chunks(&c, o.samples, false, Kernel::Eval, |chunk| {
-                crate::gpu::eval::parallel_copy(
+                crate::samples::parallel_copy(
                     &mut out[chunk.samples.start * dim..chunk.samples.end * dim],
                     chunk.points,
                 );

@@ -37,6 +37,15 @@ impl Samples {
         &self.points[self.offsets[s] * self.dim..self.offsets[s + 1] * self.dim]
     }
 
+    /// Copies a chunk of results into place.
+    pub fn store(&mut self, chunk: &ChunkOut<'_>) {
+        let range = chunk.samples.start * self.dim..chunk.samples.end * self.dim;
+        parallel_copy(&mut self.points[range.clone()], chunk.points);
+        if let (Some(d), Some(src)) = (self.derivatives.as_mut(), chunk.derivatives) {
+            parallel_copy(&mut d[range], src);
+        }
+    }
+
     /// Zero-filled samples laid out for `curves`, refused when they would not fit in memory.
     pub fn zeroed(curves: &Curves, samples_per_segment: u32, derivatives: bool) -> Result<Self> {
         let offsets = sample_offsets(curves, samples_per_segment)?;
@@ -53,6 +62,20 @@ impl Samples {
             derivatives: derivatives.then(|| vec![0.0; floats]),
         })
     }
+}
+
+/// Copies `src` into `dst` on every core, one piece per thread, so that each `memcpy` is
+/// large enough for the C library to use streaming (non-temporal) stores, which skip
+/// reading the destination first.
+pub fn parallel_copy(dst: &mut [f32], src: &[f32]) {
+    use rayon::prelude::*;
+    let piece = dst
+        .len()
+        .div_ceil(rayon::current_num_threads())
+        .max(1 << 16);
+    dst.par_chunks_mut(piece)
+        .zip(src.par_chunks(piece))
+        .for_each(|(d, s)| d.copy_from_slice(s));
 }
 
 /// One chunk of results, handed to a caller's sink in order by the streaming evaluators

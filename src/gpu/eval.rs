@@ -282,19 +282,13 @@ impl Gpu {
         derivatives: bool,
     ) -> Result<Samples> {
         let mut out = Samples::zeroed(curves, samples_per_segment, derivatives)?;
-        let dim = curves.dim();
-        let (points, derivs) = (&mut out.points, &mut out.derivatives);
         self.evaluate_chunks(
             curves,
             samples_per_segment,
             derivatives,
             Kernel::Eval,
             |c| {
-                let range = c.samples.start * dim..c.samples.end * dim;
-                parallel_copy(&mut points[range.clone()], c.points);
-                if let (Some(d), Some(src)) = (derivs.as_mut(), c.derivatives) {
-                    parallel_copy(&mut d[range], src);
-                }
+                out.store(&c);
                 Ok(())
             },
         )?;
@@ -322,35 +316,12 @@ impl Gpu {
             return Ok(timings);
         }
         let pipeline = self.pipeline(kernel, dim, samples_per_segment, derivatives)?;
-        let largest = |f: fn(&Chunk) -> usize| chunks.iter().map(f).max().unwrap_or(0) as u64;
-        let out_bytes = largest(|c| c.samples.len()) * 4 * dim as u64;
-        let node_bytes = largest(|c| c.nodes.len()) * 4 * node_stride(dim) as u64;
-        let segment_bytes = largest(|c| c.segments) * 4;
         let mut slots = self.take_slots();
         let result = self.scoped("evaluating", || {
-            let table_buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("bases"),
-                size: table_bytes(samples_per_segment),
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            self.queue.write_buffer(
-                &table_buffer,
-                0,
-                bytemuck::cast_slice(&table(samples_per_segment)),
-            );
+            let table_buffer = self.table_buffer(samples_per_segment);
             let groups: Vec<wgpu::BindGroup> = slots
                 .iter_mut()
-                .map(|slot| {
-                    self.prepare(
-                        slot,
-                        &table_buffer,
-                        node_bytes,
-                        segment_bytes,
-                        out_bytes,
-                        derivatives,
-                    )
-                })
+                .map(|slot| self.prepare(slot, &table_buffer, &chunks, dim, derivatives))
                 .collect();
             let mut in_flight: [Option<InFlight>; 2] = [None, None];
             for (i, chunk) in chunks.into_iter().enumerate() {
@@ -379,6 +350,20 @@ impl Gpu {
         });
         self.return_slots(slots, result.is_ok());
         result.map(|()| timings)
+    }
+
+    /// The basis table for S samples per segment (read by the tiles kernel).
+    fn table_buffer(&self, samples_per_segment: u32) -> wgpu::Buffer {
+        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("bases"),
+            size: table_bytes(samples_per_segment),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let table = table(samples_per_segment);
+        self.queue
+            .write_buffer(&buffer, 0, bytemuck::cast_slice(&table));
+        buffer
     }
 
     fn take_slots(&self) -> Vec<Slot> {
@@ -416,17 +401,20 @@ impl Gpu {
         }
     }
 
-    /// Sizes a slot's buffers for this call and binds them.
+    /// Sizes a slot's buffers for the largest of this call's chunks and binds them.
     fn prepare(
         &self,
         slot: &mut Slot,
         table: &wgpu::Buffer,
-        node_bytes: u64,
-        segment_bytes: u64,
-        out_bytes: u64,
+        chunks: &[Chunk],
+        dim: usize,
         derivatives: bool,
     ) -> wgpu::BindGroup {
         use wgpu::BufferUsages as U;
+        let largest = |f: fn(&Chunk) -> usize| chunks.iter().map(f).max().unwrap_or(0) as u64;
+        let out_bytes = largest(|c| c.samples.len()) * 4 * dim as u64;
+        let node_bytes = largest(|c| c.nodes.len()) * 4 * node_stride(dim) as u64;
+        let segment_bytes = largest(|c| c.segments) * 4;
         let d = &self.device;
         let read = if self.mappable_storage {
             U::STORAGE | U::MAP_WRITE
@@ -694,29 +682,11 @@ impl Gpu {
         let dim = curves.dim();
         let chunks = self.chunks(curves, samples_per_segment)?;
         let pipeline = self.pipeline(kernel, dim, samples_per_segment, derivatives)?;
-        let largest = |f: fn(&Chunk) -> usize| chunks.iter().map(f).max().unwrap_or(0) as u64;
         let mut slots = self.take_slots();
         let result = self.scoped("timing the kernel", || {
-            let table_buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("bases"),
-                size: table_bytes(samples_per_segment),
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            self.queue.write_buffer(
-                &table_buffer,
-                0,
-                bytemuck::cast_slice(&table(samples_per_segment)),
-            );
+            let table_buffer = self.table_buffer(samples_per_segment);
             let slot = &mut slots[0];
-            let group = self.prepare(
-                slot,
-                &table_buffer,
-                largest(|c| c.nodes.len()) * 4 * node_stride(dim) as u64,
-                largest(|c| c.segments) * 4,
-                largest(|c| c.samples.len()) * 4 * dim as u64,
-                derivatives,
-            );
+            let group = self.prepare(slot, &table_buffer, &chunks, dim, derivatives);
             let mut total = Duration::ZERO;
             for chunk in &chunks {
                 self.upload(slot, curves, chunk, &mut Timings::default())?;
@@ -749,19 +719,6 @@ impl Gpu {
 }
 
 /// Copies `src` into `dst` on every core: one thread cannot saturate memory bandwidth.
-/// One piece per thread, so that each `memcpy` is large enough for the C library to use
-/// streaming (non-temporal) stores, which skip reading the destination first.
-pub fn parallel_copy(dst: &mut [f32], src: &[f32]) {
-    use rayon::prelude::*;
-    let piece = dst
-        .len()
-        .div_ceil(rayon::current_num_threads())
-        .max(1 << 16);
-    dst.par_chunks_mut(piece)
-        .zip(src.par_chunks(piece))
-        .for_each(|(d, s)| d.copy_from_slice(s));
-}
-
 /// A bind group entry for a whole buffer.
 fn bind(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
     wgpu::BindGroupEntry {

@@ -115,11 +115,7 @@ pub fn write_samples(
         Format::Json => {
             let mut samples = Samples::zeroed(curves, samples_per_segment, derivatives)?;
             evaluate(&mut |c| {
-                samples.points[c.samples.start * dim..c.samples.end * dim]
-                    .copy_from_slice(c.points);
-                if let (Some(d), Some(src)) = (samples.derivatives.as_mut(), c.derivatives) {
-                    d[c.samples.start * dim..c.samples.end * dim].copy_from_slice(src);
-                }
+                samples.store(&c);
                 Ok(())
             })?;
             json::write(out, curves, samples_per_segment, &samples).map_err(err)?;

@@ -51,11 +51,7 @@ fn check(gpu: &mut Gpu, curves: &Curves, per: u32, derivatives: bool, what: &str
 fn adapter_is_named() {
     let Some(gpu) = common::gpu() else { return };
     let name = &gpu.info().name;
-    println!(
-        "GPU tests on adapter: {}, {:?} kernel",
-        gpu.describe(),
-        gpu.shape()
-    );
+    println!("GPU tests on adapter: {}", gpu.describe());
     assert!(
         !name.trim().is_empty(),
         "the adapter has no name: {}",

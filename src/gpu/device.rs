@@ -164,8 +164,8 @@ impl Gpu {
     /// A one-line description: name, backend, device type, kernel shape.
     pub fn describe(&self) -> String {
         format!(
-            "{} ({:?}, {:?})",
-            self.info.name, self.info.backend, self.info.device_type
+            "{} ({:?}, {:?}, {:?} kernel)",
+            self.info.name, self.info.backend, self.info.device_type, self.shape
         )
     }
 

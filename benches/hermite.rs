@@ -19,8 +19,19 @@ fn solve(c: &mut Criterion) {
     let mut g = c.benchmark_group("solve");
     g.throughput(Throughput::Elements((SPLINES * POINTS) as u64));
     g.sample_size(20);
-    g.bench_function("100k x 16 natural 2d", |b| {
+    g.bench_function("100k x 16 natural 2d, fresh memory", |b| {
         b.iter_batched(|| batch.clone(), hermite::solve, BatchSize::LargeInput)
+    });
+    let mut spare = hermite::solve(batch.clone()).into_spare();
+    g.bench_function("100k x 16 natural 2d, reusing memory", |b| {
+        b.iter_batched(
+            || batch.clone(),
+            |batch| {
+                let curves = hermite::solve::solve_reusing(batch, std::mem::take(&mut spare));
+                spare = curves.into_spare();
+            },
+            BatchSize::LargeInput,
+        )
     });
     g.finish();
 }

@@ -62,7 +62,7 @@ struct EvalArgs {
     backend: BackendChoice,
     /// Output format (default: from the output's extension, else csv).
     #[arg(long, value_enum)]
-    format: Option<FormatArg>,
+    format: Option<Format>,
     /// Also write first derivatives.
     #[arg(long)]
     derivatives: bool,
@@ -86,13 +86,6 @@ pub enum BackendChoice {
     Gpu,
     /// The fast f32 CPU path.
     Cpu,
-}
-
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum FormatArg {
-    Csv,
-    Json,
-    Npy,
 }
 
 /// Runs a parsed command line; errors are printed as one line on standard error.
@@ -193,9 +186,7 @@ impl Backend {
 
 fn eval(args: &EvalArgs) -> Result<ExitCode> {
     let format = match (args.format, &args.output) {
-        (Some(FormatArg::Csv), _) => Format::Csv,
-        (Some(FormatArg::Json), _) => Format::Json,
-        (Some(FormatArg::Npy), _) => Format::Npy,
+        (Some(format), _) => format,
         (None, Some(path)) => match path.extension().and_then(|e| e.to_str()) {
             Some("json") => Format::Json,
             Some("npy") => Format::Npy,
@@ -203,14 +194,6 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
         },
         (None, None) => Format::Csv,
     };
-    if format == Format::Npy && args.output.is_none() {
-        return Err(Error::Invalid(
-            "npy output needs a file: give -o OUT.npy".into(),
-        ));
-    }
-    if args.samples == 0 {
-        return Err(Error::Invalid("--samples must be at least 1".into()));
-    }
     let defaults = Defaults {
         end: End::from_name(&args.end).map_err(|p| Error::Invalid(format!("--end: {p}")))?,
         knots: Knots::from_name(&args.knots)

@@ -68,7 +68,7 @@ fn prefix(name: &str, e: Error) -> Error {
 }
 
 /// Output formats.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Format {
     /// `spline,segment,t,x,y,...` rows with a header.
     Csv,

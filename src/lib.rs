@@ -4,7 +4,7 @@
 //! [`knots`]) → slopes solved on the CPU in f64 ([`solve()`]) → [`Curves`] → sampled into
 //! [`Samples`] by the CPU ([`cpu`]) or the GPU ([`gpu`]), using the Hermite bases
 //! ([`basis`]) → written out ([`io`]) or compared with the f64 reference ([`check`]).
-//! [`cli`], [`bench`] and [`random`] serve the `hermite` command.
+//! [`cli`], [`bench`](mod@bench) and [`random`] serve the `hermite` command.
 
 pub mod basis;
 pub mod batch;

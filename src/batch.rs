@@ -6,6 +6,33 @@ use crate::knots::Knots;
 /// The most coordinates a point may have.
 pub const MAX_DIM: usize = 4;
 
+/// Evaluates `$body` with `const $d: usize` set to `$dim` (1 to [`MAX_DIM`]), so that the
+/// per-point loops inside have lengths known at compile time.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! with_dim {
+    ($dim:expr, $d:ident => $body:expr) => {
+        match $dim {
+            1 => {
+                const $d: usize = 1;
+                $body
+            }
+            2 => {
+                const $d: usize = 2;
+                $body
+            }
+            3 => {
+                const $d: usize = 3;
+                $body
+            }
+            _ => {
+                const $d: usize = 4;
+                $body
+            }
+        }
+    };
+}
+
 /// How a spline's slopes are found (its end condition, in SciPy's names).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub enum End {

@@ -45,6 +45,26 @@ impl Comparison {
     }
 }
 
+/// The scales samples of segment `k` of spline `s` are measured against: the largest
+/// magnitude of its control data (`p0`, `p1`, `h m0`, `h m1`), and that divided by `h` for
+/// derivatives.
+pub fn segment_scale(curves: &Curves, s: usize, k: usize) -> (f64, f64) {
+    let dim = curves.dim();
+    let (x, p, m) = (curves.knots(s), curves.points(s), curves.slopes(s));
+    let h = x[k + 1] - x[k];
+    let scale = (0..dim)
+        .flat_map(|j| {
+            [
+                p[k * dim + j],
+                p[(k + 1) * dim + j],
+                h * m[k * dim + j],
+                h * m[(k + 1) * dim + j],
+            ]
+        })
+        .fold(f64::MIN_POSITIVE, |a, v| a.max(v.abs()));
+    (scale, scale / h)
+}
+
 /// Compares `samples` with the f64 reference of `curves`.
 pub fn compare(curves: &Curves, samples_per_segment: u32, samples: &Samples) -> Result<Comparison> {
     let derivatives = samples.derivatives.is_some();
@@ -54,26 +74,17 @@ pub fn compare(curves: &Curves, samples_per_segment: u32, samples: &Samples) -> 
     let per = samples_per_segment as usize;
     let mut c = Comparison::default();
     for s in 0..curves.len() {
-        let (x, p, m) = (curves.knots(s), curves.points(s), curves.slopes(s));
         for i in 0..offsets[s + 1] - offsets[s] {
-            let k = (i / per).min(x.len() - 2);
-            let h = x[k + 1] - x[k];
-            let scale = (0..dim)
-                .flat_map(|j| {
-                    [
-                        p[k * dim + j],
-                        p[(k + 1) * dim + j],
-                        h * m[k * dim + j],
-                        h * m[(k + 1) * dim + j],
-                    ]
-                })
-                .fold(f64::MIN_POSITIVE, |a, v| a.max(v.abs()));
+            let k = (i / per).min(curves.segments(s) - 1);
+            let (scale, derivative_scale) = segment_scale(curves, s, k);
             let at = (offsets[s] + i) * dim;
             let mut pairs: Vec<(f64, f64, f64)> = (0..dim)
                 .map(|j| (f64::from(samples.points[at + j]), reference[at + j], scale))
                 .collect();
             if let (Some(got), Some(want)) = (&samples.derivatives, &reference_d) {
-                pairs.extend((0..dim).map(|j| (f64::from(got[at + j]), want[at + j], scale / h)));
+                pairs.extend(
+                    (0..dim).map(|j| (f64::from(got[at + j]), want[at + j], derivative_scale)),
+                );
             }
             c.samples += 1;
             let mut bad = false;

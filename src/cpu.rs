@@ -40,44 +40,15 @@ pub fn evaluate_into(
 ) {
     let table = table(samples_per_segment);
     let per = samples_per_segment as usize;
-    match curves.dim() {
-        1 => drive::<1, f32>(
-            curves,
-            first,
-            per,
-            offsets,
-            points,
-            derivatives,
-            |c, o, d| fast(&table, c, o, d),
-        ),
-        2 => drive::<2, f32>(
-            curves,
-            first,
-            per,
-            offsets,
-            points,
-            derivatives,
-            |c, o, d| fast(&table, c, o, d),
-        ),
-        3 => drive::<3, f32>(
-            curves,
-            first,
-            per,
-            offsets,
-            points,
-            derivatives,
-            |c, o, d| fast(&table, c, o, d),
-        ),
-        _ => drive::<4, f32>(
-            curves,
-            first,
-            per,
-            offsets,
-            points,
-            derivatives,
-            |c, o, d| fast(&table, c, o, d),
-        ),
-    }
+    crate::with_dim!(curves.dim(), D => drive::<D, f32>(
+        curves,
+        first,
+        per,
+        offsets,
+        points,
+        derivatives,
+        |c, o, d| fast(&table, c, o, d),
+    ))
 }
 
 /// The fast f32 path in pieces of whole splines of about `chunk_samples` samples (at least
@@ -146,20 +117,10 @@ pub fn reference(
     let mut derivs = derivatives.then(|| vec![0.0; floats]);
     let per = samples_per_segment as usize;
     let d = derivs.as_deref_mut();
-    match curves.dim() {
-        1 => drive::<1, f64>(curves, 0, per, &offsets, &mut points, d, |c, o, d| {
-            exact(per, c, o, d)
-        }),
-        2 => drive::<2, f64>(curves, 0, per, &offsets, &mut points, d, |c, o, d| {
-            exact(per, c, o, d)
-        }),
-        3 => drive::<3, f64>(curves, 0, per, &offsets, &mut points, d, |c, o, d| {
-            exact(per, c, o, d)
-        }),
-        _ => drive::<4, f64>(curves, 0, per, &offsets, &mut points, d, |c, o, d| {
-            exact(per, c, o, d)
-        }),
-    }
+    crate::with_dim!(curves.dim(), D => drive::<D, f64>(curves, 0, per, &offsets, &mut points, d, |c, o, d| {
+        exact(per, c, o, d)
+    }));
+
     Ok((offsets, points, derivs))
 }
 

@@ -36,11 +36,8 @@ pub fn solve_reusing(batch: Batch, spare: Vec<f64>) -> Curves {
     let tasks = split_runs(&mut slopes, &parts.node_offsets, dim);
     let out_of_range = tasks
         .into_par_iter()
-        .map_init(Scratch::default, |scratch, (splines, out)| match dim {
-            1 => task::<1>(&parts, splines, out, scratch),
-            2 => task::<2>(&parts, splines, out, scratch),
-            3 => task::<3>(&parts, splines, out, scratch),
-            _ => task::<4>(&parts, splines, out, scratch),
+        .map_init(Scratch::default, |scratch, (splines, out)| {
+            crate::with_dim!(dim, D => task::<D>(&parts, splines, out, scratch))
         })
         .flatten()
         .min_by_key(|bad| bad.0);

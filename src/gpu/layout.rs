@@ -115,12 +115,7 @@ pub fn pack(curves: &Curves, chunk: &Chunk, nodes: &mut [f32], segments: &mut [u
         "segment table sized for the chunk"
     );
     rayon::join(
-        || match dim {
-            1 => pack_nodes::<1>(curves, chunk.nodes.start, nodes),
-            2 => pack_nodes::<2>(curves, chunk.nodes.start, nodes),
-            3 => pack_nodes::<3>(curves, chunk.nodes.start, nodes),
-            _ => pack_nodes::<4>(curves, chunk.nodes.start, nodes),
-        },
+        || crate::with_dim!(dim, D => pack_nodes::<D>(curves, chunk.nodes.start, nodes)),
         || pack_segments(curves, chunk, segments),
     );
 }

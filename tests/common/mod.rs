@@ -48,26 +48,6 @@ pub fn assert_matches_reference(curves: &Curves, per: u32, samples: &Samples, wh
     );
 }
 
-/// The scale `check::compare` measures a sample of spline `s` against: the largest
-/// magnitude of its segment's control data (`p0`, `p1`, `h m0`, `h m1`), and that divided
-/// by `h` for derivatives.
-fn segment_scale(curves: &Curves, s: usize, k: usize) -> (f64, f64) {
-    let dim = curves.dim();
-    let (x, p, m) = (curves.knots(s), curves.points(s), curves.slopes(s));
-    let h = x[k + 1] - x[k];
-    let scale = (0..dim)
-        .flat_map(|j| {
-            [
-                p[k * dim + j],
-                p[(k + 1) * dim + j],
-                h * m[k * dim + j],
-                h * m[(k + 1) * dim + j],
-            ]
-        })
-        .fold(f64::MIN_POSITIVE, |a, v| a.max(v.abs()));
-    (scale, scale / h)
-}
-
 /// Asserts that two f32 evaluations of `curves` have the same layout (dimension, offsets,
 /// lengths, derivatives present or not) and differ by at most `tolerance` times each
 /// segment's scale.
@@ -98,7 +78,7 @@ pub fn assert_agree(
         let segments = curves.segments(s);
         for i in 0..a.offsets[s + 1] - a.offsets[s] {
             let k = (i / per).min(segments - 1);
-            let (scale, dscale) = segment_scale(curves, s, k);
+            let (scale, dscale) = hermite::check::segment_scale(curves, s, k);
             let at = (a.offsets[s] + i) * dim;
             let mut check = |x: &[f32], y: &[f32], scale: f64| {
                 for c in 0..dim {

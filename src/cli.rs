@@ -1,5 +1,6 @@
 //! The subcommands: `eval`, `check`, `bench`, `info`, `demo` (DESIGN.md §3).
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -73,6 +74,9 @@ struct EvalArgs {
     #[arg(long, default_value = "uniform")]
     knots: String,
 }
+
+/// Outputs at least this large show progress on a terminal.
+const PROGRESS_SAMPLES: usize = 5_000_000;
 
 /// Samples per piece when the CPU streams to a file.
 const CPU_CHUNK_SAMPLES: usize = 1 << 22;
@@ -204,14 +208,32 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
     let curves = crate::solve(batch);
     let backend = Backend::open(args.backend)?;
     let (per, derivatives) = (args.samples, args.derivatives);
+    // Progress on standard error, chunk by chunk, when someone is watching a long run.
+    let total = crate::samples::sample_offsets(&curves, per)?[curves.len()];
+    let watch = std::io::stderr().is_terminal() && total >= PROGRESS_SAMPLES;
     let written = crate::io::write_samples(
         args.output.as_deref(),
         format,
         &curves,
         per,
         derivatives,
-        |sink| backend.evaluate_chunks(&curves, per, derivatives, sink),
+        |sink| {
+            backend.evaluate_chunks(&curves, per, derivatives, |chunk| {
+                let end = chunk.samples.end;
+                sink(chunk)?;
+                if watch {
+                    eprint!(
+                        "\rhermite: {end} / {total} samples ({:.0} %)",
+                        100.0 * end as f64 / total as f64
+                    );
+                }
+                Ok(())
+            })
+        },
     )?;
+    if watch {
+        eprintln!();
+    }
     if let Some(path) = &args.output {
         eprintln!(
             "hermite: {written} samples of {} splines on {} in {:.3} s -> {}",

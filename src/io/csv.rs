@@ -116,15 +116,46 @@ pub fn write_chunk(
     offsets: &[usize],
     chunk: &ChunkOut<'_>,
 ) -> std::io::Result<()> {
+    use rayon::prelude::*;
+    // Formatting numbers is the slow part: pieces are formatted in parallel, written in order.
+    let pieces: Vec<std::ops::Range<usize>> = chunk
+        .samples
+        .clone()
+        .step_by(ROWS_PER_PIECE)
+        .map(|start| start..(start + ROWS_PER_PIECE).min(chunk.samples.end))
+        .collect();
+    let text: Vec<Vec<u8>> = pieces
+        .into_par_iter()
+        .map(|rows| {
+            let mut text = Vec::with_capacity(rows.len() * 48);
+            format_rows(&mut text, curves, samples_per_segment, offsets, chunk, rows).map(|()| text)
+        })
+        .collect::<std::io::Result<_>>()?;
+    text.iter().try_for_each(|t| out.write_all(t))
+}
+
+/// Rows formatted by one parallel task.
+const ROWS_PER_PIECE: usize = 1 << 15;
+
+/// Formats the rows of samples `rows` (a sub-range of `chunk.samples`).
+fn format_rows(
+    out: &mut Vec<u8>,
+    curves: &Curves,
+    samples_per_segment: u32,
+    offsets: &[usize],
+    chunk: &ChunkOut<'_>,
+    rows: std::ops::Range<usize>,
+) -> std::io::Result<()> {
     let dim = curves.dim();
     let per = samples_per_segment as usize;
     let mut s = offsets
-        .partition_point(|&o| o <= chunk.samples.start)
+        .partition_point(|&o| o <= rows.start)
         .saturating_sub(1);
-    for (n, i) in chunk.samples.clone().enumerate() {
+    for i in rows {
         while i >= offsets[s + 1] {
             s += 1;
         }
+        let n = i - chunk.samples.start;
         let (segment, t) = parameter(curves.knots(s), i - offsets[s], per);
         write!(out, "{s},{segment},{t}")?;
         for v in &chunk.points[n * dim..(n + 1) * dim] {

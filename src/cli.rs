@@ -362,16 +362,24 @@ fn demo() -> Result<ExitCode> {
     let solved = t.elapsed();
     let t = Instant::now();
     let samples = backend.evaluate(&curves, per, true)?;
-    let evaluated = t.elapsed();
+    let first = t.elapsed();
+    let t = Instant::now();
+    let samples_again = backend.evaluate(&curves, per, true)?;
+    let again = t.elapsed();
+    if samples != samples_again {
+        return Err(Error::Gpu("two evaluations of the same batch differ".into()));
+    }
     let t = Instant::now();
     let c = crate::check::compare(&curves, per, &samples)?;
     println!(
-        "   generated in {:.1} ms, solved in {:.1} ms, {} samples evaluated in {:.1} ms ({:.0} M samples/s)",
+        "   generated in {:.1} ms, solved in {:.1} ms; {} samples with derivatives evaluated into fresh memory in {:.1} ms \
+         ({:.0} M samples/s; the first call, which builds the pipeline, took {:.1} ms)",
         generated.as_secs_f64() * 1e3,
         solved.as_secs_f64() * 1e3,
         samples.len(),
-        evaluated.as_secs_f64() * 1e3,
-        samples.len() as f64 / evaluated.as_secs_f64() / 1e6
+        again.as_secs_f64() * 1e3,
+        samples.len() as f64 / again.as_secs_f64() / 1e6,
+        first.as_secs_f64() * 1e3,
     );
     println!(
         "   verified against the f64 CPU reference in {:.1} ms: max relative error {:.2e} (tolerance {F32_TOLERANCE:.0e}), {} outside",

@@ -3,6 +3,30 @@
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
+    quiet_lavapipe();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     hermite::cli::run(hermite::cli::Cli::parse())
+}
+
+/// Mesa's lavapipe prints "XDG_RUNTIME_DIR is invalid or not set" on every instance when
+/// that variable is unset: give it a private folder (0700, per user) before anything runs.
+fn quiet_lavapipe() {
+    use std::os::unix::fs::{MetadataExt, PermissionsExt};
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+        return;
+    }
+    let uid = std::fs::metadata("/proc/self").map_or(0, |m| m.uid());
+    let dir = std::env::temp_dir().join(format!("hermite-runtime-{uid}"));
+    let private = std::fs::create_dir_all(&dir)
+        .and_then(|()| std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)));
+    if private.is_ok() {
+        #[expect(
+            unsafe_code,
+            reason = "set_var is sound here: no other thread exists yet"
+        )]
+        // SAFETY: called first thing in main, before any thread is spawned.
+        unsafe {
+            std::env::set_var("XDG_RUNTIME_DIR", &dir)
+        };
+    }
 }

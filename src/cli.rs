@@ -367,7 +367,9 @@ fn demo() -> Result<ExitCode> {
     let samples_again = backend.evaluate(&curves, per, true)?;
     let again = t.elapsed();
     if samples != samples_again {
-        return Err(Error::Gpu("two evaluations of the same batch differ".into()));
+        return Err(Error::Gpu(
+            "two evaluations of the same batch differ".into(),
+        ));
     }
     let t = Instant::now();
     let c = crate::check::compare(&curves, per, &samples)?;

@@ -324,6 +324,7 @@ impl Gpu {
                 .map(|slot| self.prepare(slot, &table_buffer, &chunks, dim, derivatives))
                 .collect();
             let mut in_flight: [Option<InFlight>; 2] = [None, None];
+            let count = chunks.len();
             for (i, chunk) in chunks.into_iter().enumerate() {
                 let at = i % 2;
                 if let Some(f) = in_flight[at].take() {
@@ -341,7 +342,8 @@ impl Gpu {
                 )?;
                 in_flight[at] = Some(f);
             }
-            for at in [chunks_order(&in_flight), 1 - chunks_order(&in_flight)] {
+            // Chunk i went to slot i % 2: the older of the last two is in slot count % 2.
+            for at in [count % 2, (count + 1) % 2] {
                 if let Some(f) = in_flight[at].take() {
                     self.finish(&slots[at], f, derivatives, dim, &mut timings, &mut sink)?;
                 }
@@ -732,15 +734,6 @@ fn readback(slot: &Slot) -> (&wgpu::Buffer, &wgpu::Buffer) {
     match &slot.staging {
         Some((a, b)) => (a.get(), b.get()),
         None => (slot.points.get(), slot.derivatives.get()),
-    }
-}
-
-/// Which of the two in-flight slots holds the older chunk.
-fn chunks_order(in_flight: &[Option<InFlight>; 2]) -> usize {
-    match in_flight {
-        [Some(a), Some(b)] if b.chunk.samples.start < a.chunk.samples.start => 1,
-        [None, Some(_)] => 1,
-        _ => 0,
     }
 }
 

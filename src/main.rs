@@ -4,6 +4,12 @@ use clap::Parser;
 
 fn main() -> std::process::ExitCode {
     quiet_lavapipe();
+    // Interrupted (Ctrl-C, SIGTERM): remove half-written outputs; destinations are untouched.
+    let _ = ctrlc::set_handler(|| {
+        hermite::io::remove_pending();
+        eprintln!("hermite: interrupted; no output written");
+        std::process::exit(130);
+    });
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     hermite::cli::run(hermite::cli::Cli::parse())
 }

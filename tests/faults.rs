@@ -197,3 +197,58 @@ fn backend_auto_without_an_adapter_falls_back_to_the_cpu() {
     assert!(lines[1].contains(" on cpu "), "{}", lines[1]);
     assert_eq!(std::fs::read(&out).unwrap(), cpu.stdout);
 }
+
+/// An interrupted run (SIGINT while writing) removes its half-written temporary file,
+/// leaves no output and exits 130.
+#[test]
+fn interrupted_run_leaves_no_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in.csv");
+    let mut text = String::from("spline,x,y\n");
+    for s in 0..400 {
+        for i in 0..16 {
+            text.push_str(&format!("{s},{i},{}\n", (i * s) % 7));
+        }
+    }
+    std::fs::write(&input, text).unwrap();
+    let out = dir.path().join("out.csv");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hermite"))
+        .args(["eval", input.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .args(["--samples", "20000", "--backend", "cpu"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the temporary file exists, then interrupt.
+    let started = Instant::now();
+    let temp = || {
+        std::fs::read_dir(dir.path())
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .any(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+    };
+    while !temp() {
+        assert!(
+            started.elapsed() < Duration::from_secs(20),
+            "no temporary file appeared"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "finished before it could be interrupted"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let output = child.wait_with_output().unwrap();
+    assert_eq!(output.status.code(), Some(130), "{output:?}");
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name())
+        .filter(|n| n != "in.csv")
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}

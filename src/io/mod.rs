@@ -8,7 +8,7 @@ pub mod npy;
 use std::io::{Read, Write};
 use std::path::Path;
 
-pub use atomic::AtomicFile;
+pub use atomic::{AtomicFile, remove_pending};
 
 use crate::batch::{Batch, End};
 use crate::curves::Curves;

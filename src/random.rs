@@ -34,8 +34,8 @@ impl Rng {
     }
 }
 
-/// The end conditions `mixed` cycles through (clamped and tangents get random slopes).
-const ENDS: [&str; 6] = [
+/// The end conditions `mixed` cycles through and `push` picks from.
+pub const ENDS: [&str; 6] = [
     "natural",
     "clamped",
     "not-a-knot",
@@ -49,52 +49,61 @@ const ENDS: [&str; 6] = [
 pub fn mixed(dim: usize, splines: usize, seed: u64) -> Batch {
     let mut rng = Rng::new(seed);
     let mut batch = Batch::new(dim).expect("dim 1 to 4");
-    let mut points = Vec::new();
     for i in 0..splines {
         let scale = 10f64.powf(rng.uniform(-3.0, 4.0));
-        let name = ENDS[i % ENDS.len()];
-        let n = rng.int(if name == "periodic" { 3 } else { 2 }, 64);
-        points.clear();
-        let offset: [f64; MAX_DIM] = std::array::from_fn(|_| rng.uniform(-2.0, 2.0) * scale);
-        for _ in 0..n {
-            points.extend((0..dim).map(|c| offset[c] + rng.uniform(-1.0, 1.0) * scale));
-        }
-        let mut vector =
-            || -> [f64; MAX_DIM] { std::array::from_fn(|_| rng.uniform(-1.0, 1.0) * scale) };
-        let end = match name {
-            "clamped" => End::Clamped {
-                start: vector(),
-                end: vector(),
-            },
-            "tangents" => End::Tangents(
-                (0..n)
-                    .flat_map(|_| vector().into_iter().take(dim))
-                    .collect(),
-            ),
-            other => End::from_name(other).expect("known end"),
-        };
-        let knots = match (i / ENDS.len()) % 4 {
-            0 => Knots::Uniform,
-            1 => Knots::Chordal,
-            2 => Knots::Centripetal,
-            _ => {
-                let count = n + usize::from(end.is_closed());
-                let mut x = rng.uniform(-10.0, 10.0);
-                Knots::Explicit(
-                    (0..count)
-                        .map(|_| {
-                            x += rng.uniform(0.25, 2.0);
-                            x
-                        })
-                        .collect(),
-                )
-            }
-        };
-        batch
-            .push(&points, end, &knots)
-            .expect("generated splines are valid");
+        let end = i % ENDS.len();
+        let n = rng.int(if ENDS[end] == "periodic" { 3 } else { 2 }, 64);
+        push(&mut batch, &mut rng, n, end, (i / ENDS.len()) % 4, scale);
     }
     batch
+}
+
+/// Appends one random valid spline of `n` points to `batch` (at least 3 for periodic):
+/// coordinates of magnitude `scale` around a random offset, end condition `ENDS[end % 6]`
+/// (natural, clamped, not-a-knot, periodic, catmull-rom, tangents; random slopes for
+/// clamped and tangents), knot spacing `knots % 4` (uniform, chordal, centripetal,
+/// explicit).
+pub fn push(batch: &mut Batch, rng: &mut Rng, n: usize, end: usize, knots: usize, scale: f64) {
+    let dim = batch.dim();
+    let offset: [f64; MAX_DIM] = std::array::from_fn(|_| rng.uniform(-2.0, 2.0) * scale);
+    let mut points = Vec::with_capacity(n * dim);
+    for _ in 0..n {
+        points.extend((0..dim).map(|c| offset[c] + rng.uniform(-1.0, 1.0) * scale));
+    }
+    let mut vector =
+        || -> [f64; MAX_DIM] { std::array::from_fn(|_| rng.uniform(-1.0, 1.0) * scale) };
+    let end = match ENDS[end % ENDS.len()] {
+        "clamped" => End::Clamped {
+            start: vector(),
+            end: vector(),
+        },
+        "tangents" => End::Tangents(
+            (0..n)
+                .flat_map(|_| vector().into_iter().take(dim))
+                .collect(),
+        ),
+        other => End::from_name(other).expect("known end"),
+    };
+    let knots = match knots % 4 {
+        0 => Knots::Uniform,
+        1 => Knots::Chordal,
+        2 => Knots::Centripetal,
+        _ => {
+            let count = n + usize::from(end.is_closed());
+            let mut x = rng.uniform(-10.0, 10.0);
+            Knots::Explicit(
+                (0..count)
+                    .map(|_| {
+                        x += rng.uniform(0.25, 2.0);
+                        x
+                    })
+                    .collect(),
+            )
+        }
+    };
+    batch
+        .push(&points, end, &knots)
+        .expect("generated splines are valid");
 }
 
 /// `splines` natural splines of `points` random points each with uniform knots: the

@@ -123,55 +123,11 @@ fn every_end_condition_knot_spacing_and_dimension() {
     }
 }
 
-/// The end conditions by name, as `random::mixed` cycles them.
-const ENDS: [&str; 6] = [
-    "natural",
-    "clamped",
-    "not-a-knot",
-    "periodic",
-    "catmull-rom",
-    "tangents",
-];
-
-/// One spline of `n` random points, end `ENDS[e]` (random slopes for clamped and
-/// tangents), spacing `k % 4` (uniform, chordal, centripetal, explicit).
+/// One spline of `n` random points, end `random::ENDS[e]`, spacing `k % 4` (uniform,
+/// chordal, centripetal, explicit), of a random magnitude from 1e-2 to 1e3.
 fn push(batch: &mut Batch, rng: &mut Rng, n: usize, e: usize, k: usize) {
-    let dim = batch.dim();
     let scale = 10f64.powf(rng.uniform(-2.0, 3.0));
-    let points: Vec<f64> = (0..n * dim)
-        .map(|_| rng.uniform(-1.0, 1.0) * scale)
-        .collect();
-    let mut vector = || -> [f64; 4] { std::array::from_fn(|_| rng.uniform(-1.0, 1.0) * scale) };
-    let end = match ENDS[e % 6] {
-        "clamped" => End::Clamped {
-            start: vector(),
-            end: vector(),
-        },
-        "tangents" => End::Tangents(
-            (0..n)
-                .flat_map(|_| vector().into_iter().take(dim))
-                .collect(),
-        ),
-        name => End::from_name(name).unwrap(),
-    };
-    let knots = match k % 4 {
-        0 => Knots::Uniform,
-        1 => Knots::Chordal,
-        2 => Knots::Centripetal,
-        _ => {
-            let mut x = rng.uniform(-5.0, 5.0);
-            let count = n + usize::from(end.is_closed());
-            Knots::Explicit(
-                (0..count)
-                    .map(|_| {
-                        x += rng.uniform(0.1, 3.0);
-                        x
-                    })
-                    .collect(),
-            )
-        }
-    };
-    batch.push(&points, end, &knots).unwrap();
+    hermite::random::push(batch, rng, n, e, k, scale);
 }
 
 /// A batch of exactly `total` segments, in one of three shapes: one long spline; `total`
@@ -195,7 +151,7 @@ fn with_segments(dim: usize, total: usize, shape: usize, seed: u64) -> Curves {
             while left > 0 {
                 let e = i % 6;
                 let want = rng.int(1, 9).min(left);
-                if ENDS[e] == "periodic" {
+                if hermite::random::ENDS[e] == "periodic" {
                     if want >= 3 {
                         push(&mut batch, &mut rng, want, e, i / 6); // n points, n segments
                         left -= want;

@@ -2,6 +2,8 @@
 //! spline and the problem, a non-zero exit, no panic and no partial output file; and the
 //! happy path of every output format.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -743,27 +745,6 @@ fn json_output() {
     }
 }
 
-/// Parses a version-1.0 `.npy` file: (descr, shape, data bytes).
-fn npy(path: &Path) -> (String, Vec<usize>, Vec<u8>) {
-    let bytes = std::fs::read(path).unwrap();
-    assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00", "{}", path.display());
-    let len = usize::from(u16::from_le_bytes([bytes[8], bytes[9]]));
-    assert_eq!((10 + len) % 64, 0, "header is aligned");
-    let header = std::str::from_utf8(&bytes[10..10 + len]).unwrap();
-    assert!(header.ends_with('\n'));
-    let descr = header.split("'descr': '").nth(1).unwrap();
-    let descr = descr[..descr.find('\'').unwrap()].to_string();
-    assert!(header.contains("'fortran_order': False"));
-    let shape = header.split("'shape': (").nth(1).unwrap();
-    let shape: Vec<usize> = shape[..shape.find(')').unwrap()]
-        .split(',')
-        .map(str::trim)
-        .filter(|s| !s.is_empty())
-        .map(|s| s.parse().unwrap())
-        .collect();
-    (descr, shape, bytes[10 + len..].to_vec())
-}
-
 #[test]
 fn npy_output_with_offsets_sibling() {
     let dir = good_dir();
@@ -774,7 +755,7 @@ fn npy_output_with_offsets_sibling() {
         ["in.json", "out.npy", "out.offsets.npy"]
     );
     let total: usize = SEGMENTS.iter().map(|m| m * per + 1).sum();
-    let (descr, shape, data) = npy(&dir.path().join("out.npy"));
+    let (descr, shape, data) = common::read_npy(&dir.path().join("out.npy"));
     assert_eq!(descr, "<f4");
     assert_eq!(shape, [total, 2]);
     assert_eq!(data.len(), total * 2 * 4);
@@ -782,7 +763,7 @@ fn npy_output_with_offsets_sibling() {
         .chunks_exact(4)
         .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
         .collect();
-    let (descr, shape, data) = npy(&dir.path().join("out.offsets.npy"));
+    let (descr, shape, data) = common::read_npy(&dir.path().join("out.offsets.npy"));
     assert_eq!(descr, "<u8");
     assert_eq!(shape, [3]);
     let offsets: Vec<u64> = data
@@ -809,11 +790,11 @@ fn npy_output_with_offsets_sibling() {
         "d.bin",
         &["--samples", "6", "--format", "npy", "--derivatives"],
     );
-    let (_, shape, _) = npy(&dir.path().join("d.bin"));
+    let (_, shape, _) = common::read_npy(&dir.path().join("d.bin"));
     assert_eq!(shape, [total, 2]);
-    let (_, shape, _) = npy(&dir.path().join("d.derivatives.npy"));
+    let (_, shape, _) = common::read_npy(&dir.path().join("d.derivatives.npy"));
     assert_eq!(shape, [total, 2]);
-    let (_, shape, _) = npy(&dir.path().join("d.offsets.npy"));
+    let (_, shape, _) = common::read_npy(&dir.path().join("d.offsets.npy"));
     assert_eq!(shape, [3]);
 }
 

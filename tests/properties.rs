@@ -4,6 +4,7 @@
 
 use hermite::basis::{bases_d1, bases_d2, combine};
 use hermite::io::Defaults;
+use hermite::random::ENDS as END_NAMES;
 use hermite::{Batch, Curves, End, Knots, solve};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
@@ -20,14 +21,6 @@ const EXACT: f64 = 1e-12;
 const SMOOTH: f64 = 1e-11;
 
 const PERIODIC: usize = 3;
-const END_NAMES: [&str; 6] = [
-    "natural",
-    "clamped",
-    "not-a-knot",
-    "periodic",
-    "catmull-rom",
-    "tangents",
-];
 const KNOT_NAMES: [&str; 4] = ["uniform", "chordal", "centripetal", "explicit"];
 
 /// One random valid spline.

@@ -301,6 +301,7 @@ pub fn read_npy(path: &Path) -> (String, Vec<usize>, Vec<u8>) {
     let len = usize::from(u16::from_le_bytes([bytes[8], bytes[9]]));
     assert_eq!((10 + len) % 64, 0, "npy header alignment");
     let header = std::str::from_utf8(&bytes[10..10 + len]).expect("ascii header");
+    assert!(header.ends_with('\n'), "npy header ends with a newline");
     let field = |key: &str| {
         let at = header
             .find(key)

@@ -1,13 +1,17 @@
 // Hermite evaluation of a chunk of segments: S samples per segment, plus the final knot
 // of every spline whose last segment is in the chunk. The CPU twin is `fast` in src/cpu.rs.
 //
-// Each workgroup takes a tile of TILE consecutive segments. Phase 1: invocation i stages
-// segment i's control data (p0, p1 - p0, d0 = h m0, d1 = h m1, 1/h, first sample) in workgroup
-// memory. Phase 2: the tile's S·TILE samples are contiguous in the output (but for the
-// final knots), so invocation i writes samples i, i + TILE, ...: neighbouring invocations
-// write neighbouring samples (coalesced), and the bases come from a table shared by all.
+// `shader(dim)` in src/gpu/eval.rs puts a prelude before this file: `DIM` (coordinates per
+// point), `NODE_VEC4S` (vec4 records per node), the output's `Element` type, how many of
+// them make a sample (`ELEMENTS`) and `element(v, c)`. WGSL cannot choose a type by
+// override constant, and one vector store per sample beats DIM scalar ones (llvmpipe pays
+// per store, not per component), so the prelude fixes them per dim.
+//
+// Two shapes of one kernel. `eval`, for real GPUs: each workgroup stages a tile of TILE
+// consecutive segments in workgroup memory, then writes the tile's S·TILE contiguous
+// samples with neighbouring invocations on neighbouring samples (coalesced), the bases
+// from a table shared by all. `eval_lanes`, for CPU adapters: one invocation per segment.
 
-override DIM: u32 = 2u;          // coordinates per point, 1 to 4
 override SAMPLES: u32 = 16u;     // S, samples per segment
 override DERIVATIVES: bool = false;
 
@@ -23,28 +27,50 @@ struct Params {
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
-// Per node: DIM point coordinates, DIM slope coordinates, then h of the segment it starts.
-@group(0) @binding(1) var<storage, read> nodes: array<f32>;
-// Per segment: index of its first node in `nodes`, | LAST_SEGMENT for a spline's last.
-@group(0) @binding(2) var<storage, read> segments: array<u32>;
+// Per node, NODE_VEC4S records: (point.xy, slope.xy) for DIM <= 2, else point, slope.
+@group(0) @binding(1) var<storage, read> nodes: array<vec4<f32>>;
+// Per segment: its first node | LAST_SEGMENT for a spline's last, and the bits of its h.
+@group(0) @binding(2) var<storage, read> segments: array<vec2<u32>>;
 // For j = 0..=S: table[2j] = (H0, H1, H2, H3)(j/S), table[2j + 1] = their derivatives.
 @group(0) @binding(3) var<storage, read> table: array<vec4<f32>>;
-@group(0) @binding(4) var<storage, read_write> points: array<f32>;
-@group(0) @binding(5) var<storage, read_write> derivatives: array<f32>;
+@group(0) @binding(4) var<storage, read_write> points: array<Element>;
+@group(0) @binding(5) var<storage, read_write> derivatives: array<Element>;
 
-var<workgroup> tile_p0: array<vec4<f32>, TILE>;
-var<workgroup> tile_d0: array<vec4<f32>, TILE>;
-var<workgroup> tile_d1: array<vec4<f32>, TILE>;
-var<workgroup> tile_dp: array<vec4<f32>, TILE>;
-var<workgroup> tile_inv_h: array<f32, TILE>;
-var<workgroup> tile_first: array<u32, TILE>;
+// A node's point and slope.
+struct Node {
+    p: vec4<f32>,
+    m: vec4<f32>,
+}
 
-fn load(at: u32) -> vec4<f32> {
-    var v = vec4<f32>(0.0);
-    for (var c = 0u; c < DIM; c++) {
-        v[c] = nodes[at + c];
+fn node(n: u32) -> Node {
+    if NODE_VEC4S == 1u {
+        let r = nodes[n];
+        return Node(vec4<f32>(r.xy, 0.0, 0.0), vec4<f32>(r.zw, 0.0, 0.0));
     }
-    return v;
+    return Node(nodes[2u * n], nodes[2u * n + 1u]);
+}
+
+// What evaluating a segment needs: p0, p1 - p0, d0 = h m0, d1 = h m1, 1/h, the index of
+// its first sample, and whether it ends its spline.
+struct Segment {
+    p0: vec4<f32>,
+    dp: vec4<f32>,
+    d0: vec4<f32>,
+    d1: vec4<f32>,
+    inv_h: f32,
+    first: u32,
+    last: bool,
+}
+
+fn segment(g: u32) -> Segment {
+    let entry = segments[g];
+    let n = entry.x & ~LAST_SEGMENT;
+    let h = bitcast<f32>(entry.y);
+    let a = node(n);
+    let b = node(n + 1u);
+    // Every spline finished before this segment added one final sample.
+    let first = g * SAMPLES + (n - g);
+    return Segment(a.p, b.p - a.p, h * a.m, h * b.m, 1.0 / h, first, (entry.x & LAST_SEGMENT) != 0u);
 }
 
 // (H0, H1, H2, H3)(u), as `bases` in src/basis.rs, factored:
@@ -65,71 +91,58 @@ fn bases_d1(u: f32) -> vec4<f32> {
 
 // H0 p0 + H1 d0 + H2 d1 + H3 p1 with H0 = 1 - H3 folded in: p0 + H3 (p1 - p0) + H1 d0 + H2 d1
 // (three multiply-adds a coordinate, and exact where p1 = p0). Twin of `fast` in src/cpu.rs.
-fn hermite(w: vec4<f32>, p0: vec4<f32>, dp: vec4<f32>, d0: vec4<f32>, d1: vec4<f32>) -> vec4<f32> {
-    return p0 + w.w * dp + w.y * d0 + w.z * d1;
+fn hermite(w: vec4<f32>, s: Segment) -> vec4<f32> {
+    return s.p0 + w.w * s.dp + w.y * s.d0 + w.z * s.d1;
 }
 
-// Its derivative with respect to u (H0' = -H3'): H3' (p1 - p0) + H1' d0 + H2' d1.
-fn hermite_d1(dw: vec4<f32>, dp: vec4<f32>, d0: vec4<f32>, d1: vec4<f32>) -> vec4<f32> {
-    return dw.w * dp + dw.y * d0 + dw.z * d1;
+// Its derivative with respect to x (H0' = -H3'): (H3' (p1 - p0) + H1' d0 + H2' d1) / h.
+fn hermite_d1(dw: vec4<f32>, s: Segment) -> vec4<f32> {
+    return (dw.w * s.dp + dw.y * s.d0 + dw.z * s.d1) * s.inv_h;
 }
 
 fn store(sample: u32, value: vec4<f32>, derivative: vec4<f32>) {
-    for (var c = 0u; c < DIM; c++) {
-        points[sample * DIM + c] = value[c];
+    for (var c = 0u; c < ELEMENTS; c++) {
+        points[sample * ELEMENTS + c] = element(value, c);
     }
     if DERIVATIVES {
-        for (var c = 0u; c < DIM; c++) {
-            derivatives[sample * DIM + c] = derivative[c];
+        for (var c = 0u; c < ELEMENTS; c++) {
+            derivatives[sample * ELEMENTS + c] = element(derivative, c);
         }
     }
 }
 
-// Stages segment `first_segment + i` of the tile; returns how many segments the tile has.
-fn stage(first_segment: u32, i: u32) -> u32 {
-    let count = min(TILE, params.segments - first_segment);
-    if i < count {
-        let g = first_segment + i;
-        let entry = segments[g];
-        let node = entry & ~LAST_SEGMENT;
-        let stride = 2u * DIM + 1u;
-        let base = node * stride;
-        let h = nodes[base + 2u * DIM];
-        tile_p0[i] = load(base);
-        tile_d0[i] = h * load(base + DIM);
-        tile_dp[i] = load(base + stride) - tile_p0[i];
-        tile_d1[i] = h * load(base + stride + DIM);
-        tile_inv_h[i] = 1.0 / h;
-        // Every spline finished before this segment added one final sample.
-        tile_first[i] = g * SAMPLES + (node - g);
+// One sample at parameter u, its bases computed (eval_lanes and the final knots).
+fn sample_at(s: Segment, sample: u32, u: f32) {
+    var derivative = vec4<f32>(0.0);
+    if DERIVATIVES {
+        derivative = hermite_d1(bases_d1(u), s);
     }
-    return count;
+    store(sample, hermite(bases(u), s), derivative);
 }
+
+var<workgroup> tile: array<Segment, TILE>;
 
 @compute @workgroup_size(64)
 fn eval(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) i: u32) {
     let first_segment = wg.x * TILE;
-    let count = stage(first_segment, i);
+    let count = min(TILE, params.segments - first_segment);
+    if i < count {
+        tile[i] = segment(first_segment + i);
+    }
     workgroupBarrier();
     for (var r = i; r < count * SAMPLES; r += TILE) {
         let l = r / SAMPLES;
         let j = r - l * SAMPLES;
-        let w = table[2u * j];
-        let value = hermite(w, tile_p0[l], tile_dp[l], tile_d0[l], tile_d1[l]);
+        let s = tile[l];
         var derivative = vec4<f32>(0.0);
         if DERIVATIVES {
-            let dw = table[2u * j + 1u];
-            derivative = hermite_d1(dw, tile_dp[l], tile_d0[l], tile_d1[l]) * tile_inv_h[l];
+            derivative = hermite_d1(table[2u * j + 1u], s);
         }
-        store(tile_first[l] + j, value, derivative);
+        store(s.first + j, hermite(table[2u * j], s), derivative);
     }
     // The final knot (u = 1) of a spline whose last segment is here.
-    if i < count && (segments[first_segment + i] & LAST_SEGMENT) != 0u {
-        let w = table[2u * SAMPLES];
-        let dw = table[2u * SAMPLES + 1u];
-        let value = hermite(w, tile_p0[i], tile_dp[i], tile_d0[i], tile_d1[i]);
-        let derivative = hermite_d1(dw, tile_dp[i], tile_d0[i], tile_d1[i]) * tile_inv_h[i];
-        store(tile_first[i] + SAMPLES, value, derivative);
+    if i < count && tile[i].last {
+        sample_at(tile[i], tile[i].first + SAMPLES, 1.0);
     }
 }
 
@@ -142,41 +155,20 @@ fn eval_lanes(@builtin(global_invocation_id) id: vec3<u32>) {
     if g >= params.segments {
         return;
     }
-    let entry = segments[g];
-    let node = entry & ~LAST_SEGMENT;
-    let stride = 2u * DIM + 1u;
-    let base = node * stride;
-    let h = nodes[base + 2u * DIM];
-    let p0 = load(base);
-    let d0 = h * load(base + DIM);
-    let dp = load(base + stride) - p0;
-    let d1 = h * load(base + stride + DIM);
-    let inv_h = 1.0 / h;
-    let first = g * SAMPLES + (node - g);
+    let s = segment(g);
     // A trip count fixed at pipeline creation: the compiler may unroll it and fold the
     // bases at each u = j / S into constants. (A table load here would be a gather per lane.)
     for (var j = 0u; j < SAMPLES; j++) {
-        let u = f32(j) * (1.0 / f32(SAMPLES));
-        sample_lanes(first + j, u, p0, dp, d0, d1, inv_h);
+        sample_at(s, s.first + j, f32(j) * (1.0 / f32(SAMPLES)));
     }
-    if (entry & LAST_SEGMENT) != 0u {
-        sample_lanes(first + SAMPLES, 1.0, p0, dp, d0, d1, inv_h);
+    if s.last {
+        sample_at(s, s.first + SAMPLES, 1.0);
     }
 }
 
-// One sample of `eval_lanes`.
-fn sample_lanes(sample: u32, u: f32, p0: vec4<f32>, dp: vec4<f32>, d0: vec4<f32>, d1: vec4<f32>, inv_h: f32) {
-    let w = bases(u);
-    let value = hermite(w, p0, dp, d0, d1);
-    var derivative = vec4<f32>(0.0);
-    if DERIVATIVES {
-        let dw = bases_d1(u);
-        derivative = hermite_d1(dw, dp, d0, d1) * inv_h;
-    }
-    store(sample, value, derivative);
-}
-
-// The ceiling for `eval_lanes`: the same shape and stores, no loads or arithmetic.
+// The ceiling for `eval_lanes`: the same shape and stores, no loads or arithmetic. The
+// values differ from lane to lane, as real output does (llvmpipe's per-lane store loop
+// would store a value shared by all lanes more cheaply).
 @compute @workgroup_size(64)
 fn store_only_lanes(@builtin(global_invocation_id) id: vec3<u32>) {
     let g = id.x;
@@ -184,19 +176,18 @@ fn store_only_lanes(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     for (var j = 0u; j < SAMPLES; j++) {
-        store(g * SAMPLES + j, vec4<f32>(f32(j)), vec4<f32>(0.0));
+        let sample = g * SAMPLES + j;
+        store(sample, vec4<f32>(f32(sample)), vec4<f32>(0.0));
     }
 }
 
-// The ceiling `hermite bench` compares `eval` with: the same tiles and the same stores,
-// with no control data loaded and no arithmetic.
+// The ceiling for `eval`: the same tiles and the same stores, no loads or arithmetic.
 @compute @workgroup_size(64)
 fn store_only(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) i: u32) {
     let first_segment = wg.x * TILE;
     let count = min(TILE, params.segments - first_segment);
-    let total = count * SAMPLES;
     let base = first_segment * SAMPLES;
-    for (var r = i; r < total; r += TILE) {
-        store(base + r, vec4<f32>(f32(r)), vec4<f32>(0.0));
+    for (var r = i; r < count * SAMPLES; r += TILE) {
+        store(base + r, vec4<f32>(f32(base + r)), vec4<f32>(0.0));
     }
 }

@@ -58,6 +58,24 @@ fn median(runs: usize, mut f: impl FnMut() -> Result<Duration>) -> Result<Durati
     Ok(times[times.len() / 2])
 }
 
+/// Medians of N measurements taken in turn, run after run (`f(i)` takes measurement `i`), so
+/// that the shared machine's drift hits each alike and their ratios stay fair.
+fn medians<const N: usize>(
+    runs: usize,
+    mut f: impl FnMut(usize) -> Result<Duration>,
+) -> Result<[Duration; N]> {
+    let mut times: [Vec<Duration>; N] = std::array::from_fn(|_| Vec::new());
+    for _ in 0..runs.max(1) {
+        for (i, t) in times.iter_mut().enumerate() {
+            t.push(f(i)?);
+        }
+    }
+    Ok(times.map(|mut t| {
+        t.sort();
+        t[t.len() / 2]
+    }))
+}
+
 fn time(f: impl FnOnce()) -> Duration {
     let t = Instant::now();
     f();
@@ -186,10 +204,13 @@ pub fn run(o: &Options) -> Result<ExitCode> {
     };
     let mut results = Vec::new();
     if o.backend != Which::Gpu {
-        let kernel = median(o.runs, || {
-            Ok(time(|| {
-                crate::cpu::evaluate_into(&curves, o.samples, 0, &offsets, &mut out, None)
-            }))
+        let [ceiling, kernel] = medians(o.runs, |i| {
+            Ok(match i {
+                0 => time(|| store_loop(&mut out)),
+                _ => time(|| {
+                    crate::cpu::evaluate_into(&curves, o.samples, 0, &offsets, &mut out, None)
+                }),
+            })
         })?;
         let fresh = median(o.runs, || {
             let t = Instant::now();
@@ -207,6 +228,7 @@ pub fn run(o: &Options) -> Result<ExitCode> {
             Ok(d)
         })?;
         let mut f = base("cpu", format!("{} threads", rayon::current_num_threads()));
+        f.cpu_store_ceiling_samples_per_s = rate(ceiling);
         f.kernel_s = kernel.as_secs_f64();
         f.kernel_samples_per_s = rate(kernel);
         f.end_to_end_s = e2e.as_secs_f64();
@@ -221,14 +243,12 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         // Warm up: pipelines and buffers are made on first use.
         gpu.time_kernel(&curves, o.samples, false, Kernel::StoreOnly)?;
         gpu.time_kernel(&curves, o.samples, false, Kernel::Eval)?;
-        let store = median(o.runs, || {
-            gpu.time_kernel(&curves, o.samples, false, Kernel::StoreOnly)
-        })?;
-        let kernel = median(o.runs, || {
-            gpu.time_kernel(&curves, o.samples, false, Kernel::Eval)
-        })?;
         let mut phases = Vec::new();
-        let e2e = median(o.runs, || {
+        let [store, kernel, e2e] = medians(o.runs, |i| {
+            if i < 2 {
+                let kernel = [Kernel::StoreOnly, Kernel::Eval][i];
+                return gpu.time_kernel(&curves, o.samples, false, kernel);
+            }
             let (c, solved) = solve_again(&mut spare);
             let t = Instant::now();
             let dim = o.dim;

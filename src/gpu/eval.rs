@@ -7,14 +7,38 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use super::device::{Gpu, one_line};
-use super::layout::{Chunk, LAST_SEGMENT, Params, TILE, node_stride, pack, plan};
+use super::layout::{
+    Chunk, LAST_SEGMENT, Params, SegmentEntry, TILE, node_floats, node_vec4s, pack, plan,
+};
 use crate::basis::table;
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::samples::{ChunkOut, Samples, sample_offsets};
 
-/// The kernel source (`shaders/eval.wgsl`).
-pub const SHADER: &str = include_str!("../../shaders/eval.wgsl");
+/// The kernel source (`shaders/eval.wgsl`), without its prelude.
+const SHADER: &str = include_str!("../../shaders/eval.wgsl");
+
+/// The kernel for points of `dim` coordinates: `shaders/eval.wgsl` after a prelude that
+/// fixes what WGSL cannot choose by override constant: the output's element type (one
+/// vector store per sample; three scalar stores for dim 3, whose vec3 array elements
+/// would be padded to 16 bytes) and the node record's size.
+pub fn shader(dim: usize) -> String {
+    let (element, elements, pick) = match dim {
+        1 => ("f32", 1, "v.x"),
+        2 => ("vec2<f32>", 1, "v.xy"),
+        3 => ("f32", 3, "v[c]"),
+        _ => ("vec4<f32>", 1, "v"),
+    };
+    format!(
+        "// Prelude for dim {dim}, written by shader() in src/gpu/eval.rs.\n\
+         const DIM: u32 = {dim}u;\n\
+         const NODE_VEC4S: u32 = {vec4s}u;\n\
+         alias Element = {element};\n\
+         const ELEMENTS: u32 = {elements}u;\n\
+         fn element(v: vec4<f32>, c: u32) -> Element {{ return {pick}; }}\n\n{SHADER}",
+        vec4s = node_vec4s(dim),
+    )
+}
 
 /// Which kernel of `shaders/eval.wgsl` to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -58,13 +82,14 @@ impl Shape {
     }
 }
 
-/// A pipeline's entry point and override constants (dim, S, derivatives).
+/// A pipeline's entry point, dim (its shader module) and override constants (S,
+/// derivatives).
 type PipelineKey = (&'static str, usize, u32, bool);
 
-/// The shader module, its layout, and one pipeline per (kernel, dim, S, derivatives),
-/// made on first use.
+/// The bind group layout, one shader module per dim and one pipeline per (kernel, dim, S,
+/// derivatives), made on first use.
 pub(crate) struct Kernels {
-    module: wgpu::ShaderModule,
+    modules: Mutex<HashMap<usize, wgpu::ShaderModule>>,
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     pipelines: Mutex<HashMap<PipelineKey, wgpu::ComputePipeline>>,
@@ -74,10 +99,6 @@ pub(crate) struct Kernels {
 impl Kernels {
     pub(crate) fn new(device: &wgpu::Device) -> Result<Self> {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("eval.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
-        });
         let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
@@ -106,10 +127,13 @@ impl Kernels {
             immediate_size: 0,
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Gpu(format!("shaders/eval.wgsl: {}", one_line(e))));
+            return Err(Error::Gpu(format!(
+                "the bind group layout: {}",
+                one_line(e)
+            )));
         }
         Ok(Kernels {
-            module,
+            modules: Mutex::default(),
             layout,
             pipeline_layout,
             pipelines: Mutex::default(),
@@ -128,7 +152,7 @@ struct Slot {
     /// Readback copies, when storage buffers cannot be mapped directly.
     staging: Option<(Buffer, Buffer)>,
     packed_nodes: Vec<f32>,
-    packed_segments: Vec<u32>,
+    packed_segments: Vec<SegmentEntry>,
 }
 
 /// A buffer that grows to the largest size asked of it.
@@ -216,9 +240,10 @@ impl Gpu {
             .min(u64::from(u32::MAX));
         let binding = device.min(self.max_chunk_bytes.unwrap_or(u64::MAX));
         let samples = (binding / (4 * dim)) as usize;
-        let nodes = (binding / (4 * node_stride(dim as usize) as u64)) as usize;
+        let nodes = (binding / (4 * node_floats(dim as usize) as u64)) as usize;
         let workgroups = u64::from(self.limits.max_compute_workgroups_per_dimension);
-        let segments = (workgroups * u64::from(TILE)).min(binding / 4) as usize;
+        let entry = size_of::<SegmentEntry>() as u64;
+        let segments = (workgroups * u64::from(TILE)).min(binding / entry) as usize;
         let per = samples_per_segment as usize;
         // One segment (with its spline's final sample) must fit a chunk.
         if per + 1 > samples
@@ -251,17 +276,28 @@ impl Gpu {
             return Ok(p.clone());
         }
         let constants = [
-            ("DIM", dim as f64),
             ("SAMPLES", f64::from(per)),
             ("DERIVATIVES", f64::from(u8::from(derivatives))),
         ];
         let pipeline = self.scoped("creating the pipeline", || {
+            let mut modules = self
+                .kernels
+                .modules
+                .lock()
+                .unwrap_or_else(|p| p.into_inner());
+            let module = modules.entry(dim).or_insert_with(|| {
+                self.device
+                    .create_shader_module(wgpu::ShaderModuleDescriptor {
+                        label: Some("eval.wgsl"),
+                        source: wgpu::ShaderSource::Wgsl(shader(dim).into()),
+                    })
+            });
             Ok(self
                 .device
                 .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some("eval"),
                     layout: Some(&self.kernels.pipeline_layout),
-                    module: &self.kernels.module,
+                    module,
                     entry_point: Some(entry),
                     compilation_options: wgpu::PipelineCompilationOptions {
                         constants: &constants,
@@ -415,8 +451,8 @@ impl Gpu {
         use wgpu::BufferUsages as U;
         let largest = |f: fn(&Chunk) -> usize| chunks.iter().map(f).max().unwrap_or(0) as u64;
         let out_bytes = largest(|c| c.samples.len()) * 4 * dim as u64;
-        let node_bytes = largest(|c| c.nodes.len()) * 4 * node_stride(dim) as u64;
-        let segment_bytes = largest(|c| c.segments) * 4;
+        let node_bytes = largest(|c| c.nodes.len()) * 4 * node_floats(dim) as u64;
+        let segment_bytes = largest(|c| c.segments) * size_of::<SegmentEntry>() as u64;
         let d = &self.device;
         let read = if self.mappable_storage {
             U::STORAGE | U::MAP_WRITE
@@ -535,10 +571,10 @@ impl Gpu {
         };
         self.queue
             .write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
-        let node_floats = chunk.nodes.len() * node_stride(curves.dim());
+        let node_floats = chunk.nodes.len() * node_floats(curves.dim());
         let t = Instant::now();
         slot.packed_nodes.resize(node_floats, 0.0);
-        slot.packed_segments.resize(chunk.segments, 0);
+        slot.packed_segments.resize(chunk.segments, [0; 2]);
         pack(
             curves,
             chunk,
@@ -563,7 +599,8 @@ impl Gpu {
         }
         let t = Instant::now();
         let (nodes, segments) = (slot.nodes.get(), slot.segments.get());
-        let (node_bytes, segment_bytes) = ((node_floats * 4) as u64, (chunk.segments * 4) as u64);
+        let node_bytes = (node_floats * 4) as u64;
+        let segment_bytes = (chunk.segments * size_of::<SegmentEntry>()) as u64;
         let (tx, rx) = mpsc::channel();
         for (buffer, bytes) in [(nodes, node_bytes), (segments, segment_bytes)] {
             let tx = tx.clone();

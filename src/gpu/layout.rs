@@ -25,10 +25,21 @@ pub const TILE: u32 = 64;
 /// Marks a spline's last segment in the segment table (the kernel's `LAST_SEGMENT`).
 pub const LAST_SEGMENT: u32 = 0x8000_0000;
 
-/// f32 values per node in the node table: point, slope, then `h` of the segment it starts.
-pub fn node_stride(dim: usize) -> usize {
-    2 * dim + 1
+/// vec4 records per node in the node table: one (point in `.xy`, slope in `.zw`) for
+/// dim 1 and 2, two (point, slope) for dim 3 and 4, so that the kernel reads a node in one
+/// or two vector loads (llvmpipe pays per load, not per component).
+pub fn node_vec4s(dim: usize) -> usize {
+    if dim <= 2 { 1 } else { 2 }
 }
+
+/// f32 values per node in the node table.
+pub fn node_floats(dim: usize) -> usize {
+    4 * node_vec4s(dim)
+}
+
+/// One segment in the segment table: its first node, local to the chunk (`| LAST_SEGMENT`
+/// for a spline's last segment), and the bits of its f32 knot gap `h`.
+pub type SegmentEntry = [u32; 2];
 
 /// A contiguous run of segments evaluated by one dispatch. It may start or end inside a
 /// spline; its samples and nodes are contiguous ranges of the batch's.
@@ -99,14 +110,13 @@ pub fn plan(
     chunks
 }
 
-/// Packs a chunk: `nodes` gets [`node_stride`] f32 per node, `segments` one entry per
-/// segment (its first node, local to the chunk, `| LAST_SEGMENT` for a spline's last).
-pub fn pack(curves: &Curves, chunk: &Chunk, nodes: &mut [f32], segments: &mut [u32]) {
+/// Packs a chunk: `nodes` gets [`node_floats`] f32 per node, `segments` one
+/// [`SegmentEntry`] per segment.
+pub fn pack(curves: &Curves, chunk: &Chunk, nodes: &mut [f32], segments: &mut [SegmentEntry]) {
     let dim = curves.dim;
-    let stride = node_stride(dim);
     assert_eq!(
         nodes.len(),
-        chunk.nodes.len() * stride,
+        chunk.nodes.len() * node_floats(dim),
         "node table sized for the chunk"
     );
     assert_eq!(
@@ -123,11 +133,11 @@ pub fn pack(curves: &Curves, chunk: &Chunk, nodes: &mut [f32], segments: &mut [u
 /// Nodes packed by one parallel task.
 const NODES_PER_TASK: usize = 1 << 13;
 
-/// The node table from node `first` on: point, slope, and `h` of the segment it starts
-/// (a spline's last node starts none: its `h` is never read).
+/// The node table from node `first` on: point and slope in f32, zero-padded to the record.
 fn pack_nodes<const D: usize>(curves: &Curves, first: usize, nodes: &mut [f32]) {
     use rayon::prelude::*;
-    let stride = 2 * D + 1;
+    let stride = node_floats(D);
+    let slope = stride / 2;
     nodes
         .par_chunks_mut(stride * NODES_PER_TASK)
         .enumerate()
@@ -136,23 +146,19 @@ fn pack_nodes<const D: usize>(curves: &Curves, first: usize, nodes: &mut [f32]) 
             let end = start + out.len() / stride;
             let p: &[[f64; D]] = bytemuck::cast_slice(&curves.points[start * D..end * D]);
             let m: &[[f64; D]] = bytemuck::cast_slice(&curves.slopes[start * D..end * D]);
-            let gaps = curves.knots[start..]
-                .windows(2)
-                .map(|w| w[1] - w[0])
-                .chain(std::iter::once(0.0));
-            for (((node, p), m), h) in out.chunks_exact_mut(stride).zip(p).zip(m).zip(gaps) {
+            for ((node, p), m) in out.chunks_exact_mut(stride).zip(p).zip(m) {
+                node.fill(0.0);
                 for c in 0..D {
                     node[c] = p[c] as f32;
-                    node[D + c] = m[c] as f32;
+                    node[slope + c] = m[c] as f32;
                 }
-                node[2 * D] = h as f32;
             }
         });
 }
 
 /// The segment table: each segment's first node, local to the chunk, `| LAST_SEGMENT`
-/// for a spline's last segment.
-fn pack_segments(curves: &Curves, chunk: &Chunk, segments: &mut [u32]) {
+/// for a spline's last segment, and its knot gap.
+fn pack_segments(curves: &Curves, chunk: &Chunk, segments: &mut [SegmentEntry]) {
     use rayon::prelude::*;
     // Where each touched spline's run of segments starts in the table.
     let (first, k0) = chunk.start;
@@ -170,12 +176,15 @@ fn pack_segments(curves: &Curves, chunk: &Chunk, segments: &mut [u32]) {
             let s = first + r;
             let k_start = if r == 0 { k0 } else { 0 };
             let k_end = k_start + runs[r + 1] - runs[r];
+            let global = curves.node_offsets[s] + k_start;
             // The node of segment k_start, local to the chunk.
-            let base = curves.node_offsets[s] + k_start - chunk.nodes.start;
+            let base = global - chunk.nodes.start;
             let last = curves.segments(s) - 1;
-            for (k, entry) in (k_start..k_end).zip(&mut out) {
+            let gaps = curves.knots[global..].windows(2).map(|w| w[1] - w[0]);
+            for ((k, entry), h) in (k_start..k_end).zip(&mut out).zip(gaps) {
                 let node = base + (k - k_start);
-                *entry = node as u32 | if k == last { LAST_SEGMENT } else { 0 };
+                let flag = if k == last { LAST_SEGMENT } else { 0 };
+                *entry = [node as u32 | flag, (h as f32).to_bits()];
             }
         }
     });
@@ -189,13 +198,17 @@ mod tests {
     /// match its layout.
     #[test]
     fn shader_validates_and_layouts_match() {
-        let module = naga::front::wgsl::parse_str(crate::gpu::SHADER).expect("eval.wgsl parses");
-        naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::default(),
-        )
-        .validate(&module)
-        .expect("eval.wgsl validates");
+        for dim in 1..=4 {
+            let module = naga::front::wgsl::parse_str(&crate::gpu::shader(dim))
+                .unwrap_or_else(|e| panic!("eval.wgsl for dim {dim}: {e}"));
+            naga::valid::Validator::new(
+                naga::valid::ValidationFlags::all(),
+                naga::valid::Capabilities::default(),
+            )
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("eval.wgsl for dim {dim}: {e:?}"));
+        }
+        let module = naga::front::wgsl::parse_str(&crate::gpu::shader(2)).unwrap();
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).unwrap();
         let params = module
@@ -250,11 +263,11 @@ mod tests {
 
     /// Splines with a segment in the chunk (each brings one node more than segments).
     fn splines_touched(curves: &Curves, c: &Chunk) -> usize {
-        let mut nodes = vec![0.0; c.nodes.len() * node_stride(curves.dim)];
-        let mut segments = vec![0; c.segments];
+        let mut nodes = vec![0.0; c.nodes.len() * node_floats(curves.dim)];
+        let mut segments = vec![[0; 2]; c.segments];
         pack(curves, c, &mut nodes, &mut segments);
-        let ends = segments.iter().filter(|&&s| s & LAST_SEGMENT != 0).count();
-        let open_tail = usize::from(segments.last().is_some_and(|&s| s & LAST_SEGMENT == 0));
+        let ends = segments.iter().filter(|s| s[0] & LAST_SEGMENT != 0).count();
+        let open_tail = usize::from(segments.last().is_some_and(|s| s[0] & LAST_SEGMENT == 0));
         ends + open_tail
     }
 }

@@ -6,4 +6,4 @@ pub mod layout;
 
 pub use crate::samples::ChunkOut;
 pub use device::{Gpu, adapters};
-pub use eval::{Kernel, SHADER, Shape, Timings};
+pub use eval::{Kernel, Shape, Timings, shader};

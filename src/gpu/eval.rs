@@ -555,9 +555,9 @@ impl Gpu {
         })
     }
 
-    /// Packs a chunk's control data and hands it to the slot's node and segment tables:
-    /// copied straight into the mapped buffers on unified memory, else through the queue
-    /// (which copies twice: into its staging memory, then into the buffer).
+    /// Packs a chunk's control data into the slot's vectors and hands it to its node and
+    /// segment tables: copied into the mapped buffers on unified memory, else through the
+    /// queue (which copies twice: into its staging memory, then into the buffer).
     fn upload(
         &self,
         slot: &mut Slot,
@@ -571,48 +571,71 @@ impl Gpu {
         };
         self.queue
             .write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
-        let node_floats = chunk.nodes.len() * node_floats(curves.dim());
-        let t = Instant::now();
-        slot.packed_nodes.resize(node_floats, 0.0);
-        slot.packed_segments.resize(chunk.segments, [0; 2]);
-        pack(
-            curves,
-            chunk,
-            &mut slot.packed_nodes,
-            &mut slot.packed_segments,
-        );
-        timings.pack += t.elapsed();
-        if !self.mappable_storage {
+        let node_bytes = (chunk.nodes.len() * node_floats(curves.dim()) * 4) as u64;
+        let segment_bytes = (chunk.segments * size_of::<SegmentEntry>()) as u64;
+        let (nodes, segments) = (slot.nodes.get(), slot.segments.get());
+        if self.mappable_storage {
             let t = Instant::now();
-            self.queue.write_buffer(
-                slot.nodes.get(),
-                0,
-                bytemuck::cast_slice(&slot.packed_nodes),
+            self.map_for_upload([(nodes, node_bytes), (segments, segment_bytes)])?;
+            timings.upload += t.elapsed();
+            let t = Instant::now();
+            pack_into(
+                &mut slot.packed_nodes,
+                &mut slot.packed_segments,
+                curves,
+                chunk,
             );
-            self.queue.write_buffer(
-                slot.segments.get(),
-                0,
-                bytemuck::cast_slice(&slot.packed_segments),
-            );
+            timings.pack += t.elapsed();
+            // wgpu's mapped views are write-only (they may be write-combined memory).
+            let t = Instant::now();
+            for (buffer, bytes, data) in [
+                (nodes, node_bytes, bytemuck::cast_slice(&slot.packed_nodes)),
+                (
+                    segments,
+                    segment_bytes,
+                    bytemuck::cast_slice(&slot.packed_segments),
+                ),
+            ] {
+                let mut view = buffer
+                    .get_mapped_range_mut(..bytes)
+                    .map_err(|e| Error::Gpu(one_line(e)))?;
+                view.copy_from_slice(data);
+                drop(view);
+                buffer.unmap();
+            }
             timings.upload += t.elapsed();
             return Ok(());
         }
         let t = Instant::now();
-        let (nodes, segments) = (slot.nodes.get(), slot.segments.get());
-        let node_bytes = (node_floats * 4) as u64;
-        let segment_bytes = (chunk.segments * size_of::<SegmentEntry>()) as u64;
+        pack_into(
+            &mut slot.packed_nodes,
+            &mut slot.packed_segments,
+            curves,
+            chunk,
+        );
+        timings.pack += t.elapsed();
+        let t = Instant::now();
+        self.queue
+            .write_buffer(nodes, 0, bytemuck::cast_slice(&slot.packed_nodes));
+        self.queue
+            .write_buffer(segments, 0, bytemuck::cast_slice(&slot.packed_segments));
+        timings.upload += t.elapsed();
+        Ok(())
+    }
+
+    /// Maps idle buffers (their slot's last chunk was read back) for writing: the maps
+    /// complete on the next poll.
+    fn map_for_upload(&self, buffers: [(&wgpu::Buffer, u64); 2]) -> Result<()> {
         let (tx, rx) = mpsc::channel();
-        for (buffer, bytes) in [(nodes, node_bytes), (segments, segment_bytes)] {
+        for (buffer, bytes) in buffers {
             let tx = tx.clone();
             buffer.map_async(wgpu::MapMode::Write, ..bytes, move |r| {
                 let _ = tx.send(r);
             });
         }
-        // The slot's buffers are idle (its last chunk was read back): the maps complete
-        // on the next poll.
         let started = Instant::now();
         let mut ready = 0;
-        while ready < 2 {
+        while ready < buffers.len() {
             let _ = self.device.poll(wgpu::PollType::Poll);
             match rx.try_recv() {
                 Ok(Ok(())) => ready += 1,
@@ -628,22 +651,6 @@ impl Gpu {
                 Err(_) => std::thread::yield_now(),
             }
         }
-        for (buffer, bytes, data) in [
-            (nodes, node_bytes, bytemuck::cast_slice(&slot.packed_nodes)),
-            (
-                segments,
-                segment_bytes,
-                bytemuck::cast_slice(&slot.packed_segments),
-            ),
-        ] {
-            let mut view = buffer
-                .get_mapped_range_mut(..bytes)
-                .map_err(|e| Error::Gpu(one_line(e)))?;
-            view.copy_from_slice(data);
-            drop(view);
-            buffer.unmap();
-        }
-        timings.upload += t.elapsed();
         Ok(())
     }
 
@@ -772,6 +779,18 @@ fn readback(slot: &Slot) -> (&wgpu::Buffer, &wgpu::Buffer) {
         Some((a, b)) => (a.get(), b.get()),
         None => (slot.points.get(), slot.derivatives.get()),
     }
+}
+
+/// Packs a chunk into vectors resized to fit it.
+fn pack_into(
+    nodes: &mut Vec<f32>,
+    segments: &mut Vec<SegmentEntry>,
+    curves: &Curves,
+    chunk: &Chunk,
+) {
+    nodes.resize(chunk.nodes.len() * node_floats(curves.dim()), 0.0);
+    segments.resize(chunk.segments, [0; 2]);
+    pack(curves, chunk, nodes, segments);
 }
 
 /// Bytes of the basis table for S samples per segment: two vec4 per parameter.

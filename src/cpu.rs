@@ -2,6 +2,7 @@
 //! fast f32 path — the CPU twin of `shaders/eval.wgsl`, reading the same basis table.
 
 use rayon::prelude::*;
+use wide::f32x4;
 
 use crate::basis::{bases, bases_d1, combine, table};
 use crate::curves::Curves;
@@ -40,15 +41,42 @@ pub fn evaluate_into(
 ) {
     let table = table(samples_per_segment);
     let per = samples_per_segment as usize;
-    crate::with_dim!(curves.dim(), D => drive::<D, f32>(
-        curves,
-        first,
-        per,
-        offsets,
-        points,
-        derivatives,
-        |c, o, d| fast(&table, c, o, d),
-    ))
+    crate::with_dim!(curves.dim(), D => {
+        // A block is one SSE register (4 floats) where D divides 4, three for dim 3.
+        if D == 3 {
+            let blocks = blocked::<D, 3>(&table);
+            drive::<D, f32>(curves, first, per, offsets, points, derivatives, |c, o, d| {
+                fast::<D, 3>(&table, &blocks, c, o, d)
+            })
+        } else {
+            let blocks = blocked::<D, 1>(&table);
+            drive::<D, f32>(curves, first, per, offsets, points, derivatives, |c, o, d| {
+                fast::<D, 1>(&table, &blocks, c, o, d)
+            })
+        }
+    })
+}
+
+/// One block of `R` registers of output (`4 R / D` samples): for each of H3, H1, H2,
+/// H3', H1', H2', its value at each float's sample.
+type Block<const R: usize> = [[f32x4; R]; 6];
+
+/// The basis table regrouped in blocks of `4 R / D` samples, each basis repeated for the
+/// D coordinates of its sample, so that the fast path runs a register at a time with no
+/// shuffles. A last, partial block is left to the table.
+fn blocked<const D: usize, const R: usize>(table: &[[f32; 8]]) -> Vec<Block<R>> {
+    assert_eq!(4 * R % D, 0, "a block holds whole samples");
+    table[..table.len() - 1]
+        .chunks_exact(4 * R / D)
+        .map(|rows| {
+            std::array::from_fn(|q| {
+                let column = [3, 1, 2, 7, 5, 6][q];
+                std::array::from_fn(|r| {
+                    f32x4::new(std::array::from_fn(|l| rows[(4 * r + l) / D][column]))
+                })
+            })
+        })
+        .collect()
 }
 
 /// The fast f32 path in pieces of whole splines of about `chunk_samples` samples (at least
@@ -206,9 +234,12 @@ fn exact<const D: usize>(
 }
 
 /// Fast f32 path for one segment, the twin of `eval` in `shaders/eval.wgsl`: control
-/// data rounded to f32, `d = h m` and `1 / h` formed in f32, bases from the table.
-fn fast<const D: usize>(
+/// data rounded to f32, `d = h m` and `1 / h` formed in f32, bases from the table. Whole
+/// blocks run from `blocks` four floats at a time, the rest (the final knot, or S not a
+/// multiple of the block) from `table`, with the same arithmetic in the same order.
+fn fast<const D: usize, const R: usize>(
     table: &[[f32; 8]],
+    blocks: &[Block<R>],
     c: &Control<D>,
     out: &mut [[f32; D]],
     derivs: Option<&mut [[f32; D]]>,
@@ -219,17 +250,95 @@ fn fast<const D: usize>(
     let dp: [f32; D] = std::array::from_fn(|i| p1[i] - p0[i]);
     let d0 = c.m0.map(|v| v as f32 * h);
     let d1 = c.m1.map(|v| v as f32 * h);
+    let inv_h = 1.0 / h;
+    // The control data along a block: coordinate f % D at float f.
+    let spread = |v: [f32; D]| -> [f32x4; R] {
+        std::array::from_fn(|r| f32x4::new(std::array::from_fn(|l| v[(4 * r + l) % D])))
+    };
+    let (p0s, dps, d0s, d1s) = (spread(p0), spread(dp), spread(d0), spread(d1));
+    let whole = blocks.len().min(out.len() * D / (4 * R));
     // p0 + H3 (p1 - p0) + H1 d0 + H2 d1, as `hermite` in the shader (H0 = 1 - H3).
-    for (o, w) in out.iter_mut().zip(table) {
+    let (head, rest) = split_blocks::<D, R>(out, whole);
+    for (o, w) in head.iter_mut().zip(blocks) {
+        for r in 0..R {
+            let v = p0s[r] + w[0][r] * dps[r] + w[1][r] * d0s[r] + w[2][r] * d1s[r];
+            o[r] = v.to_array();
+        }
+    }
+    for (o, w) in rest.iter_mut().zip(&table[whole * 4 * R / D..]) {
         for i in 0..D {
             o[i] = p0[i] + w[3] * dp[i] + w[1] * d0[i] + w[2] * d1[i];
         }
     }
     if let Some(derivs) = derivs {
-        let inv_h = 1.0 / h;
-        for (o, w) in derivs.iter_mut().zip(table) {
+        let inv = f32x4::splat(inv_h);
+        let (head, rest) = split_blocks::<D, R>(derivs, whole);
+        for (o, w) in head.iter_mut().zip(blocks) {
+            for r in 0..R {
+                let v = (w[3][r] * dps[r] + w[4][r] * d0s[r] + w[5][r] * d1s[r]) * inv;
+                o[r] = v.to_array();
+            }
+        }
+        for (o, w) in rest.iter_mut().zip(&table[whole * 4 * R / D..]) {
             for i in 0..D {
                 o[i] = (w[7] * dp[i] + w[5] * d0[i] + w[6] * d1[i]) * inv_h;
+            }
+        }
+    }
+}
+
+/// A segment's samples as `whole` blocks of R registers, and the samples after them.
+fn split_blocks<const D: usize, const R: usize>(
+    out: &mut [[f32; D]],
+    whole: usize,
+) -> (&mut [[[f32; 4]; R]], &mut [[f32; D]]) {
+    let (head, rest) = out.split_at_mut(whole * 4 * R / D);
+    let floats: &mut [f32] = bytemuck::cast_slice_mut(head);
+    (floats.as_chunks_mut::<4>().0.as_chunks_mut::<R>().0, rest)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The blocked loop gives bit for bit what the plain per-sample formula gives, for
+    /// every dim and for S that do and do not fill whole blocks (the rest from the table).
+    #[test]
+    fn blocks_match_the_plain_formula() {
+        for dim in 1..=4 {
+            let curves = crate::solve(crate::random::mixed(dim, 40, dim as u64));
+            for per in 1..=13 {
+                let got = evaluate(&curves, per, true).unwrap();
+                let table = table(per);
+                let (mut points, mut derivs) = (Vec::new(), Vec::new());
+                for s in 0..curves.len() {
+                    let (x, p, m) = (curves.knots(s), curves.points(s), curves.slopes(s));
+                    for k in 0..x.len() - 1 {
+                        let h = (x[k + 1] - x[k]) as f32;
+                        let last = k + 2 == x.len();
+                        for w in &table[..per as usize + usize::from(last)] {
+                            for i in 0..dim {
+                                let (p0, p1) = (p[k * dim + i] as f32, p[(k + 1) * dim + i] as f32);
+                                let d0 = m[k * dim + i] as f32 * h;
+                                let d1 = m[(k + 1) * dim + i] as f32 * h;
+                                let dp = p1 - p0;
+                                points.push(p0 + w[3] * dp + w[1] * d0 + w[2] * d1);
+                                derivs.push((w[7] * dp + w[5] * d0 + w[6] * d1) * (1.0 / h));
+                            }
+                        }
+                    }
+                }
+                let same = |a: &[f32], b: &[f32]| {
+                    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+                };
+                assert!(
+                    same(&got.points, &points),
+                    "dim {dim}, S = {per}: positions"
+                );
+                assert!(
+                    same(got.derivatives.as_deref().unwrap(), &derivs),
+                    "dim {dim}, S = {per}: derivatives"
+                );
             }
         }
     }

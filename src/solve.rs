@@ -155,8 +155,18 @@ fn beyond_f32<G: Gaps>(g: G, nodes: usize, m: &[f64], dim: usize) -> Option<(usi
             h_max = h_max.max(g.h(i));
         }
     }
-    let m_max = m
+    // Four running maxima, so that the loop vectorises (a single one is a dependency
+    // chain of compare-and-selects; the order of a max does not matter).
+    let (quads, rest) = m.as_chunks::<4>();
+    let mut lanes = [0.0f64; 4];
+    for q in quads {
+        for (lane, v) in lanes.iter_mut().zip(q) {
+            *lane = if v.abs() > *lane { v.abs() } else { *lane };
+        }
+    }
+    let m_max = lanes
         .iter()
+        .chain(rest)
         .fold(0.0f64, |a, v| if v.abs() > a { v.abs() } else { a });
     if m_max * h_max <= F32_LIMIT && h_min * F32_LIMIT >= 1.0 {
         return None;

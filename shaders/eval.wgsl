@@ -2,10 +2,11 @@
 // of every spline whose last segment is in the chunk. The CPU twin is `fast` in src/cpu.rs.
 //
 // `shader(dim)` in src/gpu/eval.rs puts a prelude before this file: `DIM` (coordinates per
-// point), `NODE_VEC4S` (vec4 records per node), the output's `Element` type, how many of
-// them make a sample (`ELEMENTS`) and `element(v, c)`. WGSL cannot choose a type by
-// override constant, and one vector store per sample beats DIM scalar ones (llvmpipe pays
-// per store, not per component), so the prelude fixes them per dim.
+// point), `Vec` (a point: f32 or vecDIM<f32>), `NODE_VEC4S` (vec4 records per node) and
+// `head`/`tail` (a point and a slope out of them), the output's `Element` type, how many
+// make a sample (`ELEMENTS`) and `element(v, c)`. WGSL cannot choose a type by override
+// constant; llvmpipe computes every component of a vector, used or not, and pays per
+// store, not per component: so the prelude fixes them per dim.
 //
 // Two shapes of one kernel. `eval`, for real GPUs: each workgroup stages a tile of TILE
 // consecutive segments in workgroup memory, then writes the tile's S·TILE contiguous
@@ -38,25 +39,25 @@ struct Params {
 
 // A node's point and slope.
 struct Node {
-    p: vec4<f32>,
-    m: vec4<f32>,
+    p: Vec,
+    m: Vec,
 }
 
 fn node(n: u32) -> Node {
     if NODE_VEC4S == 1u {
         let r = nodes[n];
-        return Node(vec4<f32>(r.xy, 0.0, 0.0), vec4<f32>(r.zw, 0.0, 0.0));
+        return Node(head(r), tail(r));
     }
-    return Node(nodes[2u * n], nodes[2u * n + 1u]);
+    return Node(head(nodes[2u * n]), head(nodes[2u * n + 1u]));
 }
 
 // What evaluating a segment needs: p0, p1 - p0, d0 = h m0, d1 = h m1, 1/h, the index of
 // its first sample, and whether it ends its spline.
 struct Segment {
-    p0: vec4<f32>,
-    dp: vec4<f32>,
-    d0: vec4<f32>,
-    d1: vec4<f32>,
+    p0: Vec,
+    dp: Vec,
+    d0: Vec,
+    d1: Vec,
     inv_h: f32,
     first: u32,
     last: bool,
@@ -91,16 +92,16 @@ fn bases_d1(u: f32) -> vec4<f32> {
 
 // H0 p0 + H1 d0 + H2 d1 + H3 p1 with H0 = 1 - H3 folded in: p0 + H3 (p1 - p0) + H1 d0 + H2 d1
 // (three multiply-adds a coordinate, and exact where p1 = p0). Twin of `fast` in src/cpu.rs.
-fn hermite(w: vec4<f32>, s: Segment) -> vec4<f32> {
+fn hermite(w: vec4<f32>, s: Segment) -> Vec {
     return s.p0 + w.w * s.dp + w.y * s.d0 + w.z * s.d1;
 }
 
 // Its derivative with respect to x (H0' = -H3'): (H3' (p1 - p0) + H1' d0 + H2' d1) / h.
-fn hermite_d1(dw: vec4<f32>, s: Segment) -> vec4<f32> {
+fn hermite_d1(dw: vec4<f32>, s: Segment) -> Vec {
     return (dw.w * s.dp + dw.y * s.d0 + dw.z * s.d1) * s.inv_h;
 }
 
-fn store(sample: u32, value: vec4<f32>, derivative: vec4<f32>) {
+fn store(sample: u32, value: Vec, derivative: Vec) {
     for (var c = 0u; c < ELEMENTS; c++) {
         points[sample * ELEMENTS + c] = element(value, c);
     }
@@ -113,7 +114,7 @@ fn store(sample: u32, value: vec4<f32>, derivative: vec4<f32>) {
 
 // One sample at parameter u, its bases computed (eval_lanes and the final knots).
 fn sample_at(s: Segment, sample: u32, u: f32) {
-    var derivative = vec4<f32>(0.0);
+    var derivative = Vec(0.0);
     if DERIVATIVES {
         derivative = hermite_d1(bases_d1(u), s);
     }
@@ -134,7 +135,7 @@ fn eval(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) i
         let l = r / SAMPLES;
         let j = r - l * SAMPLES;
         let s = tile[l];
-        var derivative = vec4<f32>(0.0);
+        var derivative = Vec(0.0);
         if DERIVATIVES {
             derivative = hermite_d1(table[2u * j + 1u], s);
         }
@@ -177,7 +178,7 @@ fn store_only_lanes(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     for (var j = 0u; j < SAMPLES; j++) {
         let sample = g * SAMPLES + j;
-        store(sample, vec4<f32>(f32(sample)), vec4<f32>(0.0));
+        store(sample, Vec(f32(sample)), Vec(0.0));
     }
 }
 
@@ -188,6 +189,6 @@ fn store_only(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_in
     let count = min(TILE, params.segments - first_segment);
     let base = first_segment * SAMPLES;
     for (var r = i; r < count * SAMPLES; r += TILE) {
-        store(base + r, vec4<f32>(f32(base + r)), vec4<f32>(0.0));
+        store(base + r, Vec(f32(base + r)), Vec(0.0));
     }
 }

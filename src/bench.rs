@@ -38,6 +38,10 @@ pub struct Options {
     /// Sweep total samples from 1e5 to 1e9, streaming chunk by chunk (bounded memory).
     #[arg(long)]
     pub sweep: bool,
+    /// GPU chunk size in MiB of output (default: the adapter's limit; 8 MiB on a CPU
+    /// adapter such as lavapipe, where a chunk then stays in the caches).
+    #[arg(long, value_name = "MIB")]
+    pub chunk_mib: Option<u64>,
 }
 
 /// `--backend` of `hermite bench`.
@@ -49,6 +53,15 @@ pub enum Which {
     Cpu,
     /// Both, side by side.
     Both,
+}
+
+/// The GPU, with the chunk size asked for.
+fn gpu(o: &Options) -> Result<Gpu> {
+    let mut gpu = Gpu::new()?;
+    if let Some(mib) = o.chunk_mib {
+        gpu.set_max_chunk_bytes(Some(mib.max(1) << 20));
+    }
+    Ok(gpu)
 }
 
 /// The median of `runs` timings of `f`.
@@ -239,7 +252,7 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         results.push(f);
     }
     if o.backend != Which::Cpu {
-        let gpu = Gpu::new()?;
+        let gpu = gpu(o)?;
         // Warm up: pipelines and buffers are made on first use.
         gpu.time_kernel(&curves, o.samples, false, Kernel::StoreOnly)?;
         gpu.time_kernel(&curves, o.samples, false, Kernel::Eval)?;
@@ -370,7 +383,7 @@ fn sweep(o: &Options) -> Result<ExitCode> {
     let gpu = if o.backend == Which::Cpu {
         None
     } else {
-        Some(Gpu::new()?)
+        Some(gpu(o)?)
     };
     let chunk_samples = 1 << 24;
     let mut buffer = Vec::new();

@@ -317,7 +317,7 @@ fn tiny_chunk_limits_are_refused_or_work_never_panic() {
 
 /// A 2-D batch larger than three lavapipe storage bindings (128 MiB each, 16.7 M
 /// `vec2<f32>` samples): 115 000 splines × 15 segments × 32 + 1 = 55.3 M samples.
-/// On an adapter with larger bindings the chunk limit is set to lavapipe's.
+/// The chunk limit is set to lavapipe's binding (not its smaller default chunk).
 #[test]
 fn batch_larger_than_three_storage_bindings() {
     let Some(mut gpu) = common::gpu() else { return };
@@ -326,9 +326,7 @@ fn batch_larger_than_three_storage_bindings() {
         .limits()
         .max_storage_buffer_binding_size
         .min(gpu.limits().max_buffer_size);
-    if binding > LAVAPIPE_BINDING {
-        gpu.set_max_chunk_bytes(Some(LAVAPIPE_BINDING));
-    }
+    gpu.set_max_chunk_bytes(Some(LAVAPIPE_BINDING.min(binding)));
     let t = std::time::Instant::now();
     let curves = solve(uniform(2, 115_000, 16, 42));
     let per = 32;

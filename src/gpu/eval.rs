@@ -19,26 +19,39 @@ use crate::samples::{ChunkOut, Samples, sample_offsets};
 const SHADER: &str = include_str!("../../shaders/eval.wgsl");
 
 /// The kernel for points of `dim` coordinates: `shaders/eval.wgsl` after a prelude that
-/// fixes what WGSL cannot choose by override constant: the output's element type (one
-/// vector store per sample; three scalar stores for dim 3, whose vec3 array elements
-/// would be padded to 16 bytes) and the node record's size.
+/// fixes what WGSL cannot choose by override constant. `Vec`, a point's type, keeps the
+/// arithmetic to `dim` components (llvmpipe computes every component of a vector, used or
+/// not); `Element` is the output's element type, one vector store per sample (three
+/// scalar stores for dim 3, whose vec3 array elements would be padded to 16 bytes);
+/// `NODE_VEC4S` is the node record's size, and `head`/`tail` read a point and a slope out
+/// of its vec4s.
 pub fn shader(dim: usize) -> String {
-    let (element, elements, pick) = match dim {
-        1 => ("f32", 1, "v.x"),
-        2 => ("vec2<f32>", 1, "v.xy"),
-        3 => ("f32", 3, "v[c]"),
-        _ => ("vec4<f32>", 1, "v"),
+    let (vec, head, tail, element, elements, pick) = match dim {
+        1 => ("f32", "v.x", "v.z", "f32", 1, "v"),
+        2 => ("vec2<f32>", "v.xy", "v.zw", "vec2<f32>", 1, "v"),
+        3 => ("vec3<f32>", "v.xyz", "v.xyz", "f32", 3, "v[c]"),
+        _ => ("vec4<f32>", "v", "v", "vec4<f32>", 1, "v"),
     };
     format!(
         "// Prelude for dim {dim}, written by shader() in src/gpu/eval.rs.\n\
          const DIM: u32 = {dim}u;\n\
          const NODE_VEC4S: u32 = {vec4s}u;\n\
+         alias Vec = {vec};\n\
+         fn head(v: vec4<f32>) -> Vec {{ return {head}; }}\n\
+         fn tail(v: vec4<f32>) -> Vec {{ return {tail}; }}\n\
          alias Element = {element};\n\
          const ELEMENTS: u32 = {elements}u;\n\
-         fn element(v: vec4<f32>, c: u32) -> Element {{ return {pick}; }}\n\n{SHADER}",
+         fn element(v: Vec, c: u32) -> Element {{ return {pick}; }}\n\n{SHADER}",
         vec4s = node_vec4s(dim),
     )
 }
+
+/// Output bytes of a chunk on a CPU adapter (lavapipe), unless one segment needs more:
+/// small enough that a chunk's results are still in the CPU's caches when they are copied
+/// out. On the 2-core development machine evaluation plus readback of the benchmark batch
+/// took about 110 ms in chunks of 4 or 8 MiB against 150 ms at the 128 MiB binding limit
+/// (and 165 ms at 1 MiB, where per-chunk costs take over). Other adapters use their limit.
+pub const CPU_ADAPTER_CHUNK_BYTES: u64 = 8 << 20;
 
 /// Which kernel of `shaders/eval.wgsl` to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -214,7 +227,8 @@ struct InFlight {
 
 impl Gpu {
     /// Limits the bytes of one output binding (and so the chunk size) below the device's,
-    /// to exercise chunking with small batches. `None` restores the device's limit.
+    /// to exercise chunking with small batches. `None` restores the default: the device's
+    /// limit, or about [`CPU_ADAPTER_CHUNK_BYTES`] on a CPU adapter.
     pub fn set_max_chunk_bytes(&mut self, bytes: Option<u64>) {
         self.max_chunk_bytes = bytes;
     }
@@ -238,7 +252,12 @@ impl Gpu {
             .max_storage_buffer_binding_size
             .min(self.limits.max_buffer_size)
             .min(u64::from(u32::MAX));
-        let binding = device.min(self.max_chunk_bytes.unwrap_or(u64::MAX));
+        let per_segment = (u64::from(samples_per_segment) + 1) * 4 * dim;
+        let default = match self.info.device_type {
+            wgpu::DeviceType::Cpu => CPU_ADAPTER_CHUNK_BYTES.max(per_segment),
+            _ => u64::MAX,
+        };
+        let binding = device.min(self.max_chunk_bytes.unwrap_or(default));
         let samples = (binding / (4 * dim)) as usize;
         let nodes = (binding / (4 * node_floats(dim as usize) as u64)) as usize;
         let workgroups = u64::from(self.limits.max_compute_workgroups_per_dimension);

@@ -142,6 +142,8 @@ struct Figures {
     /// CPU only: the same evaluation into freshly allocated memory (page faults included).
     fresh_memory_samples_per_s: Option<f64>,
     chunks: usize,
+    /// GPU only: the output bytes of the largest chunk.
+    chunk_bytes: Option<u64>,
 }
 
 /// Runs the benchmark.
@@ -214,6 +216,7 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         end_to_end_fraction_of_ceiling: 0.0,
         fresh_memory_samples_per_s: None,
         chunks: 1,
+        chunk_bytes: None,
     };
     let mut results = Vec::new();
     if o.backend != Which::Gpu {
@@ -292,6 +295,7 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         f.kernel_fraction_of_ceiling = store.as_secs_f64() / kernel.as_secs_f64();
         f.end_to_end_fraction_of_ceiling = store.as_secs_f64() / e2e.as_secs_f64();
         f.chunks = timings.chunks;
+        f.chunk_bytes = Some(timings.chunk_bytes);
         results.push(f);
     }
     for f in &mut results {
@@ -321,6 +325,12 @@ fn print_table(f: &Figures) {
         f.output_bytes as f64 / 1e6,
         f.chunks
     );
+    if let Some(bytes) = f.chunk_bytes {
+        println!(
+            "chunks of up to {:.1} MB (--chunk-mib to change)",
+            bytes as f64 / 1e6
+        );
+    }
     println!(
         "solve            {}  {:8.0} M knots/s  (reusing memory; into fresh memory {:.2} ms, {:.0} M knots/s)",
         ms(f.solve_s),

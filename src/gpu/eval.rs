@@ -215,6 +215,8 @@ pub struct Timings {
     pub readback: Duration,
     /// Chunks dispatched.
     pub chunks: usize,
+    /// Output bytes (positions) of the largest chunk.
+    pub chunk_bytes: u64,
 }
 
 /// A chunk submitted and not yet read back.
@@ -365,6 +367,9 @@ impl Gpu {
         let chunks = self.chunks(curves, samples_per_segment)?;
         let mut timings = Timings {
             chunks: chunks.len(),
+            chunk_bytes: chunks.iter().map(|c| c.samples.len()).max().unwrap_or(0) as u64
+                * 4
+                * dim as u64,
             ..Timings::default()
         };
         if chunks.is_empty() {

@@ -130,10 +130,12 @@ pub struct Batch {
     point_offsets: Vec<usize>,
     knots: Vec<f64>,
     node_offsets: Vec<usize>,
-    ends: Vec<End>,
-    /// Each spline's end condition without its data (the solve's hot loop reads these,
-    /// not the larger `ends`).
+    /// Each spline's end condition without its data (the solve's hot loop reads these).
     kinds: Vec<Kind>,
+    /// The end conditions that carry data (clamped, explicit tangents), with their splines'
+    /// indices in order: the others are whole in `kinds`, and a batch of them holds (and
+    /// clones, and drops) no 72-byte `End` per spline.
+    data_ends: Vec<(usize, End)>,
     /// Whether each spline has uniform knots (the solve then need not read them).
     uniform: Vec<bool>,
 }
@@ -143,9 +145,30 @@ pub(crate) struct Parts {
     pub points: Vec<f64>,
     pub knots: Vec<f64>,
     pub node_offsets: Vec<usize>,
-    pub ends: Vec<End>,
     pub kinds: Vec<Kind>,
+    pub data_ends: Vec<(usize, End)>,
     pub uniform: Vec<bool>,
+}
+
+impl Parts {
+    /// The end condition of spline `s`.
+    pub fn end(&self, s: usize) -> &End {
+        end_of(self.kinds[s], &self.data_ends, s)
+    }
+}
+
+/// The end condition of spline `s` of kind `kind`, its data looked up when it has some.
+fn end_of(kind: Kind, data_ends: &[(usize, End)], s: usize) -> &End {
+    match kind {
+        Kind::Natural => &End::Natural,
+        Kind::NotAKnot => &End::NotAKnot,
+        Kind::Periodic => &End::Periodic,
+        Kind::CatmullRom => &End::CatmullRom,
+        Kind::Clamped | Kind::Tangents => {
+            let i = data_ends.partition_point(|(t, _)| *t < s);
+            &data_ends[i].1
+        }
+    }
 }
 
 impl Batch {
@@ -162,8 +185,8 @@ impl Batch {
             point_offsets: vec![0],
             knots: Vec::new(),
             node_offsets: vec![0],
-            ends: Vec::new(),
             kinds: Vec::new(),
+            data_ends: Vec::new(),
             uniform: Vec::new(),
         })
     }
@@ -179,7 +202,9 @@ impl Batch {
         self.point_offsets.push(self.points.len() / self.dim);
         self.node_offsets.push(self.knots.len());
         self.kinds.push(end.kind());
-        self.ends.push(end);
+        if matches!(end, End::Clamped { .. } | End::Tangents(_)) {
+            self.data_ends.push((index, end));
+        }
         self.uniform.push(*knots == Knots::Uniform);
         Ok(())
     }
@@ -227,12 +252,12 @@ impl Batch {
 
     /// Number of splines.
     pub fn len(&self) -> usize {
-        self.ends.len()
+        self.kinds.len()
     }
 
     /// Whether the batch holds no spline.
     pub fn is_empty(&self) -> bool {
-        self.ends.is_empty()
+        self.kinds.is_empty()
     }
 
     /// Total points over all splines.
@@ -252,7 +277,7 @@ impl Batch {
 
     /// The end condition of spline `s`.
     pub fn end(&self, s: usize) -> &End {
-        &self.ends[s]
+        end_of(self.kinds[s], &self.data_ends, s)
     }
 
     /// Start of each spline's nodes (knots) and the total at the end: `len() + 1` entries.
@@ -266,8 +291,8 @@ impl Batch {
             points: self.points,
             knots: self.knots,
             node_offsets: self.node_offsets,
-            ends: self.ends,
             kinds: self.kinds,
+            data_ends: self.data_ends,
             uniform: self.uniform,
         }
     }

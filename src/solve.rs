@@ -104,14 +104,7 @@ fn task<const D: usize>(
         let nodes = offsets[sp]..offsets[sp + 1];
         let (kind, uniform) = (parts.kinds[sp], parts.uniform[sp]);
         let key = group_key(kind, uniform, nodes.len());
-        // Only clamped and explicit tangents need the end's data.
-        let end = match kind {
-            Kind::Natural => &End::Natural,
-            Kind::NotAKnot => &End::NotAKnot,
-            Kind::Periodic => &End::Periodic,
-            Kind::CatmullRom => &End::CatmullRom,
-            Kind::Clamped | Kind::Tangents => &parts.ends[sp],
-        };
+        let end = parts.end(sp);
         if let Some(g) = group.take_if(|g| Some(g.key) != key || g.splines.len() == GROUP) {
             flush(g, out, s, &mut first_bad);
         }
@@ -430,13 +423,15 @@ fn interior_rhs<const D: usize, G: Gaps>(
     let prev = (rows.start + segments - 1) % segments;
     let mut h_prev = g.h(prev);
     let mut d_prev = chord(&p[prev], &p[prev + 1], h_prev);
-    let first = rows.start;
-    let p = &p[rows.start..=rows.end];
-    for (i, (pw, mi)) in p.windows(2).zip(&mut m[rows]).enumerate() {
-        let h = g.h(first + i);
+    // Plain indices over slices cut to length, so that the loop keeps its state in
+    // registers (a zip of `windows` went through the stack).
+    let (start, end) = (rows.start, rows.end);
+    let (p, m) = (&p[start..=end], &mut m[start..end]);
+    for i in 0..m.len() {
+        let h = g.h(start + i);
         let inv_h = 1.0 / h;
-        let d: [f64; D] = std::array::from_fn(|c| (pw[1][c] - pw[0][c]) * inv_h);
-        *mi = std::array::from_fn(|c| 3.0 * (h * d_prev[c] + h_prev * d[c]));
+        let d: [f64; D] = std::array::from_fn(|c| (p[i + 1][c] - p[i][c]) * inv_h);
+        m[i] = std::array::from_fn(|c| 3.0 * (h * d_prev[c] + h_prev * d[c]));
         (h_prev, d_prev) = (h, d);
     }
 }

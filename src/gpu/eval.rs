@@ -46,13 +46,6 @@ pub fn shader(dim: usize) -> String {
     )
 }
 
-/// Output bytes of a chunk on a CPU adapter (lavapipe), unless one segment needs more:
-/// small enough that a chunk's results are still in the CPU's caches when they are copied
-/// out. On the 2-core development machine evaluation plus readback of the benchmark batch
-/// took about 110 ms in chunks of 4 or 8 MiB against 150 ms at the 128 MiB binding limit
-/// (and 165 ms at 1 MiB, where per-chunk costs take over). Other adapters use their limit.
-pub const CPU_ADAPTER_CHUNK_BYTES: u64 = 8 << 20;
-
 /// Which kernel of `shaders/eval.wgsl` to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Kernel {
@@ -229,8 +222,13 @@ struct InFlight {
 
 impl Gpu {
     /// Limits the bytes of one output binding (and so the chunk size) below the device's,
-    /// to exercise chunking with small batches. `None` restores the default: the device's
-    /// limit, or about [`CPU_ADAPTER_CHUNK_BYTES`] on a CPU adapter.
+    /// to exercise chunking with small batches or to measure other chunk sizes (`hermite
+    /// bench --chunk-mib`). `None` restores the device's limit.
+    ///
+    /// On lavapipe, chunks of 4–8 MiB (results still in cache when they are copied out)
+    /// were up to a quarter faster end to end than the 128 MiB limit on a quiet machine,
+    /// and up to a sixth slower while other tenants loaded the shared cache: no default
+    /// beats the limit reliably, so it stays the default.
     pub fn set_max_chunk_bytes(&mut self, bytes: Option<u64>) {
         self.max_chunk_bytes = bytes;
     }
@@ -254,12 +252,7 @@ impl Gpu {
             .max_storage_buffer_binding_size
             .min(self.limits.max_buffer_size)
             .min(u64::from(u32::MAX));
-        let per_segment = (u64::from(samples_per_segment) + 1) * 4 * dim;
-        let default = match self.info.device_type {
-            wgpu::DeviceType::Cpu => CPU_ADAPTER_CHUNK_BYTES.max(per_segment),
-            _ => u64::MAX,
-        };
-        let binding = device.min(self.max_chunk_bytes.unwrap_or(default));
+        let binding = device.min(self.max_chunk_bytes.unwrap_or(u64::MAX));
         let samples = (binding / (4 * dim)) as usize;
         let nodes = (binding / (4 * node_floats(dim as usize) as u64)) as usize;
         let workgroups = u64::from(self.limits.max_compute_workgroups_per_dimension);

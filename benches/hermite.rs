@@ -9,6 +9,7 @@
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use hermite::gpu::{Gpu, Kernel};
+use std::time::{Duration, Instant};
 
 const SPLINES: usize = 100_000;
 const POINTS: usize = 16;
@@ -23,15 +24,19 @@ fn solve(c: &mut Criterion) {
         b.iter_batched(|| batch.clone(), hermite::solve, BatchSize::LargeInput)
     });
     let mut spare = hermite::solve(batch.clone()).into_spare();
+    // Timed by hand: the solve only, not handing the memory back (which frees the batch).
     g.bench_function("100k x 16 natural 2d, reusing memory", |b| {
-        b.iter_batched(
-            || batch.clone(),
-            |batch| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            for _ in 0..iters {
+                let batch = batch.clone();
+                let t = Instant::now();
                 let curves = hermite::solve::solve_reusing(batch, std::mem::take(&mut spare));
+                total += t.elapsed();
                 spare = curves.into_spare();
-            },
-            BatchSize::LargeInput,
-        )
+            }
+            total
+        })
     });
     g.finish();
 }

@@ -591,20 +591,21 @@ impl Gpu {
         let node_bytes = (chunk.nodes.len() * node_floats(curves.dim()) * 4) as u64;
         let segment_bytes = (chunk.segments * size_of::<SegmentEntry>()) as u64;
         let (nodes, segments) = (slot.nodes.get(), slot.segments.get());
+        let t = Instant::now();
+        slot.packed_nodes
+            .resize(chunk.nodes.len() * node_floats(curves.dim()), 0.0);
+        slot.packed_segments.resize(chunk.segments, [0; 2]);
+        pack(
+            curves,
+            chunk,
+            &mut slot.packed_nodes,
+            &mut slot.packed_segments,
+        );
+        timings.pack += t.elapsed();
+        let t = Instant::now();
         if self.mappable_storage {
-            let t = Instant::now();
             self.map_for_upload([(nodes, node_bytes), (segments, segment_bytes)])?;
-            timings.upload += t.elapsed();
-            let t = Instant::now();
-            pack_into(
-                &mut slot.packed_nodes,
-                &mut slot.packed_segments,
-                curves,
-                chunk,
-            );
-            timings.pack += t.elapsed();
             // wgpu's mapped views are write-only (they may be write-combined memory).
-            let t = Instant::now();
             for (buffer, bytes, data) in [
                 (nodes, node_bytes, bytemuck::cast_slice(&slot.packed_nodes)),
                 (
@@ -620,22 +621,12 @@ impl Gpu {
                 drop(view);
                 buffer.unmap();
             }
-            timings.upload += t.elapsed();
-            return Ok(());
+        } else {
+            self.queue
+                .write_buffer(nodes, 0, bytemuck::cast_slice(&slot.packed_nodes));
+            self.queue
+                .write_buffer(segments, 0, bytemuck::cast_slice(&slot.packed_segments));
         }
-        let t = Instant::now();
-        pack_into(
-            &mut slot.packed_nodes,
-            &mut slot.packed_segments,
-            curves,
-            chunk,
-        );
-        timings.pack += t.elapsed();
-        let t = Instant::now();
-        self.queue
-            .write_buffer(nodes, 0, bytemuck::cast_slice(&slot.packed_nodes));
-        self.queue
-            .write_buffer(segments, 0, bytemuck::cast_slice(&slot.packed_segments));
         timings.upload += t.elapsed();
         Ok(())
     }
@@ -796,18 +787,6 @@ fn readback(slot: &Slot) -> (&wgpu::Buffer, &wgpu::Buffer) {
         Some((a, b)) => (a.get(), b.get()),
         None => (slot.points.get(), slot.derivatives.get()),
     }
-}
-
-/// Packs a chunk into vectors resized to fit it.
-fn pack_into(
-    nodes: &mut Vec<f32>,
-    segments: &mut Vec<SegmentEntry>,
-    curves: &Curves,
-    chunk: &Chunk,
-) {
-    nodes.resize(chunk.nodes.len() * node_floats(curves.dim()), 0.0);
-    segments.resize(chunk.segments, [0; 2]);
-    pack(curves, chunk, nodes, segments);
 }
 
 /// Bytes of the basis table for S samples per segment: two vec4 per parameter.

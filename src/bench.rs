@@ -147,9 +147,9 @@ struct Figures {
 
 /// Runs the benchmark.
 pub fn run(o: &Options) -> Result<ExitCode> {
-    if o.points < 2 || o.samples == 0 || o.splines == 0 {
+    if o.points < 2 || o.samples == 0 || o.splines == 0 || !(1..=4).contains(&o.dim) {
         return Err(Error::Invalid(
-            "bench needs --points >= 2, --samples >= 1, --splines >= 1".into(),
+            "bench needs --points >= 2, --samples >= 1, --splines >= 1 and --dim 1 to 4".into(),
         ));
     }
     if o.sweep {

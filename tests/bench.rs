@@ -1,0 +1,126 @@
+//! `hermite bench` end to end on a small batch: one JSON object per backend with every
+//! field the performance issue asks for, sane values, `--chunk-mib` honoured, and bad
+//! options refused with one line. (Speed itself is never asserted: that is the benchmark's
+//! job, not the test suite's.)
+
+mod common;
+
+use serde_json::Value;
+
+use common::{assert_success, hermite, stderr_lines};
+
+/// Runs `hermite bench ARGS --json` and parses its lines.
+fn bench(args: &[&str]) -> Vec<Value> {
+    let mut all = vec!["bench", "--json", "--runs", "1"];
+    all.extend_from_slice(args);
+    let out = hermite(&all, &[]);
+    assert_success(&out, "hermite bench");
+    String::from_utf8(out.stdout)
+        .expect("UTF-8")
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect()
+}
+
+fn number(v: &Value, key: &str) -> f64 {
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} missing or not a number in {v}"))
+}
+
+#[test]
+fn json_has_every_phase_and_ceiling() {
+    let gpu = common::gpu().is_some();
+    let args = [
+        "--splines",
+        "300",
+        "--points",
+        "9",
+        "--samples",
+        "5",
+        "--dim",
+        "3",
+    ];
+    let mut args = args.to_vec();
+    if !gpu {
+        args.extend_from_slice(&["--backend", "cpu"]);
+    }
+    let figures = bench(&args);
+    assert_eq!(figures.len(), if gpu { 2 } else { 1 }, "{figures:?}");
+    for f in &figures {
+        // 300 splines × (8 segments × 5 + 1) samples, 3 f32 each.
+        assert_eq!(number(f, "samples"), 300.0 * 41.0, "{f}");
+        assert_eq!(number(f, "output_bytes"), 300.0 * 41.0 * 12.0, "{f}");
+        for key in [
+            "solve_s",
+            "solve_fresh_memory_s",
+            "cpu_store_ceiling_samples_per_s",
+            "kernel_s",
+            "kernel_samples_per_s",
+            "end_to_end_s",
+            "end_to_end_samples_per_s",
+            "end_to_end_gb_per_s",
+            "kernel_fraction_of_ceiling",
+            "end_to_end_fraction_of_ceiling",
+        ] {
+            let v = number(f, key);
+            assert!(v.is_finite() && v > 0.0, "{key} = {v} in {f}");
+        }
+    }
+    let cpu = figures.iter().find(|f| f["backend"] == "cpu").expect("cpu");
+    assert!(number(cpu, "fresh_memory_samples_per_s") > 0.0);
+    if let Some(g) = figures.iter().find(|f| f["backend"] == "gpu") {
+        for key in [
+            "gpu_store_ceiling_samples_per_s",
+            "upload_s",
+            "pack_s",
+            "readback_s",
+            "chunk_bytes",
+        ] {
+            let v = number(g, key);
+            assert!(v.is_finite() && v > 0.0, "{key} = {v} in {g}");
+        }
+        assert!(number(g, "wait_s") >= 0.0);
+        assert_eq!(number(g, "chunks"), 1.0, "a 148 KB batch is one chunk: {g}");
+    }
+}
+
+#[test]
+fn chunk_mib_cuts_the_gpu_batch() {
+    if common::gpu().is_none() {
+        return;
+    }
+    // 2 000 splines × (15 × 64 + 1) samples × 8 bytes = 15.4 MB: 15 chunks of 1 MiB.
+    let args = [
+        "--backend",
+        "gpu",
+        "--splines",
+        "2000",
+        "--samples",
+        "64",
+        "--chunk-mib",
+        "1",
+    ];
+    let figures = bench(&args);
+    let g = &figures[0];
+    assert_eq!(g["backend"], "gpu");
+    assert!(number(g, "chunks") >= 15.0, "{g}");
+    assert!(number(g, "chunk_bytes") <= f64::from(1u32 << 20), "{g}");
+}
+
+#[test]
+fn bad_options_get_one_line_and_exit_2() {
+    for args in [
+        &["bench", "--points", "1"][..],
+        &["bench", "--samples", "0"],
+        &["bench", "--splines", "0"],
+        &["bench", "--dim", "5", "--backend", "cpu"],
+        &["bench", "--dim", "0", "--sweep"],
+    ] {
+        let out = hermite(args, &[]);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let lines = stderr_lines(&out);
+        assert_eq!(lines.len(), 1, "{args:?}: {lines:?}");
+        assert!(lines[0].starts_with("hermite: "), "{args:?}: {lines:?}");
+    }
+}

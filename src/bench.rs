@@ -58,7 +58,7 @@ pub enum Which {
 fn gpu(o: &Options) -> Result<Gpu> {
     let mut gpu = Gpu::new()?;
     if let Some(mib) = o.chunk_mib {
-        gpu.set_max_chunk_bytes(Some(mib.max(1) << 20));
+        gpu.set_max_chunk_bytes(Some(mib.max(1).saturating_mul(1 << 20)));
     }
     Ok(gpu)
 }

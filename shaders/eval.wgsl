@@ -5,8 +5,9 @@
 // point), `Vec` (a point: f32 or vecDIM<f32>), `NODE_VEC4S` (vec4 records per node) and
 // `head`/`tail` (a point and a slope out of them), the output's `Element` type, how many
 // make a sample (`ELEMENTS`) and `element(v, c)`. WGSL cannot choose a type by override
-// constant; llvmpipe computes every component of a vector, used or not, and pays per
-// store, not per component: so the prelude fixes them per dim.
+// constant, llvmpipe pays per store rather than per component, and the arithmetic should
+// cover DIM components without relying on the driver to drop the others: so the prelude
+// fixes them per dim.
 //
 // Two shapes of one kernel. `eval`, for real GPUs: each workgroup stages a tile of TILE
 // consecutive segments in workgroup memory, then writes the tile's S·TILE contiguous

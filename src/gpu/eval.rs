@@ -20,8 +20,8 @@ const SHADER: &str = include_str!("../../shaders/eval.wgsl");
 
 /// The kernel for points of `dim` coordinates: `shaders/eval.wgsl` after a prelude that
 /// fixes what WGSL cannot choose by override constant. `Vec`, a point's type, keeps the
-/// arithmetic to `dim` components (llvmpipe computes every component of a vector, used or
-/// not); `Element` is the output's element type, one vector store per sample (three
+/// arithmetic to `dim` components without relying on the driver to drop unused ones;
+/// `Element` is the output's element type, one vector store per sample (three
 /// scalar stores for dim 3, whose vec3 array elements would be padded to 16 bytes);
 /// `NODE_VEC4S` is the node record's size, and `head`/`tail` read a point and a slope out
 /// of its vec4s.

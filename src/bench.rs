@@ -38,8 +38,7 @@ pub struct Options {
     /// Sweep total samples from 1e5 to 1e9, streaming chunk by chunk (bounded memory).
     #[arg(long)]
     pub sweep: bool,
-    /// GPU chunk size in MiB of output (default: the adapter's binding limit; 32 MiB on a
-    /// CPU adapter such as lavapipe).
+    /// GPU chunk size in MiB of output (default: the adapter's binding limit).
     #[arg(long, value_name = "MIB")]
     pub chunk_mib: Option<u64>,
 }

@@ -59,8 +59,6 @@ fn validation_error_is_an_error_and_the_gpu_stays_usable() {
 fn wait_past_its_bound_is_an_error_not_a_hang() {
     let Some(mut gpu) = common::gpu() else { return };
     gpu.set_wait_bound(Duration::from_nanos(1));
-    // The device's whole binding, not the smaller default chunk of a CPU adapter.
-    gpu.set_max_chunk_bytes(Some(u64::MAX));
     let curves = std::sync::Arc::new(solve(uniform(1, 34_000, 16, 5)));
     let mut outcomes = Vec::new();
     for attempt in 0..3 {

@@ -315,45 +315,6 @@ fn tiny_chunk_limits_are_refused_or_work_never_panic() {
     );
 }
 
-/// The default chunking: on a CPU adapter (lavapipe) chunks of `CPU_ADAPTER_CHUNK_BYTES`, so
-/// this 3-D batch of 8.1 M samples (97 MB) spans at least 3, in order, matching the
-/// reference; elsewhere at least one chunk at the device's binding limit.
-#[test]
-fn default_chunks_match_the_adapter() {
-    let Some(gpu) = common::gpu() else { return };
-    let curves = solve(mixed(3, 8_000, 11));
-    let per = 31;
-    let mut next = 0;
-    let mut samples = Samples::zeroed(&curves, per, false).unwrap();
-    let timings = gpu
-        .evaluate_chunks(&curves, per, false, Kernel::Eval, |c| {
-            assert_eq!(c.samples.start, next, "chunks out of order");
-            next = c.samples.end;
-            samples.store(&c);
-            Ok(())
-        })
-        .unwrap();
-    assert_eq!(next, samples.len());
-    let bytes = samples.points.len() as u64 * 4;
-    let expected = match gpu.info().device_type {
-        wgpu::DeviceType::Cpu => bytes.div_ceil(hermite::gpu::eval::CPU_ADAPTER_CHUNK_BYTES),
-        _ => 1,
-    };
-    println!(
-        "default chunks: {} for {bytes} bytes on {}",
-        timings.chunks,
-        gpu.describe()
-    );
-    assert!(
-        timings.chunks as u64 >= expected,
-        "{} chunks for {bytes} bytes on {}",
-        timings.chunks,
-        gpu.describe()
-    );
-    assert!(timings.chunk_bytes <= hermite::gpu::eval::CPU_ADAPTER_CHUNK_BYTES || expected == 1);
-    assert_matches_reference(&curves, per, &samples, "default chunks");
-}
-
 /// A 2-D batch larger than three lavapipe storage bindings (128 MiB each, 16.7 M
 /// `vec2<f32>` samples): 115 000 splines × 15 segments × 32 + 1 = 55.3 M samples.
 /// On an adapter with larger bindings the chunk limit is set to lavapipe's.

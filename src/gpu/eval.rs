@@ -46,15 +46,6 @@ pub fn shader(dim: usize) -> String {
     )
 }
 
-/// Output bytes of a chunk on a CPU adapter (lavapipe), unless one segment needs more.
-/// Measured on the 2-core development machine against the 128 MiB binding limit: a 19 M
-/// sample `hermite eval` took 0.43 s instead of 0.54 s with half the peak memory (201 MB
-/// against 417 MB), and `Gpu::evaluate` into fresh memory 80–120 ms instead of 150–370 ms,
-/// because chunks overlap the page faults of the copy out with the kernel and stay partly
-/// in cache; steady-state throughput was within the machine's noise (−5 % to +9 % end to
-/// end). 8 MiB chunks were faster still on a quiet machine and slower on a busy one.
-pub const CPU_ADAPTER_CHUNK_BYTES: u64 = 32 << 20;
-
 /// Which kernel of `shaders/eval.wgsl` to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Kernel {
@@ -232,8 +223,12 @@ struct InFlight {
 impl Gpu {
     /// Limits the bytes of one output binding (and so the chunk size) below the device's,
     /// to exercise chunking with small batches or to measure other chunk sizes (`hermite
-    /// bench --chunk-mib`). `None` restores the default: the device's limit, or
-    /// [`CPU_ADAPTER_CHUNK_BYTES`] on a CPU adapter.
+    /// bench --chunk-mib`). `None` restores the device's limit.
+    ///
+    /// On lavapipe, chunks of 4–8 MiB (results still in cache when they are copied out)
+    /// were up to a quarter faster end to end than the 128 MiB limit on a quiet machine,
+    /// and up to a sixth slower while other tenants loaded the shared cache: no default
+    /// beats the limit reliably, so it stays the default.
     pub fn set_max_chunk_bytes(&mut self, bytes: Option<u64>) {
         self.max_chunk_bytes = bytes;
     }
@@ -252,18 +247,12 @@ impl Gpu {
     /// counts that cannot fit one chunk.
     fn chunks(&self, curves: &Curves, samples_per_segment: u32) -> Result<Vec<Chunk>> {
         let dim = curves.dim() as u64;
-        let per_segment_bytes = (u64::from(samples_per_segment) + 1) * 4 * dim;
         let device = self
             .limits
             .max_storage_buffer_binding_size
             .min(self.limits.max_buffer_size)
             .min(u64::from(u32::MAX));
-        let default = match self.info.device_type {
-            // At least one segment with its spline's final sample.
-            wgpu::DeviceType::Cpu => CPU_ADAPTER_CHUNK_BYTES.max(per_segment_bytes),
-            _ => u64::MAX,
-        };
-        let binding = device.min(self.max_chunk_bytes.unwrap_or(default));
+        let binding = device.min(self.max_chunk_bytes.unwrap_or(u64::MAX));
         let samples = (binding / (4 * dim)) as usize;
         let nodes = (binding / (4 * node_floats(dim as usize) as u64)) as usize;
         let workgroups = u64::from(self.limits.max_compute_workgroups_per_dimension);

@@ -225,10 +225,11 @@ impl Gpu {
     /// to exercise chunking with small batches or to measure other chunk sizes (`hermite
     /// bench --chunk-mib`). `None` restores the device's limit.
     ///
-    /// On lavapipe, chunks of 4–8 MiB (results still in cache when they are copied out)
-    /// were up to a quarter faster end to end than the 128 MiB limit on a quiet machine,
-    /// and up to a sixth slower while other tenants loaded the shared cache: no default
-    /// beats the limit reliably, so it stays the default.
+    /// On lavapipe, smaller chunks (results still in cache when they are copied out) help
+    /// most where results land in fresh memory: 32 MiB made a 19 M-sample `hermite eval`
+    /// 20 % faster with half the peak memory. In steady state they were 2–6 % slower (32 MiB)
+    /// or, at 8 MiB, faster on a quiet machine and slower on a busy one, and they lower the
+    /// benchmark's ceiling ratios; README "Performance" has the figures.
     pub fn set_max_chunk_bytes(&mut self, bytes: Option<u64>) {
         self.max_chunk_bytes = bytes;
     }

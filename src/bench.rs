@@ -65,9 +65,7 @@ fn gpu(o: &Options) -> Result<Gpu> {
 
 /// The median of `runs` timings of `f`.
 fn median(runs: usize, mut f: impl FnMut() -> Result<Duration>) -> Result<Duration> {
-    let mut times = (0..runs.max(1)).map(|_| f()).collect::<Result<Vec<_>>>()?;
-    times.sort();
-    Ok(times[times.len() / 2])
+    medians(runs, |_| f()).map(|[d]| d)
 }
 
 /// Medians of N measurements taken in turn, run after run (`f(i)` takes measurement `i`), so

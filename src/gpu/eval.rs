@@ -361,9 +361,7 @@ impl Gpu {
         let chunks = self.chunks(curves, samples_per_segment)?;
         let mut timings = Timings {
             chunks: chunks.len(),
-            chunk_bytes: chunks.iter().map(|c| c.samples.len()).max().unwrap_or(0) as u64
-                * 4
-                * dim as u64,
+            chunk_bytes: output_bytes(&chunks, dim),
             ..Timings::default()
         };
         if chunks.is_empty() {
@@ -468,7 +466,7 @@ impl Gpu {
     ) -> wgpu::BindGroup {
         use wgpu::BufferUsages as U;
         let largest = |f: fn(&Chunk) -> usize| chunks.iter().map(f).max().unwrap_or(0) as u64;
-        let out_bytes = largest(|c| c.samples.len()) * 4 * dim as u64;
+        let out_bytes = output_bytes(chunks, dim);
         let node_bytes = largest(|c| c.nodes.len()) * 4 * node_floats(dim) as u64;
         let segment_bytes = largest(|c| c.segments) * size_of::<SegmentEntry>() as u64;
         let d = &self.device;
@@ -589,12 +587,12 @@ impl Gpu {
         };
         self.queue
             .write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
-        let node_bytes = (chunk.nodes.len() * node_floats(curves.dim()) * 4) as u64;
+        let node_len = chunk.nodes.len() * node_floats(curves.dim());
+        let node_bytes = (node_len * 4) as u64;
         let segment_bytes = (chunk.segments * size_of::<SegmentEntry>()) as u64;
         let (nodes, segments) = (slot.nodes.get(), slot.segments.get());
         let t = Instant::now();
-        slot.packed_nodes
-            .resize(chunk.nodes.len() * node_floats(curves.dim()), 0.0);
+        slot.packed_nodes.resize(node_len, 0.0);
         slot.packed_segments.resize(chunk.segments, [0; 2]);
         pack(
             curves,
@@ -788,6 +786,11 @@ fn readback(slot: &Slot) -> (&wgpu::Buffer, &wgpu::Buffer) {
         Some((a, b)) => (a.get(), b.get()),
         None => (slot.points.get(), slot.derivatives.get()),
     }
+}
+
+/// Bytes of the largest chunk's positions (a slot's output buffers are sized for it).
+fn output_bytes(chunks: &[Chunk], dim: usize) -> u64 {
+    chunks.iter().map(|c| c.samples.len()).max().unwrap_or(0) as u64 * 4 * dim as u64
 }
 
 /// Bytes of the basis table for S samples per segment: two vec4 per parameter.

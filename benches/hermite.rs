@@ -1,5 +1,6 @@
 //! Criterion benchmarks: the slope solve, the fast CPU evaluation, and the GPU kernel,
-//! on DESIGN's batch (100 000 splines × 16 points, 2-D; 32 samples per segment).
+//! on the benchmark batch of DESIGN.md §4 (100 000 splines × 16 points, 2-D; 32 samples
+//! per segment).
 //! `cargo bench`; `hermite bench` reports the same phases against measured ceilings.
 
 #![expect(
@@ -8,15 +9,21 @@
 )]
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
-use hermite::gpu::{Gpu, Kernel};
+use hermite::gpu::{Gpu, GpuOptions, Kernel};
+use hermite::{Derivatives, Layout, Sampling};
 use std::time::{Duration, Instant};
+
+/// The command's reproducible random batches.
+#[path = "../src/cli/random.rs"]
+#[allow(dead_code, reason = "the benchmarks use part of it")]
+mod random;
 
 const SPLINES: usize = 100_000;
 const POINTS: usize = 16;
 const SAMPLES: u32 = 32;
 
 fn solve(c: &mut Criterion) {
-    let batch = hermite::random::uniform(2, SPLINES, POINTS, 1);
+    let batch = random::uniform(2, SPLINES, POINTS, 1);
     let mut g = c.benchmark_group("solve");
     g.throughput(Throughput::Elements((SPLINES * POINTS) as u64));
     g.sample_size(20);
@@ -42,23 +49,21 @@ fn solve(c: &mut Criterion) {
 }
 
 fn evaluate(c: &mut Criterion) {
-    let curves = hermite::solve(hermite::random::uniform(2, SPLINES, POINTS, 1));
-    let offsets = hermite::samples::sample_offsets(&curves, SAMPLES).unwrap();
-    let total = offsets[curves.len()];
-    let mut out = vec![0f32; total * 2];
+    let curves = hermite::solve(random::uniform(2, SPLINES, POINTS, 1));
+    let sampling = Sampling::per_segment(SAMPLES);
+    let layout = Layout::new(&curves, &sampling, Derivatives::None).unwrap();
+    let total = layout.len();
+    let mut out = vec![0f32; layout.floats()];
     let mut g = c.benchmark_group("evaluate");
     g.throughput(Throughput::Elements(total as u64));
     g.sample_size(10);
     g.bench_function("cpu f32, touched memory", |b| {
-        b.iter(|| hermite::cpu::evaluate_into(&curves, SAMPLES, 0, &offsets, &mut out, None))
+        b.iter(|| hermite::cpu::evaluate_into(&curves, &layout, &mut out, None).unwrap())
     });
-    match Gpu::new() {
+    match GpuOptions::from_env().and_then(|o| Gpu::with_options(&o)) {
         Ok(gpu) => {
             g.bench_function(format!("gpu kernel on {}", gpu.info().name), |b| {
-                b.iter(|| {
-                    gpu.time_kernel(&curves, SAMPLES, false, Kernel::Eval)
-                        .unwrap()
-                })
+                b.iter(|| gpu.time_kernel(&curves, &sampling, Kernel::Eval).unwrap())
             });
         }
         Err(e) => eprintln!("SKIPPED gpu kernel benchmark: {e}"),

@@ -1,9 +1,11 @@
 // Hermite evaluation of a chunk of segments: S samples per segment, plus the final knot
-// of every spline whose last segment is in the chunk. The CPU twin is `fast` in src/cpu.rs.
+// of every spline whose last segment is in the chunk. Its CPU twins: `eval` in
+// src/gpu/twin.rs (same tables, same index arithmetic) and `fast` in src/cpu.rs.
 //
-// `shader(dim)` in src/gpu/eval.rs puts a prelude before this file: `DIM` (coordinates per
-// point), `Vec` (a point: f32 or vecDIM<f32>), `NODE_VEC4S` (vec4 records per node) and
-// `head`/`tail` (a point and a slope out of them), the output's `Element` type, how many
+// `shader(dim)` in src/gpu/pipelines.rs puts a prelude before this file: `DIM` (coordinates
+// per point), `TILE` (segments per workgroup and the workgroup size, from `TILE` in
+// src/gpu/layout.rs), `Vec` (a point: f32 or vecDIM<f32>), `NODE_VEC4S` (vec4 records per
+// node) and `head`/`tail` (a point and a slope out of them), the output's `Element` type, how many
 // make a sample (`ELEMENTS`) and `element(v, c)`. WGSL cannot choose a type by override
 // constant, llvmpipe pays per store rather than per component, and the arithmetic should
 // cover DIM components without relying on the driver to drop the others: so the prelude
@@ -17,7 +19,6 @@
 override SAMPLES: u32 = 16u;     // S, samples per segment
 override DERIVATIVES: bool = false;
 
-const TILE: u32 = 64u;
 const LAST_SEGMENT: u32 = 0x80000000u;
 
 // Twin of `Params` in src/gpu/layout.rs.
@@ -124,7 +125,7 @@ fn sample_at(s: Segment, sample: u32, u: f32) {
 
 var<workgroup> tile: array<Segment, TILE>;
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(TILE)
 fn eval(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) i: u32) {
     let first_segment = wg.x * TILE;
     let count = min(TILE, params.segments - first_segment);
@@ -151,7 +152,7 @@ fn eval(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) i
 // One invocation per segment, looping over its S samples: each invocation's stores are
 // contiguous but neighbours write S samples apart. On a CPU adapter (lavapipe, whose
 // SIMD lanes are the "invocations") this is the fastest shape; real GPUs want `eval`.
-@compute @workgroup_size(64)
+@compute @workgroup_size(TILE)
 fn eval_lanes(@builtin(global_invocation_id) id: vec3<u32>) {
     let g = id.x;
     if g >= params.segments {
@@ -171,7 +172,7 @@ fn eval_lanes(@builtin(global_invocation_id) id: vec3<u32>) {
 // The ceiling for `eval_lanes`: the same shape and stores, no loads or arithmetic. The
 // values differ from lane to lane, as real output does (llvmpipe's per-lane store loop
 // would store a value shared by all lanes more cheaply).
-@compute @workgroup_size(64)
+@compute @workgroup_size(TILE)
 fn store_only_lanes(@builtin(global_invocation_id) id: vec3<u32>) {
     let g = id.x;
     if g >= params.segments {
@@ -184,7 +185,7 @@ fn store_only_lanes(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 
 // The ceiling for `eval`: the same tiles and the same stores, no loads or arithmetic.
-@compute @workgroup_size(64)
+@compute @workgroup_size(TILE)
 fn store_only(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) i: u32) {
     let first_segment = wg.x * TILE;
     let count = min(TILE, params.segments - first_segment);

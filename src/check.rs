@@ -1,7 +1,7 @@
 //! GPU (or fast CPU) samples against the f64 reference, with a scale-aware tolerance.
 
 use crate::curves::Curves;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::samples::Samples;
 
 /// Largest accepted error of an f32 sample, relative to the magnitude of its segment's
@@ -65,23 +65,33 @@ pub fn segment_scale(curves: &Curves, s: usize, k: usize) -> (f64, f64) {
     (scale, scale / h)
 }
 
-/// Compares `samples` with the f64 reference of `curves`.
-pub fn compare(curves: &Curves, samples_per_segment: u32, samples: &Samples) -> Result<Comparison> {
-    let derivatives = samples.derivatives.is_some();
-    let (offsets, reference, reference_d) =
-        crate::cpu::reference(curves, samples_per_segment, derivatives)?;
+/// Compares `samples` with the f64 reference of `curves` under the same layout; samples
+/// laid out for other curves, or with another sampling, are refused with an error.
+pub fn compare(curves: &Curves, samples: &Samples) -> Result<Comparison> {
+    let layout = &samples.layout;
+    layout.check_matches(curves)?;
+    let floats = layout.floats();
+    let given = samples.derivatives.as_ref().map(Vec::len);
+    if samples.points.len() != floats || given != layout.derivatives.first().then_some(floats) {
+        return Err(Error::Invalid(format!(
+            "the samples hold {} positions (derivatives {given:?}) for a layout of {floats}",
+            samples.points.len()
+        )));
+    }
+    let reference = crate::cpu::reference(curves, &layout.sampling, layout.derivatives)?;
     let dim = curves.dim();
-    let per = samples_per_segment as usize;
     let mut c = Comparison::default();
     for s in 0..curves.len() {
-        for i in 0..offsets[s + 1] - offsets[s] {
-            let k = (i / per).min(curves.segments(s) - 1);
+        for (i, (k, _)) in layout.parameters(curves, s).enumerate() {
             let (scale, derivative_scale) = segment_scale(curves, s, k);
-            let at = (offsets[s] + i) * dim;
+            let at = (layout.offsets[s] + i) * dim;
             let mut pairs: Vec<(f64, f64, f64)> = (0..dim)
-                .map(|j| (f64::from(samples.points[at + j]), reference[at + j], scale))
+                .map(|j| {
+                    let got = f64::from(samples.points[at + j]);
+                    (got, reference.points[at + j], scale)
+                })
                 .collect();
-            if let (Some(got), Some(want)) = (&samples.derivatives, &reference_d) {
+            if let (Some(got), Some(want)) = (&samples.derivatives, &reference.derivatives) {
                 pairs.extend(
                     (0..dim).map(|j| (f64::from(got[at + j]), want[at + j], derivative_scale)),
                 );
@@ -106,47 +116,4 @@ pub fn compare(curves: &Curves, samples_per_segment: u32, samples: &Samples) -> 
         }
     }
     Ok(c)
-}
-
-/// The result of `hermite check`: one [`Comparison`] per dimension.
-#[derive(Debug, Clone)]
-pub struct Report {
-    /// The adapter that evaluated.
-    pub adapter: String,
-    /// Per dimension 1 to 4: the comparison.
-    pub dims: Vec<Comparison>,
-    /// All dimensions together.
-    pub total: Comparison,
-}
-
-/// Evaluates a random mixed batch (see [`crate::random::mixed`]) of `splines` splines,
-/// split over dimensions 1 to 4, with `evaluate`, and compares it with the f64 reference.
-pub fn check(
-    adapter: &str,
-    splines: usize,
-    seed: u64,
-    samples_per_segment: u32,
-    mut evaluate: impl FnMut(&Curves) -> Result<Samples>,
-) -> Result<Report> {
-    let mut dims = Vec::new();
-    let mut total = Comparison::default();
-    let mut offset = 0;
-    for dim in 1..=4 {
-        let count = splines / 4 + usize::from(dim <= splines % 4);
-        let curves = crate::solve(crate::random::mixed(
-            dim,
-            count,
-            seed.wrapping_add(dim as u64),
-        ));
-        let samples = evaluate(&curves)?;
-        let c = compare(&curves, samples_per_segment, &samples)?;
-        total.merge(&c, offset);
-        offset += count;
-        dims.push(c);
-    }
-    Ok(Report {
-        adapter: adapter.to_owned(),
-        dims,
-        total,
-    })
 }

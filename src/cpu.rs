@@ -6,32 +6,56 @@ use wide::f32x4;
 
 use crate::basis::{bases, bases_d1, combine, table};
 use crate::curves::Curves;
-use crate::error::Result;
-use crate::samples::{ChunkOut, Samples, ensure_fits, sample_offsets};
+use crate::error::{Error, Result};
+use crate::samples::{ChunkOut, Samples, Sink, ensure_fits};
+use crate::sampling::{Derivatives, Layout, Sampling};
 use crate::solve::split_runs;
 
+/// Samples in one piece of [`stream`]: about 16 MB of 2-D positions.
+pub const CHUNK_SAMPLES: usize = 1 << 22;
+
 /// Samples every spline of `curves` with the fast f32 path.
-pub fn evaluate(curves: &Curves, samples_per_segment: u32, derivatives: bool) -> Result<Samples> {
+pub fn evaluate(curves: &Curves, sampling: &Sampling, derivatives: Derivatives) -> Result<Samples> {
     curves.check_f32()?;
-    let mut out = Samples::zeroed(curves, samples_per_segment, derivatives)?;
-    evaluate_into(
-        curves,
-        samples_per_segment,
-        0,
-        &out.offsets,
-        &mut out.points,
-        out.derivatives.as_deref_mut(),
-    );
+    let mut out = Samples::zeroed(Layout::new(curves, sampling, derivatives)?)?;
+    let Samples {
+        layout,
+        points,
+        derivatives,
+    } = &mut out;
+    evaluate_into(curves, layout, points, derivatives.as_deref_mut())?;
     Ok(out)
 }
 
-/// The fast f32 path into memory the caller owns: splines `first..first + offsets.len() - 1`,
-/// laid out by `offsets` (a window of [`sample_offsets`]; `points` holds exactly those
-/// samples), so that a large batch can be evaluated in bounded pieces. The caller checks
-/// [`Curves::check_f32`] first ([`evaluate`] and [`evaluate_chunks`] do). For each segment, per coordinate:
-/// `p = H0 p0 + H1 d0 + H2 d1 + H3 p1` with `d0 = h m_k`, `d1 = h m_{k+1}` rounded to
+/// The fast f32 path into memory the caller owns, laid out by `layout` (made for these
+/// `curves`): `points` (and `derivatives`, when the layout has them) hold exactly
+/// `layout.floats()` values. For each segment, per coordinate:
+/// `p = p0 + H3 (p1 - p0) + H1 d0 + H2 d1` with `d0 = h m_k`, `d1 = h m_{k+1}` rounded to
 /// f32 exactly as the GPU's packing does, and the bases from [`table`].
 pub fn evaluate_into(
+    curves: &Curves,
+    layout: &Layout,
+    points: &mut [f32],
+    derivatives: Option<&mut [f32]>,
+) -> Result<()> {
+    curves.check_f32()?;
+    layout.check_matches(curves)?;
+    let floats = layout.floats();
+    let given = derivatives.as_ref().map(|d| d.len());
+    if points.len() != floats || given != layout.derivatives.first().then_some(floats) {
+        return Err(Error::Invalid(format!(
+            "evaluate_into: the output holds {} floats (derivatives {given:?}), the layout {floats}",
+            points.len()
+        )));
+    }
+    let Sampling::PerSegment(per) = layout.sampling;
+    evaluate_window(curves, per, 0, &layout.offsets, points, derivatives);
+    Ok(())
+}
+
+/// The fast f32 path over splines `first..first + offsets.len() - 1`, laid out by
+/// `offsets` (a window of the layout's; `points` holds exactly those samples).
+fn evaluate_window(
     curves: &Curves,
     samples_per_segment: u32,
     first: usize,
@@ -79,23 +103,24 @@ fn blocked<const D: usize, const R: usize>(table: &[[f32; 8]]) -> Vec<Block<R>> 
         .collect()
 }
 
-/// The fast f32 path in pieces of whole splines of about `chunk_samples` samples (at least
-/// one spline), each handed to `sink` in order: memory stays bounded by the piece size.
-pub fn evaluate_chunks(
+/// The fast f32 path in pieces of whole splines of about [`CHUNK_SAMPLES`] samples (at
+/// least one spline), each handed to `sink` in order: memory stays bounded by the piece.
+pub fn stream(
     curves: &Curves,
-    samples_per_segment: u32,
-    derivatives: bool,
-    chunk_samples: usize,
-    mut sink: impl FnMut(ChunkOut<'_>) -> Result<()>,
+    sampling: &Sampling,
+    derivatives: Derivatives,
+    sink: &mut (impl Sink + ?Sized),
 ) -> Result<()> {
     curves.check_f32()?;
-    let offsets = sample_offsets(curves, samples_per_segment)?;
-    let dim = curves.dim();
+    let layout = Layout::new(curves, sampling, derivatives)?;
+    sink.begin(&layout)?;
+    let Sampling::PerSegment(per) = *sampling;
+    let (offsets, dim, derivatives) = (&layout.offsets, layout.dim, derivatives.first());
     let (mut points, mut derivs) = (Vec::new(), Vec::new());
     let mut first = 0;
     while first < curves.len() {
         let end = offsets[first + 1..]
-            .partition_point(|&o| o - offsets[first] <= chunk_samples)
+            .partition_point(|&o| o - offsets[first] <= CHUNK_SAMPLES)
             .max(1)
             + first;
         let len = (offsets[end] - offsets[first]) * dim;
@@ -106,15 +131,8 @@ pub fn evaluate_chunks(
         points.resize(len, 0.0);
         derivs.resize(if derivatives { len } else { 0 }, 0.0);
         let d = derivatives.then_some(&mut derivs[..]);
-        evaluate_into(
-            curves,
-            samples_per_segment,
-            first,
-            &offsets[first..=end],
-            &mut points,
-            d,
-        );
-        sink(ChunkOut {
+        evaluate_window(curves, per, first, &offsets[first..=end], &mut points, d);
+        sink.chunk(&ChunkOut {
             samples: offsets[first]..offsets[end],
             points: &points,
             derivatives: derivatives.then_some(&derivs[..]),
@@ -124,32 +142,21 @@ pub fn evaluate_chunks(
     Ok(())
 }
 
-/// The f64 reference samples: (offsets per spline, positions, derivatives), laid out as
-/// [`Samples`].
-pub type Reference = (Vec<usize>, Vec<f64>, Option<Vec<f64>>);
-
-/// The f64 reference: positions (and derivatives), `dim` per sample, laid out as
-/// [`Samples`], each computed from the bases at `u = j / S` in f64.
+/// The f64 reference: positions (and derivatives) laid out as the f32 evaluators' output,
+/// each computed from the bases at `u = j / S` in f64.
 pub fn reference(
     curves: &Curves,
-    samples_per_segment: u32,
-    derivatives: bool,
-) -> Result<Reference> {
-    let offsets = sample_offsets(curves, samples_per_segment)?;
-    let floats = offsets[curves.len()] * curves.dim();
-    ensure_fits(
-        "the f64 reference",
-        floats as u128 * 8 * (1 + u128::from(derivatives)),
-    )?;
-    let mut points = vec![0.0; floats];
-    let mut derivs = derivatives.then(|| vec![0.0; floats]);
-    let per = samples_per_segment as usize;
-    let d = derivs.as_deref_mut();
-    crate::with_dim!(curves.dim(), D => drive::<D, f64>(curves, 0, per, &offsets, &mut points, d, |c, o, d| {
+    sampling: &Sampling,
+    derivatives: Derivatives,
+) -> Result<Samples<f64>> {
+    let mut out = Samples::<f64>::zeroed(Layout::new(curves, sampling, derivatives)?)?;
+    let Sampling::PerSegment(per) = *sampling;
+    let per = per as usize;
+    let d = out.derivatives.as_deref_mut();
+    crate::with_dim!(curves.dim(), D => drive::<D, f64>(curves, 0, per, &out.layout.offsets, &mut out.points, d, |c, o, d| {
         exact(per, c, o, d)
     }));
-
-    Ok((offsets, points, derivs))
+    Ok(out)
 }
 
 /// One segment's control data in f64: end points, end slopes, and knot spacing `h`.
@@ -308,7 +315,8 @@ mod tests {
         for dim in 1..=4 {
             let curves = crate::solve(crate::random::mixed(dim, 40, dim as u64));
             for per in 1..=13 {
-                let got = evaluate(&curves, per, true).unwrap();
+                let got =
+                    evaluate(&curves, &Sampling::PerSegment(per), Derivatives::First).unwrap();
                 let table = table(per);
                 let (mut points, mut derivs) = (Vec::new(), Vec::new());
                 for s in 0..curves.len() {

@@ -41,9 +41,16 @@ pub enum Error {
         "no GPU adapter found{0}; install a Vulkan driver (for a software one: apt-get install mesa-vulkan-drivers) or use --backend cpu"
     )]
     NoAdapter(String),
-    /// The GPU reported an error (validation, out of memory, device lost, a wait past its bound).
-    #[error("GPU: {0}")]
-    Gpu(String),
+    /// The GPU reported an error (validation, out of memory, device lost, a wait past its
+    /// bound). `message` is one line and already includes the source's own message.
+    #[error("GPU: {message}")]
+    Gpu {
+        /// What failed, and why, on one line.
+        message: String,
+        /// wgpu's error, where there is one.
+        #[source]
+        source: Option<Box<dyn std::error::Error + Send + Sync>>,
+    },
 }
 
 /// What is wrong with one spline (see [`Error::Spline`]).
@@ -162,6 +169,26 @@ impl Error {
         Error::Spline { spline, problem }
     }
 
+    /// A GPU fault with no underlying wgpu error (a wait past its bound, say).
+    pub fn gpu(message: impl Into<String>) -> Self {
+        Error::Gpu {
+            message: message.into(),
+            source: None,
+        }
+    }
+
+    /// A GPU fault while doing `what`, caused by wgpu's error `source` (kept as the source;
+    /// its text, made one line, ends the message).
+    pub fn gpu_from(
+        what: impl std::fmt::Display,
+        source: impl std::error::Error + Send + Sync + 'static,
+    ) -> Self {
+        Error::Gpu {
+            message: format!("{what}: {}", one_line(&source)),
+            source: Some(Box::new(source)),
+        }
+    }
+
     /// An I/O error on `path`.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
@@ -169,4 +196,15 @@ impl Error {
             source,
         }
     }
+}
+
+/// One line, whatever the message looks like: wgpu's validation errors span several.
+pub(crate) fn one_line(message: impl std::fmt::Display) -> String {
+    message
+        .to_string()
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ")
 }

@@ -1,4 +1,6 @@
-//! The `hermite` command line: parses arguments and hands them to [`hermite::cli`].
+//! The `hermite` command line: parses arguments and hands them to [`cli`].
+
+mod cli;
 
 use clap::Parser;
 
@@ -11,11 +13,12 @@ fn main() -> std::process::ExitCode {
         std::process::exit(130);
     });
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
-    hermite::cli::run(hermite::cli::Cli::parse())
+    cli::run(cli::Cli::parse())
 }
 
 /// Mesa's lavapipe prints "XDG_RUNTIME_DIR is invalid or not set" on every instance when
 /// that variable is unset: give it a private folder (0700, per user) before anything runs.
+#[cfg(unix)]
 fn quiet_lavapipe() {
     use std::os::unix::fs::{MetadataExt, PermissionsExt};
     if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
@@ -36,3 +39,7 @@ fn quiet_lavapipe() {
         };
     }
 }
+
+/// Elsewhere there is no lavapipe to quiet.
+#[cfg(not(unix))]
+fn quiet_lavapipe() {}

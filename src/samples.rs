@@ -1,66 +1,134 @@
-//! Where the samples go: S per segment plus each spline's final knot, in one flat f32
-//! array with an offsets table; and the size checks made before anything is allocated.
+//! Evaluated samples: [`Samples`] in memory, the [`Sink`] that evaluators stream
+//! [`ChunkOut`]s into, and the size checks made before anything is allocated.
 
-use crate::curves::Curves;
 use crate::error::{Error, Result};
+use crate::sampling::Layout;
 
-/// Sampled positions (and optionally first derivatives) of every spline, f32.
-///
-/// Spline `s` has samples `offsets[s]..offsets[s + 1]`; sample `i` has coordinates
-/// `points[i * dim..][..dim]`. A spline of `m` segments has `m·S + 1` samples: `S` per
-/// segment at `u = j / S`, then its final knot.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Samples {
-    /// Coordinates per sample.
-    pub dim: usize,
-    /// Start of each spline's samples, and the total at the end.
-    pub offsets: Vec<usize>,
+/// Sampled positions (and derivatives, when asked for) of every spline, laid out by
+/// `layout`: sample `i` has coordinates `points[i * dim..][..dim]`. `T` is `f32` for the
+/// evaluators' output and `f64` for the reference ([`crate::cpu::reference`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Samples<T = f32> {
+    /// Where each spline's samples are, and how they were taken.
+    pub layout: Layout,
     /// Positions, `dim` per sample.
-    pub points: Vec<f32>,
-    /// First derivatives with respect to the knot parameter, when asked for.
-    pub derivatives: Option<Vec<f32>>,
+    pub points: Vec<T>,
+    /// First derivatives with respect to the knot parameter, when the layout has them.
+    pub derivatives: Option<Vec<T>>,
 }
 
-impl Samples {
+impl<T: Copy + Default> Samples<T> {
+    /// Zero-filled samples for `layout`, refused when they would not fit in memory.
+    pub fn zeroed(layout: Layout) -> Result<Self> {
+        let floats = layout.floats();
+        let derivatives = layout.derivatives.first();
+        ensure_fits(
+            "the samples",
+            floats as u128 * size_of::<T>() as u128 * (1 + u128::from(derivatives)),
+        )?;
+        Ok(Samples {
+            points: vec![T::default(); floats],
+            derivatives: derivatives.then(|| vec![T::default(); floats]),
+            layout,
+        })
+    }
+}
+
+impl<T> Samples<T> {
     /// Total samples.
     pub fn len(&self) -> usize {
-        self.offsets.last().copied().unwrap_or(0)
+        self.layout.len()
     }
 
     /// Whether there are none.
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.layout.is_empty()
+    }
+
+    /// Coordinates per sample.
+    pub fn dim(&self) -> usize {
+        self.layout.dim
     }
 
     /// The positions of spline `s`.
-    pub fn spline(&self, s: usize) -> &[f32] {
-        &self.points[self.offsets[s] * self.dim..self.offsets[s + 1] * self.dim]
+    pub fn spline(&self, s: usize) -> &[T] {
+        let r = self.layout.spline(s);
+        &self.points[r.start * self.layout.dim..r.end * self.layout.dim]
     }
+}
 
+impl Samples {
     /// Copies a chunk of results into place.
     pub fn store(&mut self, chunk: &ChunkOut<'_>) {
-        let range = chunk.samples.start * self.dim..chunk.samples.end * self.dim;
+        let dim = self.layout.dim;
+        let range = chunk.samples.start * dim..chunk.samples.end * dim;
         parallel_copy(&mut self.points[range.clone()], chunk.points);
         if let (Some(d), Some(src)) = (self.derivatives.as_mut(), chunk.derivatives) {
             parallel_copy(&mut d[range], src);
         }
     }
 
-    /// Zero-filled samples laid out for `curves`, refused when they would not fit in memory.
-    pub fn zeroed(curves: &Curves, samples_per_segment: u32, derivatives: bool) -> Result<Self> {
-        let offsets = sample_offsets(curves, samples_per_segment)?;
-        let total = offsets.last().copied().unwrap_or(0);
-        let floats = total * curves.dim();
-        ensure_fits(
-            "the samples",
-            floats as u128 * 4 * (1 + u128::from(derivatives)),
-        )?;
-        Ok(Samples {
-            dim: curves.dim(),
-            offsets,
-            points: vec![0.0; floats],
-            derivatives: derivatives.then(|| vec![0.0; floats]),
-        })
+    /// All of these samples as one chunk (to hand to a [`Sink`]).
+    pub fn as_chunk(&self) -> ChunkOut<'_> {
+        ChunkOut {
+            samples: 0..self.len(),
+            points: &self.points,
+            derivatives: self.derivatives.as_deref(),
+        }
+    }
+}
+
+/// One chunk of results: a contiguous range of the layout's samples, handed to a
+/// [`Sink`] in order by the streaming evaluators.
+pub struct ChunkOut<'a> {
+    /// The chunk's range of the batch's samples.
+    pub samples: std::ops::Range<usize>,
+    /// Positions, `dim` per sample.
+    pub points: &'a [f32],
+    /// First derivatives, when the layout has them.
+    pub derivatives: Option<&'a [f32]>,
+}
+
+/// Where an evaluator's results go: told the layout once, then given every chunk in
+/// order. The writers of `io`, the in-memory [`Samples`] and any closure taking
+/// `&ChunkOut` are sinks.
+pub trait Sink {
+    /// Called once, before the first chunk, with the layout of everything that follows.
+    fn begin(&mut self, layout: &Layout) -> Result<()> {
+        let _ = layout;
+        Ok(())
+    }
+
+    /// Called with each chunk, in order of its samples.
+    fn chunk(&mut self, chunk: &ChunkOut<'_>) -> Result<()>;
+}
+
+impl<F: FnMut(&ChunkOut<'_>) -> Result<()>> Sink for F {
+    fn chunk(&mut self, chunk: &ChunkOut<'_>) -> Result<()> {
+        self(chunk)
+    }
+}
+
+/// Collects streamed chunks into [`Samples`].
+#[derive(Default)]
+pub(crate) struct Collect(pub(crate) Option<Samples>);
+
+impl Sink for Collect {
+    fn begin(&mut self, layout: &Layout) -> Result<()> {
+        self.0 = Some(Samples::zeroed(layout.clone())?);
+        Ok(())
+    }
+
+    fn chunk(&mut self, chunk: &ChunkOut<'_>) -> Result<()> {
+        self.0.as_mut().expect("begin comes first").store(chunk);
+        Ok(())
+    }
+}
+
+impl Collect {
+    /// The samples collected (an evaluator always calls `begin`).
+    pub(crate) fn into_samples(self) -> Samples {
+        self.0.expect("the evaluator called begin")
     }
 }
 
@@ -76,43 +144,6 @@ pub fn parallel_copy(dst: &mut [f32], src: &[f32]) {
     dst.par_chunks_mut(piece)
         .zip(src.par_chunks(piece))
         .for_each(|(d, s)| d.copy_from_slice(s));
-}
-
-/// One chunk of results, handed to a caller's sink in order by the streaming evaluators
-/// (`Gpu::evaluate_chunks`, `cpu::evaluate_chunks`).
-pub struct ChunkOut<'a> {
-    /// The chunk's range of the batch's samples.
-    pub samples: std::ops::Range<usize>,
-    /// Positions, `dim` per sample.
-    pub points: &'a [f32],
-    /// Derivatives, when asked for.
-    pub derivatives: Option<&'a [f32]>,
-}
-
-/// Checks `samples_per_segment` and returns where each spline's samples start (and the
-/// total at the end), refusing totals that overflow or could never fit in memory.
-pub fn sample_offsets(curves: &Curves, samples_per_segment: u32) -> Result<Vec<usize>> {
-    if samples_per_segment == 0 {
-        return Err(Error::Invalid(
-            "samples per segment must be at least 1".into(),
-        ));
-    }
-    let s = u128::from(samples_per_segment);
-    let mut total: u128 = 0;
-    let mut offsets = Vec::with_capacity(curves.len() + 1);
-    offsets.push(0);
-    for spline in 0..curves.len() {
-        total += curves.segments(spline) as u128 * s + 1;
-        let bytes = total * curves.dim() as u128 * 4;
-        if bytes > isize::MAX as u128 {
-            return Err(Error::TooLarge {
-                what: format!("{samples_per_segment} samples per segment"),
-                bytes,
-            });
-        }
-        offsets.push(total as usize);
-    }
-    Ok(offsets)
 }
 
 /// Refuses an allocation of `bytes` larger than the memory this machine has free.
@@ -133,26 +164,4 @@ fn available_memory() -> Option<u64> {
     let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
     let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kib * 1024)
-}
-
-/// The knot parameter `t` of every sample of spline `s`, with the segment it lies in:
-/// `x_k + j·h_k/S` for `j = 0..S` of each segment `k`, then the final knot.
-pub fn parameters(
-    curves: &Curves,
-    s: usize,
-    samples_per_segment: u32,
-) -> impl Iterator<Item = (usize, f64)> + '_ {
-    let x = curves.knots(s);
-    let count = (x.len() - 1) * samples_per_segment as usize + 1;
-    (0..count).map(move |i| parameter(x, i, samples_per_segment as usize))
-}
-
-/// Sample `i` of a spline with knots `x`: (its segment, its knot parameter).
-pub fn parameter(x: &[f64], i: usize, per: usize) -> (usize, f64) {
-    let segments = x.len() - 1;
-    if i >= segments * per {
-        return (segments - 1, x[segments]);
-    }
-    let (k, j) = (i / per, i % per);
-    (k, x[k] + j as f64 * (x[k + 1] - x[k]) / per as f64)
 }

@@ -7,7 +7,7 @@ mod common;
 use std::path::Path;
 use std::process::{Command, Output};
 
-use hermite::{Batch, End, Error, Knots, Problem};
+use hermite::{Batch, Derivatives, End, Error, Knots, Problem, Sampling};
 
 const HERMITE: &str = env!("CARGO_BIN_EXE_hermite");
 
@@ -470,15 +470,17 @@ fn library_refuses_too_large_before_allocating() {
     let curves = hermite::solve(batch);
     // 10 splines x 99 segments x (2^32 - 1) samples x 4 coordinates x 4 bytes, twice.
     let want = (990 * u128::from(u32::MAX) + 10) * 16 * 2;
-    let e = hermite::cpu::evaluate(&curves, u32::MAX, true).unwrap_err();
+    let e = hermite::cpu::evaluate(&curves, &Sampling::PerSegment(u32::MAX), Derivatives::First)
+        .unwrap_err();
     assert!(
         matches!(e, Error::TooLarge { bytes, .. } if bytes == want),
         "{e}"
     );
     assert!(e.to_string().contains(&format!("{want} bytes")), "{e}");
-    let e = hermite::cpu::reference(&curves, u32::MAX, false).unwrap_err();
+    let e = hermite::cpu::reference(&curves, &Sampling::PerSegment(u32::MAX), Derivatives::None)
+        .unwrap_err();
     assert!(matches!(e, Error::TooLarge { .. }), "{e}");
-    let e = hermite::samples::sample_offsets(&curves, 0).unwrap_err();
+    let e = hermite::Layout::new(&curves, &Sampling::PerSegment(0), Derivatives::None).unwrap_err();
     assert!(e.to_string().contains("at least 1"), "{e}");
 }
 
@@ -850,4 +852,42 @@ fn standard_input() {
     );
     let text = std::fs::read_to_string(dir.path().join("out.csv")).unwrap();
     assert_eq!(text.lines().count(), 1 + (3 * 3 + 1) * 2 + (3 + 1));
+}
+
+/// Links planted at every name the output goes to (the destination and its NPY siblings)
+/// are replaced, never followed: their target keeps its bytes. (Temporary names are random
+/// and created exclusively; `io::atomic`'s unit test plants a link at one.)
+#[cfg(unix)]
+#[test]
+fn planted_links_at_output_names_are_never_followed() {
+    let dir = good_dir();
+    let victim = dir.path().join("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    for (out, siblings) in [
+        ("out.csv", &[][..]),
+        ("out.json", &[]),
+        ("out.npy", &["out.offsets.npy", "out.derivatives.npy"]),
+    ] {
+        for name in std::iter::once(&out).chain(siblings) {
+            std::os::unix::fs::symlink(&victim, dir.path().join(name)).unwrap();
+        }
+        succeed(
+            dir.path(),
+            "in.json",
+            out,
+            &["--derivatives", "--samples", "3"],
+        );
+        assert_eq!(
+            std::fs::read_to_string(&victim).unwrap(),
+            "precious",
+            "{out}"
+        );
+        for name in std::iter::once(&out).chain(siblings) {
+            let meta = std::fs::symlink_metadata(dir.path().join(name)).unwrap();
+            assert!(meta.file_type().is_file(), "{name} is not a regular file");
+        }
+    }
+    let mut left = listing(dir.path());
+    left.retain(|n| n.starts_with('.'));
+    assert!(left.is_empty(), "temporary files left: {left:?}");
 }

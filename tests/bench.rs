@@ -80,7 +80,14 @@ fn json_has_every_phase_and_ceiling() {
             let v = number(g, key);
             assert!(v.is_finite() && v > 0.0, "{key} = {v} in {g}");
         }
-        assert!(number(g, "wait_s") >= 0.0);
+        // The phases are parts of the end-to-end run they were measured in: packing is part
+        // of the upload, and upload, waiting and readback happen one after another.
+        let phases = number(g, "upload_s") + number(g, "wait_s") + number(g, "readback_s");
+        assert!(number(g, "pack_s") <= number(g, "upload_s"), "{g}");
+        assert!(
+            phases <= number(g, "end_to_end_s"),
+            "phases {phases} s in {g}"
+        );
         assert_eq!(number(g, "chunks"), 1.0, "a 148 KB batch is one chunk: {g}");
     }
 }

@@ -5,10 +5,10 @@ mod common;
 
 use std::process::{Command, Stdio};
 
+use common::random::mixed;
 use hermite::check::F32_TOLERANCE;
 use hermite::gpu::Gpu;
-use hermite::random::mixed;
-use hermite::{cpu, solve};
+use hermite::{Derivatives, Sampling, cpu, solve};
 
 use common::{assert_agree, assert_matches_reference};
 
@@ -35,11 +35,20 @@ fn eight_threads(gpu: &Gpu, rounds: usize, what: &str) {
                          derivatives {derivatives}"
                     );
                     let samples = gpu
-                        .evaluate(&curves, per, derivatives)
+                        .evaluate(
+                            &curves,
+                            &Sampling::PerSegment(per),
+                            Derivatives::from_flag(derivatives),
+                        )
                         .unwrap_or_else(|e| panic!("{what}: {e}"));
-                    assert_matches_reference(&curves, per, &samples, &what);
-                    let fast = cpu::evaluate(&curves, per, derivatives).unwrap();
-                    assert_agree(&curves, per, &samples, &fast, F32_TOLERANCE, &what);
+                    assert_matches_reference(&curves, &samples, &what);
+                    let fast = cpu::evaluate(
+                        &curves,
+                        &Sampling::PerSegment(per),
+                        Derivatives::from_flag(derivatives),
+                    )
+                    .unwrap();
+                    assert_agree(&curves, &samples, &fast, F32_TOLERANCE, &what);
                 }
             });
         }
@@ -111,19 +120,18 @@ fn four_gpu_processes_at_once() {
             !log.contains(" on cpu "),
             "process {i} ran on the CPU: {log}"
         );
-        let (rows, gpu) = common::read_csv(out, *dim);
-        assert_matches_reference(curves, per, &gpu, &format!("process {i}"));
+        let (rows, gpu) = common::read_csv(out, *dim, per);
+        assert_matches_reference(curves, &gpu, &format!("process {i}"));
         let cpu_out = dir.path().join(format!("cpu{i}.csv"));
         let o = eval(input, &cpu_out, "cpu").output().unwrap();
         common::assert_success(&o, &format!("cpu run {i}"));
-        let (cpu_rows, cpu) = common::read_csv(&cpu_out, *dim);
+        let (cpu_rows, cpu) = common::read_csv(&cpu_out, *dim, per);
         assert_eq!(
             rows, cpu_rows,
             "process {i}: spline, segment and t columns differ"
         );
         assert_agree(
             curves,
-            per,
             &gpu,
             &cpu,
             F32_TOLERANCE,

@@ -7,9 +7,9 @@ mod common;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
+use common::random::{mixed, uniform};
 use hermite::gpu::Gpu;
-use hermite::random::{mixed, uniform};
-use hermite::{Error, solve};
+use hermite::{Derivatives, Error, Sampling, solve};
 
 use common::assert_matches_reference;
 
@@ -17,9 +17,9 @@ use common::assert_matches_reference;
 fn evaluates_correctly(gpu: &Gpu, what: &str) {
     let curves = solve(mixed(3, 30, 9));
     let samples = gpu
-        .evaluate(&curves, 7, true)
+        .evaluate(&curves, &Sampling::PerSegment(7), Derivatives::First)
         .unwrap_or_else(|e| panic!("{what}: {e}"));
-    assert_matches_reference(&curves, 7, &samples, what);
+    assert_matches_reference(&curves, &samples, what);
 }
 
 #[test]
@@ -28,10 +28,20 @@ fn validation_error_is_an_error_and_the_gpu_stays_usable() {
     evaluates_correctly(&gpu, "before the fault");
     for attempt in 0..2 {
         match gpu.inject_validation_error() {
-            Err(Error::Gpu(m)) => {
+            Err(e @ Error::Gpu { .. }) => {
+                let Error::Gpu { message: m, source } = &e else {
+                    unreachable!()
+                };
                 assert!(!m.trim().is_empty(), "empty message");
                 assert!(!m.contains('\n'), "a message of several lines: {m:?}");
-                let shown = Error::Gpu(m.clone()).to_string();
+                assert!(source.is_some(), "wgpu's error is kept as the source");
+                let wgpu = std::error::Error::source(&e).expect("a source").to_string();
+                let first = wgpu.lines().next().unwrap_or_default().trim();
+                assert!(
+                    m.contains(first),
+                    "the message includes wgpu's: {m:?} / {wgpu:?}"
+                );
+                let shown = e.to_string();
                 assert!(
                     shown.starts_with("GPU: ") && !shown.contains('\n'),
                     "{shown:?}"
@@ -66,7 +76,9 @@ fn wait_past_its_bound_is_an_error_not_a_hang() {
         let started = Instant::now();
         let c = std::sync::Arc::clone(&curves);
         let worker = std::thread::spawn(move || {
-            let r = gpu.evaluate(&c, 64, true).map(|s| s.len());
+            let r = gpu
+                .evaluate(&c, &Sampling::PerSegment(64), Derivatives::First)
+                .map(|s| s.len());
             let _ = tx.send(r);
             gpu
         });
@@ -75,13 +87,13 @@ fn wait_past_its_bound_is_an_error_not_a_hang() {
             .expect("evaluate with a 1 ns wait bound hung for 2 minutes");
         gpu = worker.join().expect("no panic");
         match result {
-            Err(Error::Gpu(m)) => {
+            Err(e @ Error::Gpu { .. }) => {
+                let m = e.to_string();
                 assert!(m.contains("did not finish within"), "{m}");
                 assert!(m.contains("1ns"), "the message names the bound: {m}");
                 assert!(!m.contains('\n'), "{m:?}");
                 eprintln!(
-                    "bounded wait, attempt {attempt}: {} after {:.3} s",
-                    Error::Gpu(m.clone()),
+                    "bounded wait, attempt {attempt}: {m} after {:.3} s",
                     started.elapsed().as_secs_f64()
                 );
                 outcomes.clear();
@@ -99,7 +111,7 @@ fn wait_past_its_bound_is_an_error_not_a_hang() {
     let fresh = Gpu::new().expect("a fresh Gpu after the timeout");
     evaluates_correctly(&fresh, "a fresh Gpu after a timed-out wait");
     // The timed-out one, given its default bound back, evaluates fine too.
-    gpu.set_wait_bound(hermite::gpu::device::DEFAULT_WAIT_BOUND);
+    gpu.set_wait_bound(hermite::gpu::DEFAULT_WAIT_BOUND);
     evaluates_correctly(&gpu, "the timed-out Gpu with its default bound back");
 }
 
@@ -251,4 +263,55 @@ fn interrupted_run_leaves_no_file() {
         .filter(|n| n != "in.csv")
         .collect();
     assert!(left.is_empty(), "left behind: {left:?}");
+}
+
+/// `--backend auto` takes a hardware GPU when there is one and the CPU otherwise: a
+/// software adapter such as lavapipe runs on the same cores, more slowly than the CPU path.
+/// (In CI, where lavapipe is the only adapter, this sees auto choose the CPU over it.)
+#[test]
+fn backend_auto_takes_a_hardware_gpu_or_the_cpu() {
+    let options = hermite::gpu::GpuOptions::from_env().unwrap();
+    let (adapters, _) = options.adapter.list();
+    let hardware = adapters.iter().find(|a| hermite::gpu::is_hardware(a));
+    if std::env::var("HERMITE_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+        assert!(
+            !adapters.is_empty(),
+            "HERMITE_REQUIRE_GPU=1 but no adapter at all"
+        );
+    }
+    let dir = common::temp_dir();
+    let input = input(dir.path());
+    let out = dir.path().join("auto.csv");
+    let o = common::hermite(
+        &[
+            "eval",
+            input.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "auto",
+        ],
+        &[],
+    );
+    common::assert_success(&o, "--backend auto");
+    let lines = common::stderr_lines(&o);
+    let summary = lines.last().expect("a summary line");
+    match hardware {
+        Some(a) => assert!(
+            summary.contains(&a.name),
+            "auto skipped {}: {lines:?}",
+            a.name
+        ),
+        None => {
+            assert!(
+                summary.contains(" on cpu "),
+                "auto did not take the CPU: {lines:?}"
+            );
+            assert!(lines[0].contains("no hardware GPU"), "{lines:?}");
+            eprintln!(
+                "adapters {:?}: auto took the CPU",
+                adapters.iter().map(|a| &a.name).collect::<Vec<_>>()
+            );
+        }
+    }
 }

@@ -7,44 +7,46 @@ mod common;
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
+use common::random::{Rng, mixed, uniform};
 use hermite::check::F32_TOLERANCE;
-use hermite::gpu::{Gpu, Kernel, Shape};
-use hermite::random::{Rng, mixed, uniform};
-use hermite::{Batch, Curves, End, Error, Knots, Samples, cpu, solve};
+use hermite::gpu::{Gpu, Shape, Transfer};
+use hermite::{
+    Batch, ChunkOut, Curves, Derivatives, End, Error, Knots, Samples, Sampling, cpu, solve,
+};
 
 use common::{assert_agree, assert_matches_reference};
 
 /// Samples per segment tried throughout: 1, 2, an odd count, and the tile size.
 const SAMPLE_COUNTS: [u32; 4] = [1, 2, 7, 64];
 
-/// Evaluates on the GPU with both kernel shapes (tiles and lanes) and checks each result
-/// against the reference and the CPU path; returns the result of the adapter's own shape.
+/// Evaluates on the GPU in every configuration (both kernel shapes, each over both memory
+/// paths) and checks each result against the reference and the CPU path; returns the
+/// result of the adapter's own configuration.
 fn check(gpu: &mut Gpu, curves: &Curves, per: u32, derivatives: bool, what: &str) -> Samples {
-    let own = gpu.shape();
-    let fast = cpu::evaluate(curves, per, derivatives).unwrap();
+    let sampling = Sampling::PerSegment(per);
+    let derivatives = Derivatives::from_flag(derivatives);
+    let fast = cpu::evaluate(curves, &sampling, derivatives).unwrap();
+    let own = (gpu.shape(), gpu.transfer());
     let mut result = None;
-    for shape in [Shape::Tiles, Shape::Lanes] {
-        gpu.set_shape(shape);
-        let what = format!("{what}, {shape:?} kernel");
+    common::for_each_configuration(gpu, |gpu, config| {
+        let what = format!("{what}, {config}");
         let samples = gpu
-            .evaluate(curves, per, derivatives)
+            .evaluate(curves, &sampling, derivatives)
             .unwrap_or_else(|e| panic!("{what}: GPU evaluation failed: {e}"));
-        assert_eq!(samples.derivatives.is_some(), derivatives, "{what}");
-        assert_matches_reference(curves, per, &samples, &what);
+        assert_eq!(samples.layout.derivatives, derivatives, "{what}");
+        assert_matches_reference(curves, &samples, &what);
         assert_agree(
             curves,
-            per,
             &samples,
             &fast,
             F32_TOLERANCE,
             &format!("{what}, GPU vs CPU f32"),
         );
-        if shape == own {
+        if (gpu.shape(), gpu.transfer()) == own {
             result = Some(samples);
         }
-    }
-    gpu.set_shape(own);
-    result.expect("the adapter's shape is one of the two")
+    });
+    result.expect("the adapter's own configuration is among them")
 }
 
 #[test]
@@ -74,7 +76,7 @@ fn seed_example_known_answer() {
         .unwrap();
     let curves = solve(batch);
     let samples = check(&mut gpu, &curves, 2, true, "seed example");
-    assert_eq!(samples.offsets, [0, 9]);
+    assert_eq!(samples.layout.offsets, [0, 9]);
     let p = &samples.points[2..4];
     assert!((f64::from(p[0]) - 0.433036).abs() < 1e-5, "p(0.5) = {p:?}");
     assert!((f64::from(p[1]) - 1.09375).abs() < 1e-5, "p(0.5) = {p:?}");
@@ -127,7 +129,7 @@ fn every_end_condition_knot_spacing_and_dimension() {
 /// chordal, centripetal, explicit), of a random magnitude from 1e-2 to 1e3.
 fn push(batch: &mut Batch, rng: &mut Rng, n: usize, e: usize, k: usize) {
     let scale = 10f64.powf(rng.uniform(-2.0, 3.0));
-    hermite::random::push(batch, rng, n, e, k, scale);
+    common::random::push(batch, rng, n, e, k, scale);
 }
 
 /// A batch of exactly `total` segments, in one of three shapes: one long spline; `total`
@@ -151,7 +153,7 @@ fn with_segments(dim: usize, total: usize, shape: usize, seed: u64) -> Curves {
             while left > 0 {
                 let e = i % 6;
                 let want = rng.int(1, 9).min(left);
-                if hermite::random::ENDS[e] == "periodic" {
+                if common::random::ENDS[e] == "periodic" {
                     if want >= 3 {
                         push(&mut batch, &mut rng, want, e, i / 6); // n points, n segments
                         left -= want;
@@ -230,22 +232,33 @@ fn chunk_boundaries_inside_splines() {
                 // The chunks as evaluate_chunks hands them over: contiguous, in order,
                 // within the limit, and (for small limits) starting inside splines.
                 let (mut next, mut inside) = (0, 0);
+                let mut sink = |c: &ChunkOut<'_>| {
+                    assert_eq!(c.samples.start, next, "{what}: chunks out of order");
+                    assert!(
+                        c.samples.len() * dim * 4 <= bytes as usize,
+                        "{what}: chunk too big"
+                    );
+                    assert_eq!(c.points.len(), c.samples.len() * dim);
+                    assert_eq!(c.derivatives.map(<[f32]>::len), Some(c.points.len()));
+                    let want = &samples.points[c.samples.start * dim..c.samples.end * dim];
+                    assert_eq!(c.points, want, "{what}: chunk differs from evaluate()");
+                    inside += usize::from(
+                        samples
+                            .layout
+                            .offsets
+                            .binary_search(&c.samples.start)
+                            .is_err(),
+                    );
+                    next = c.samples.end;
+                    Ok(())
+                };
                 let timings = gpu
-                    .evaluate_chunks(&curves, per, true, Kernel::Eval, |c| {
-                        assert_eq!(c.samples.start, next, "{what}: chunks out of order");
-                        assert!(
-                            c.samples.len() * dim * 4 <= bytes as usize,
-                            "{what}: chunk too big"
-                        );
-                        assert_eq!(c.points.len(), c.samples.len() * dim);
-                        assert_eq!(c.derivatives.map(<[f32]>::len), Some(c.points.len()));
-                        let want = &samples.points[c.samples.start * dim..c.samples.end * dim];
-                        assert_eq!(c.points, want, "{what}: chunk differs from evaluate()");
-                        inside +=
-                            usize::from(samples.offsets.binary_search(&c.samples.start).is_err());
-                        next = c.samples.end;
-                        Ok(())
-                    })
+                    .stream(
+                        &curves,
+                        &Sampling::PerSegment(per),
+                        Derivatives::First,
+                        &mut sink,
+                    )
                     .unwrap();
                 assert_eq!(next, samples.len(), "{what}: chunks do not cover the batch");
                 if (samples.len() * dim * 4) as u64 > bytes {
@@ -273,7 +286,9 @@ fn tiny_chunk_limits_are_refused_or_work_never_panic() {
             for bytes in (0..=8).chain((12..=100).step_by(4)).chain([69, 71, 73]) {
                 gpu.set_max_chunk_bytes(Some(bytes));
                 let what = format!("dim {dim}, S = {per}, chunks of at most {bytes} bytes");
-                match catch_unwind(AssertUnwindSafe(|| gpu.evaluate(&curves, per, true))) {
+                match catch_unwind(AssertUnwindSafe(|| {
+                    gpu.evaluate(&curves, &Sampling::PerSegment(per), Derivatives::First)
+                })) {
                     Err(p) => {
                         let m = p
                             .downcast_ref::<String>()
@@ -282,7 +297,7 @@ fn tiny_chunk_limits_are_refused_or_work_never_panic() {
                             .unwrap_or_default();
                         panics.push(format!("{what}: panicked: {m}"));
                     }
-                    Ok(Ok(samples)) => assert_matches_reference(&curves, per, &samples, &what),
+                    Ok(Ok(samples)) => assert_matches_reference(&curves, &samples, &what),
                     Ok(Err(Error::Invalid(m))) => {
                         assert!(!m.is_empty() && !m.contains('\n'), "{what}: {m:?}");
                         if bytes >= smallest_chunk(dim, per) {
@@ -330,18 +345,21 @@ fn batch_larger_than_three_storage_bindings() {
     let t = std::time::Instant::now();
     let curves = solve(uniform(2, 115_000, 16, 42));
     let per = 32;
-    let mut samples = Samples::zeroed(&curves, per, true).unwrap();
+    let sampling = Sampling::PerSegment(per);
+    let layout = hermite::Layout::new(&curves, &sampling, Derivatives::First).unwrap();
+    let mut samples = Samples::zeroed(layout).unwrap();
     assert_eq!(samples.len(), 115_000 * (15 * 32 + 1));
     let (points, derivs) = (&mut samples.points, samples.derivatives.as_mut().unwrap());
     let mut next = 0;
+    let mut sink = |c: &ChunkOut<'_>| {
+        assert_eq!(c.samples.start, next, "chunks out of order");
+        next = c.samples.end;
+        points[c.samples.start * 2..c.samples.end * 2].copy_from_slice(c.points);
+        derivs[c.samples.start * 2..c.samples.end * 2].copy_from_slice(c.derivatives.unwrap());
+        Ok(())
+    };
     let timings = gpu
-        .evaluate_chunks(&curves, per, true, Kernel::Eval, |c| {
-            assert_eq!(c.samples.start, next, "chunks out of order");
-            next = c.samples.end;
-            points[c.samples.start * 2..c.samples.end * 2].copy_from_slice(c.points);
-            derivs[c.samples.start * 2..c.samples.end * 2].copy_from_slice(c.derivatives.unwrap());
-            Ok(())
-        })
+        .stream(&curves, &sampling, Derivatives::First, &mut sink)
         .unwrap();
     let gpu_time = t.elapsed();
     assert_eq!(next, samples.len());
@@ -351,33 +369,39 @@ fn batch_larger_than_three_storage_bindings() {
         timings.chunks,
         samples.len()
     );
-    assert_matches_reference(&curves, per, &samples, "55 M samples");
-    let fast = cpu::evaluate(&curves, per, true).unwrap();
+    assert_matches_reference(&curves, &samples, "55 M samples");
+    let fast = cpu::evaluate(&curves, &Sampling::PerSegment(per), Derivatives::First).unwrap();
     assert_agree(
         &curves,
-        per,
         &samples,
         &fast,
         F32_TOLERANCE,
         "55 M samples, GPU vs CPU f32",
     );
-    // The other kernel shape, through `evaluate`, agrees with the CPU path as well.
-    let own = gpu.shape();
+    // The other kernel shape over the staging path (what discrete GPUs take), through
+    // `evaluate`, agrees with the CPU path as well.
+    let (own, own_transfer) = (gpu.shape(), gpu.transfer());
     gpu.set_shape(if own == Shape::Lanes {
         Shape::Tiles
     } else {
         Shape::Lanes
     });
+    gpu.set_transfer(Transfer::Staging).unwrap();
     drop(samples);
-    let other = gpu.evaluate(&curves, per, true).unwrap();
+    let other = gpu
+        .evaluate(&curves, &sampling, Derivatives::First)
+        .unwrap();
     assert_agree(
         &curves,
-        per,
         &other,
         &fast,
         F32_TOLERANCE,
-        &format!("55 M samples, {:?} kernel vs CPU f32", gpu.shape()),
+        &format!(
+            "55 M samples, {:?} kernel, staging, vs CPU f32",
+            gpu.shape()
+        ),
     );
+    gpu.set_transfer(own_transfer).unwrap();
     eprintln!(
         "{} samples in {} chunks ({own:?} kernel): solve + GPU {:.2} s, total {:.2} s",
         other.len(),
@@ -427,42 +451,39 @@ fn command_line_gpu_matches_cpu_in_every_format() {
             out
         };
         // CSV.
-        let (grows, gpu_csv) = common::read_csv(&run("gpu", &format!("gpu{dim}.csv")), dim);
-        let (crows, cpu_csv) = common::read_csv(&run("cpu", &format!("cpu{dim}.csv")), dim);
+        let (grows, gpu_csv) = common::read_csv(&run("gpu", &format!("gpu{dim}.csv")), dim, per);
+        let (crows, cpu_csv) = common::read_csv(&run("cpu", &format!("cpu{dim}.csv")), dim, per);
         assert_eq!(
             grows, crows,
             "dim {dim}: csv spline, segment and t columns differ"
         );
-        assert_matches_reference(&curves, per, &gpu_csv, &format!("dim {dim}: gpu.csv"));
+        assert_matches_reference(&curves, &gpu_csv, &format!("dim {dim}: gpu.csv"));
         assert_agree(
             &curves,
-            per,
             &gpu_csv,
             &cpu_csv,
             F32_TOLERANCE,
             &format!("dim {dim}: csv"),
         );
         // JSON.
-        let (gt, gpu_json) = common::read_json(&run("gpu", &format!("gpu{dim}.json")), dim);
-        let (ct, cpu_json) = common::read_json(&run("cpu", &format!("cpu{dim}.json")), dim);
+        let (gt, gpu_json) = common::read_json(&run("gpu", &format!("gpu{dim}.json")), dim, per);
+        let (ct, cpu_json) = common::read_json(&run("cpu", &format!("cpu{dim}.json")), dim, per);
         assert_eq!(gt, ct, "dim {dim}: json t differs");
         assert_eq!(gpu_json, gpu_csv, "dim {dim}: gpu.json and gpu.csv differ");
         assert_agree(
             &curves,
-            per,
             &gpu_json,
             &cpu_json,
             F32_TOLERANCE,
             &format!("dim {dim}: json"),
         );
         // NPY.
-        let gpu_npy = common::read_npy_samples(&run("gpu", &format!("gpu{dim}.npy")), dim);
-        let cpu_npy = common::read_npy_samples(&run("cpu", &format!("cpu{dim}.npy")), dim);
+        let gpu_npy = common::read_npy_samples(&run("gpu", &format!("gpu{dim}.npy")), dim, per);
+        let cpu_npy = common::read_npy_samples(&run("cpu", &format!("cpu{dim}.npy")), dim, per);
         assert_eq!(gpu_npy, gpu_csv, "dim {dim}: gpu.npy and gpu.csv differ");
         assert_eq!(cpu_npy, cpu_csv, "dim {dim}: cpu.npy and cpu.csv differ");
         assert_agree(
             &curves,
-            per,
             &gpu_npy,
             &cpu_npy,
             F32_TOLERANCE,
@@ -474,7 +495,7 @@ fn command_line_gpu_matches_cpu_in_every_format() {
         let mut rows = grows.iter();
         for (s, t) in gt.iter().enumerate() {
             assert_eq!(t.len(), curves.segments(s) * per as usize + 1);
-            for ((segment, want), got) in hermite::samples::parameters(&curves, s, per).zip(t) {
+            for ((segment, want), got) in gpu_csv.layout.parameters(&curves, s).zip(t) {
                 let (rs, rk, rt) = rows.next().expect("a csv row per sample");
                 assert_eq!((*rs, *rk), (s, segment), "csv spline and segment columns");
                 assert_eq!(rt.parse::<f64>().unwrap(), want, "csv t of spline {s}");
@@ -485,7 +506,7 @@ fn command_line_gpu_matches_cpu_in_every_format() {
             }
             // The final sample sits on the last knot (for periodic: where the loop closes).
             let x = curves.knots(s);
-            let last = &grows[gpu_csv.offsets[s + 1] - 1];
+            let last = &grows[gpu_csv.layout.offsets[s + 1] - 1];
             assert_eq!(last.2.parse::<f64>().unwrap(), x[x.len() - 1], "spline {s}");
         }
         assert!(rows.next().is_none(), "more csv rows than samples");

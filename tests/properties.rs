@@ -2,10 +2,12 @@
 //! conditions, cubic reproduction; and that parsing arbitrary input never panics and every
 //! batch it accepts evaluates to finite samples.
 
+mod common;
+
+use common::random::ENDS as END_NAMES;
 use hermite::basis::{bases_d1, bases_d2, combine};
 use hermite::io::Defaults;
-use hermite::random::ENDS as END_NAMES;
-use hermite::{Batch, Curves, End, Knots, solve};
+use hermite::{Batch, Curves, Derivatives, End, Knots, Sampling, solve};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 
@@ -532,15 +534,15 @@ proptest! {
             batch.push(&s.points, s.end.clone(), &s.knots).unwrap();
         }
         let curves = solve(batch);
-        let samples = hermite::cpu::evaluate(&curves, per, true).unwrap();
+        let samples = hermite::cpu::evaluate(&curves, &Sampling::PerSegment(per), Derivatives::First).unwrap();
         for s in 0..curves.len() {
-            prop_assert_eq!(samples.offsets[s + 1] - samples.offsets[s], curves.segments(s) * per as usize + 1);
+            prop_assert_eq!(samples.layout.spline(s).len(), curves.segments(s) * per as usize + 1);
         }
         prop_assert!(samples.points.iter().all(|v| v.is_finite()));
         prop_assert!(samples.derivatives.as_ref().unwrap().iter().all(|v| v.is_finite()));
-        let (offsets, points, derivs) = hermite::cpu::reference(&curves, per, true).unwrap();
-        prop_assert_eq!(&offsets, &samples.offsets);
-        prop_assert!(points.iter().chain(derivs.as_ref().unwrap()).all(|v| v.is_finite()));
+        let reference = hermite::cpu::reference(&curves, &Sampling::PerSegment(per), Derivatives::First).unwrap();
+        prop_assert_eq!(&reference.layout, &samples.layout);
+        prop_assert!(reference.points.iter().chain(reference.derivatives.as_ref().unwrap()).all(|v| v.is_finite()));
     }
 }
 
@@ -555,7 +557,8 @@ fn defaults(end: usize, knots: usize) -> Defaults {
 fn finite_samples(batch: Batch) -> Result<(), TestCaseError> {
     let curves = solve(batch);
     prop_assert!(curves.slopes_all_finite(), "non-finite slopes");
-    let samples = hermite::cpu::evaluate(&curves, 3, true).unwrap();
+    let samples =
+        hermite::cpu::evaluate(&curves, &Sampling::PerSegment(3), Derivatives::First).unwrap();
     prop_assert!(
         samples.points.iter().all(|v| v.is_finite()),
         "non-finite sample positions"
@@ -738,7 +741,9 @@ fn huge_finite_values_are_refused_or_evaluate_finite() {
         };
         let curves = solve(batch);
         // Refused after solving (the slopes overflow f32) counts as refused.
-        let Ok(samples) = hermite::cpu::evaluate(&curves, 4, true) else {
+        let Ok(samples) =
+            hermite::cpu::evaluate(&curves, &Sampling::PerSegment(4), Derivatives::First)
+        else {
             continue;
         };
         let bad = samples

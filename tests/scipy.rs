@@ -167,18 +167,10 @@ fn every_case_matches_scipy() {
     );
 }
 
-/// The seed example of DESIGN §1 is among the fixtures and has its known answer.
+/// The five-point example of DESIGN.md §1: the crate's solve gives its exact slopes, and
+/// SciPy's, in the fixtures, agree.
 #[test]
-fn seed_case_present() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/scipy.json");
-    let fixture: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let seed = fixture["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["name"] == "seed-natural-uniform-d2-n5")
-        .expect("seed case");
-    let slopes = rows(&seed["slopes"]);
+fn five_point_example_exact_in_the_crate_and_in_scipy() {
     let want = [
         [23.0 / 28.0, 9.0 / 4.0],
         [19.0 / 14.0, 1.5],
@@ -186,9 +178,35 @@ fn seed_case_present() {
         [37.0 / 14.0, -1.5],
         [47.0 / 28.0, -15.0 / 4.0],
     ];
-    for (g, w) in slopes.iter().zip(want) {
+    let mut batch = hermite::Batch::new(2).unwrap();
+    batch
+        .push(
+            &[0.0, 0.0, 1.0, 2.0, 3.0, 3.0, 6.0, 3.0, 8.0, 0.0],
+            hermite::End::Natural,
+            &hermite::Knots::Uniform,
+        )
+        .unwrap();
+    let curves = hermite::solve(batch);
+    let ours: Vec<[f64; 2]> = curves.slopes(0).chunks(2).map(|m| [m[0], m[1]]).collect();
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/scipy.json");
+    let fixture: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let seed = fixture["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "seed-natural-uniform-d2-n5")
+        .expect("the five-point case in the fixtures");
+    let scipy = rows(&seed["slopes"]);
+    assert_eq!((ours.len(), scipy.len()), (5, 5));
+    for ((o, g), w) in ours.iter().zip(&scipy).zip(want) {
         for c in 0..2 {
-            assert!((g[c] - w[c]).abs() < 1e-14);
+            assert!((o[c] - w[c]).abs() < 1e-14, "crate: {o:?} vs {w:?}");
+            assert!((g[c] - w[c]).abs() < 1e-14, "scipy: {g:?} vs {w:?}");
         }
     }
+    let p = curves.eval(0, 0.5).value;
+    assert!(
+        (p[0] - 0.433_035_714_285_714_3).abs() < 1e-12 && (p[1] - 1.09375).abs() < 1e-12,
+        "{p:?}"
+    );
 }

@@ -1,35 +1,88 @@
-//! The headless GPU: adapter choice (respecting `WGPU_BACKEND` and `WGPU_ADAPTER_NAME`),
-//! device and queue, and turning wgpu's errors and device loss into [`Error`]s.
+//! The device: adapter choice, device and queue, wgpu's errors and device loss turned
+//! into [`Error`]s, and bounded waits. It knows nothing of the kernels.
 
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, one_line};
 
 /// How long one wait on the device may take before it is reported as a fault.
 pub const DEFAULT_WAIT_BOUND: Duration = Duration::from_secs(120);
 
-/// A device ready for compute, with what is known about its adapter.
-pub struct Gpu {
-    pub(crate) device: wgpu::Device,
-    pub(crate) queue: wgpu::Queue,
-    pub(crate) info: wgpu::AdapterInfo,
-    pub(crate) limits: wgpu::Limits,
-    /// Storage buffers can be mapped directly (unified memory): no staging copy.
-    pub(crate) mappable_storage: bool,
-    /// Errors not caught by a scope, and the reason the device was lost, as they arrive.
-    faults: Arc<Mutex<Vec<String>>>,
-    pub(crate) wait_bound: Duration,
-    pub(crate) max_chunk_bytes: Option<u64>,
-    pub(crate) shape: super::eval::Shape,
-    pub(crate) kernels: super::eval::Kernels,
+/// Which adapter [`Device::open`] takes.
+#[derive(Debug, Clone)]
+pub struct AdapterChoice {
+    /// The backends to look on.
+    pub backends: wgpu::Backends,
+    /// Only adapters whose name contains this (case-insensitive).
+    pub name: Option<String>,
+    /// Only hardware GPUs (discrete, integrated or virtual): no software adapter such as
+    /// lavapipe, which runs on the host's cores.
+    pub hardware_only: bool,
 }
 
-/// The instance for the backends `WGPU_BACKEND` names (Vulkan, Metal and DX12 by default).
-fn instance() -> wgpu::Instance {
-    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-    desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
-    wgpu::Instance::new(desc)
+impl Default for AdapterChoice {
+    fn default() -> Self {
+        AdapterChoice {
+            backends: wgpu::Backends::PRIMARY,
+            name: None,
+            hardware_only: false,
+        }
+    }
+}
+
+impl AdapterChoice {
+    /// Whether `info` may be chosen.
+    pub fn accepts(&self, info: &wgpu::AdapterInfo) -> bool {
+        let named = self
+            .name
+            .as_ref()
+            .is_none_or(|w| info.name.to_lowercase().contains(&w.to_lowercase()));
+        named && (!self.hardware_only || is_hardware(info))
+    }
+
+    /// Every adapter on the chosen backends, best first (hardware before software), and
+    /// the index of the one [`Device::open`] takes, if any.
+    pub fn list(&self) -> (Vec<wgpu::AdapterInfo>, Option<usize>) {
+        let found: Vec<wgpu::AdapterInfo> = self
+            .enumerate()
+            .iter()
+            .map(wgpu::Adapter::get_info)
+            .collect();
+        let chosen = found.iter().position(|a| self.accepts(a));
+        (found, chosen)
+    }
+
+    fn enumerate(&self) -> Vec<wgpu::Adapter> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = self.backends;
+        let instance = wgpu::Instance::new(desc);
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(self.backends));
+        adapters.sort_by_key(|a| rank(&a.get_info()));
+        adapters
+    }
+
+    /// Why nothing was chosen, for [`Error::NoAdapter`].
+    fn refusal(&self) -> String {
+        let mut why = String::new();
+        if let Some(w) = &self.name {
+            why += &format!(" matching WGPU_ADAPTER_NAME={w:?}");
+        }
+        if self.hardware_only {
+            why += " (hardware only)";
+        }
+        why
+    }
+}
+
+/// Whether an adapter is a hardware GPU rather than a software one on the host's cores.
+pub fn is_hardware(info: &wgpu::AdapterInfo) -> bool {
+    matches!(
+        info.device_type,
+        wgpu::DeviceType::DiscreteGpu
+            | wgpu::DeviceType::IntegratedGpu
+            | wgpu::DeviceType::VirtualGpu
+    )
 }
 
 /// Hardware GPUs first, then virtual and software ones.
@@ -43,135 +96,91 @@ fn rank(info: &wgpu::AdapterInfo) -> u8 {
     }
 }
 
-/// Every adapter the instance finds, best first, and the index of the one [`Gpu::new`]
-/// would choose (filtered by `WGPU_ADAPTER_NAME`, a case-insensitive substring).
-pub fn adapters() -> (Vec<wgpu::AdapterInfo>, Option<usize>) {
-    let mut found: Vec<wgpu::AdapterInfo> =
-        pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()))
-            .iter()
-            .map(wgpu::Adapter::get_info)
-            .collect();
-    found.sort_by_key(rank);
-    let wanted = std::env::var("WGPU_ADAPTER_NAME")
-        .ok()
-        .map(|n| n.to_lowercase());
-    let chosen = found.iter().position(|a| {
-        wanted
-            .as_ref()
-            .is_none_or(|w| a.name.to_lowercase().contains(w))
-    });
-    (found, chosen)
+/// A wgpu device and queue with what is known about them, and the faults reported so far.
+pub struct Device {
+    pub(crate) device: wgpu::Device,
+    pub(crate) queue: wgpu::Queue,
+    pub(crate) info: wgpu::AdapterInfo,
+    pub(crate) limits: wgpu::Limits,
+    /// Storage buffers can be mapped for reading and writing (`MAPPABLE_PRIMARY_BUFFERS`
+    /// is enabled on a device that shares memory with the host).
+    pub(crate) mappable_storage: bool,
+    /// Errors not caught by a scope, and the reason the device was lost, as they arrive
+    /// (only on devices this crate opened: a caller's device keeps its own handlers).
+    faults: Arc<Mutex<Vec<String>>>,
+    pub(crate) wait_bound: Duration,
 }
 
-/// One line per fault, whatever wgpu's message looks like.
-pub(crate) fn one_line(message: impl std::fmt::Display) -> String {
-    message
-        .to_string()
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect::<Vec<_>>()
-        .join("; ")
-}
-
-impl Gpu {
-    /// Opens the best adapter (see [`adapters`]) with its full limits.
-    pub fn new() -> Result<Self> {
-        let instance = instance();
-        let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
-        adapters.sort_by_key(|a| rank(&a.get_info()));
-        let wanted = std::env::var("WGPU_ADAPTER_NAME").ok();
-        let adapter = adapters
+impl Device {
+    /// Opens the best adapter `choice` accepts, with its full limits, and
+    /// `MAPPABLE_PRIMARY_BUFFERS` where the adapter shares memory with the host.
+    pub fn open(choice: &AdapterChoice) -> Result<Self> {
+        let adapter = choice
+            .enumerate()
             .into_iter()
-            .find(|a| {
-                wanted
-                    .as_ref()
-                    .is_none_or(|w| a.get_info().name.to_lowercase().contains(&w.to_lowercase()))
-            })
-            .ok_or_else(|| {
-                Error::NoAdapter(match &wanted {
-                    Some(w) => format!(" matching WGPU_ADAPTER_NAME={w:?}"),
-                    None => String::new(),
-                })
-            })?;
+            .find(|a| choice.accepts(&a.get_info()))
+            .ok_or_else(|| Error::NoAdapter(choice.refusal()))?;
         let info = adapter.get_info();
         let unified = matches!(
             info.device_type,
             wgpu::DeviceType::Cpu | wgpu::DeviceType::IntegratedGpu
         );
-        let mappable_storage = unified
+        let mappable = unified
             && adapter
                 .features()
                 .contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
-        let limits = adapter.limits();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("hermite"),
-            required_features: if mappable_storage {
+            required_features: if mappable {
                 wgpu::Features::MAPPABLE_PRIMARY_BUFFERS
             } else {
                 wgpu::Features::empty()
             },
-            required_limits: limits.clone(),
+            required_limits: adapter.limits(),
             ..Default::default()
         }))
-        .map_err(|e| {
-            Error::Gpu(format!(
-                "{}: cannot open the device: {}",
-                info.name,
-                one_line(e)
-            ))
-        })?;
+        .map_err(|e| Error::gpu_from(format!("{}: cannot open the device", info.name), e))?;
         let faults: Arc<Mutex<Vec<String>>> = Arc::default();
         let sink = Arc::clone(&faults);
         device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
-            sink.lock()
-                .unwrap_or_else(|p| p.into_inner())
-                .push(one_line(e));
+            lock(&sink).push(one_line(e));
         }));
         let sink = Arc::clone(&faults);
         device.set_device_lost_callback(move |reason, message| {
             if reason != wgpu::DeviceLostReason::Destroyed {
                 let m = format!("device lost ({reason:?}): {}", one_line(message));
-                sink.lock().unwrap_or_else(|p| p.into_inner()).push(m);
+                lock(&sink).push(m);
             }
         });
-        let kernels = super::eval::Kernels::new(&device)?;
-        let shape = super::eval::Shape::for_adapter(&info);
-        Ok(Gpu {
+        Ok(Device::wrap(device, queue, faults))
+    }
+
+    /// A caller's device and queue, as they are: their limits and features are used, their
+    /// error handlers left alone (faults inside this crate's calls are caught by error
+    /// scopes).
+    pub fn from_wgpu(device: wgpu::Device, queue: wgpu::Queue) -> Self {
+        Device::wrap(device, queue, Arc::default())
+    }
+
+    fn wrap(device: wgpu::Device, queue: wgpu::Queue, faults: Arc<Mutex<Vec<String>>>) -> Self {
+        let info = device.adapter_info();
+        let unified = matches!(
+            info.device_type,
+            wgpu::DeviceType::Cpu | wgpu::DeviceType::IntegratedGpu
+        );
+        let mappable_storage = unified
+            && device
+                .features()
+                .contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
+        Device {
+            limits: device.limits(),
             device,
             queue,
             info,
-            limits,
             mappable_storage,
             faults,
             wait_bound: DEFAULT_WAIT_BOUND,
-            max_chunk_bytes: None,
-            shape,
-            kernels,
-        })
-    }
-
-    /// The adapter in use.
-    pub fn info(&self) -> &wgpu::AdapterInfo {
-        &self.info
-    }
-
-    /// The device's limits.
-    pub fn limits(&self) -> &wgpu::Limits {
-        &self.limits
-    }
-
-    /// A one-line description: name, backend, device type, kernel shape.
-    pub fn describe(&self) -> String {
-        format!(
-            "{} ({:?}, {:?}, {:?} kernel)",
-            self.info.name, self.info.backend, self.info.device_type, self.shape
-        )
-    }
-
-    /// Sets how long one wait on the device may take before it becomes [`Error::Gpu`].
-    pub fn set_wait_bound(&mut self, bound: Duration) {
-        self.wait_bound = bound;
+        }
     }
 
     /// Runs `f` inside validation and out-of-memory error scopes; any error they catch,
@@ -185,7 +194,7 @@ impl Gpu {
             pollster::block_on(oom.pop()),
         ];
         if let Some(e) = errors.into_iter().flatten().next() {
-            return Err(Error::Gpu(format!("{what}: {}", one_line(e))));
+            return Err(Error::gpu_from(what, e));
         }
         self.check_faults()?;
         result
@@ -193,9 +202,8 @@ impl Gpu {
 
     /// Reports faults that arrived outside any scope (device loss among them).
     pub(crate) fn check_faults(&self) -> Result<()> {
-        let faults = self.faults.lock().unwrap_or_else(|p| p.into_inner());
-        match faults.first() {
-            Some(f) => Err(Error::Gpu(f.clone())),
+        match lock(&self.faults).first() {
+            Some(f) => Err(Error::gpu(f.clone())),
             None => Ok(()),
         }
     }
@@ -209,37 +217,59 @@ impl Gpu {
         self.check_faults()?;
         match r {
             Ok(_) => Ok(()),
-            Err(wgpu::PollError::Timeout) => Err(Error::Gpu(format!(
+            Err(wgpu::PollError::Timeout) => Err(Error::gpu(format!(
                 "the device did not finish within {:?}",
                 self.wait_bound
             ))),
-            Err(e) => Err(Error::Gpu(one_line(e))),
+            Err(e) => Err(Error::gpu_from("waiting for the device", e)),
         }
     }
 }
 
-impl Gpu {
-    /// Test seam: submits a command that wgpu's validation rejects (a copy past the end of
-    /// a buffer), so that tests can see a validation error come back as [`Error::Gpu`].
-    #[doc(hidden)]
-    pub fn inject_validation_error(&self) -> Result<()> {
-        self.scoped("injected fault", || {
-            let buffer = |usage| {
-                self.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("fault"),
-                    size: 16,
-                    usage,
-                    mapped_at_creation: false,
-                })
-            };
-            let (src, dst) = (
-                buffer(wgpu::BufferUsages::COPY_SRC),
-                buffer(wgpu::BufferUsages::COPY_DST),
-            );
-            let mut encoder = self.device.create_command_encoder(&Default::default());
-            encoder.copy_buffer_to_buffer(&src, 0, &dst, 0, 64);
-            self.queue.submit([encoder.finish()]);
-            Ok(())
-        })
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn adapter(name: &str, device_type: wgpu::DeviceType) -> wgpu::AdapterInfo {
+        wgpu::AdapterInfo {
+            name: name.into(),
+            vendor: 0,
+            device: 0,
+            device_type,
+            device_pci_bus_id: String::new(),
+            driver: String::new(),
+            driver_info: String::new(),
+            backend: wgpu::Backend::Vulkan,
+            subgroup_min_size: 8,
+            subgroup_max_size: 8,
+            transient_saves_memory: None,
+        }
+    }
+
+    /// `hardware_only` (what `--backend auto` asks for) refuses software adapters such as
+    /// lavapipe; the name filter is a case-insensitive substring.
+    #[test]
+    fn choice_filters_by_kind_and_name() {
+        let lavapipe = adapter("llvmpipe (LLVM 15.0.6, 256 bits)", wgpu::DeviceType::Cpu);
+        let h100 = adapter("NVIDIA H100 80GB HBM3", wgpu::DeviceType::DiscreteGpu);
+        let any = AdapterChoice::default();
+        assert!(any.accepts(&lavapipe) && any.accepts(&h100));
+        let hardware = AdapterChoice {
+            hardware_only: true,
+            ..AdapterChoice::default()
+        };
+        assert!(!hardware.accepts(&lavapipe) && hardware.accepts(&h100));
+        let named = AdapterChoice {
+            name: Some("H100".into()),
+            ..AdapterChoice::default()
+        };
+        assert!(named.accepts(&h100) && !named.accepts(&lavapipe));
+        let mut ranked = [lavapipe.clone(), h100.clone()];
+        ranked.sort_by_key(rank);
+        assert_eq!(ranked[0].name, h100.name, "hardware first");
     }
 }

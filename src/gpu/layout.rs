@@ -1,5 +1,6 @@
-//! What the CPU hands the kernel: the Pod twins of `shaders/eval.wgsl`'s structs and the
-//! packing of a chunk's control data into its storage buffers.
+//! What the CPU hands the kernel: the Pod twins of `shaders/eval.wgsl`'s structs, the
+//! [`Chunk`] one dispatch covers, and the packing of a chunk's control data into its
+//! node and segment tables.
 
 use bytemuck::{Pod, Zeroable};
 
@@ -53,61 +54,6 @@ pub struct Chunk {
     pub samples: std::ops::Range<usize>,
     /// Number of segments.
     pub segments: usize,
-}
-
-/// Splits the batch into chunks that respect the per-chunk budgets (samples, nodes and
-/// segments). Every chunk holds at least one segment when `max_samples > S`.
-pub fn plan(
-    curves: &Curves,
-    samples_per_segment: usize,
-    offsets: &[usize],
-    max_samples: usize,
-    max_nodes: usize,
-    max_segments: usize,
-) -> Vec<Chunk> {
-    let per = samples_per_segment;
-    let mut chunks = Vec::new();
-    let (mut s, mut k) = (0, 0);
-    while s < curves.len() {
-        let start = (s, k);
-        let first_node = curves.node_offsets[s] + k;
-        let first_sample = offsets[s] + k * per;
-        let (mut samples, mut nodes, mut segments) = (0, 1, 0);
-        while s < curves.len() {
-            let left = curves.segments(s) - k;
-            if samples + left * per < max_samples
-                && nodes + left <= max_nodes
-                && segments + left <= max_segments
-            {
-                samples += left * per + 1;
-                nodes += left + 1;
-                segments += left;
-                (s, k) = (s + 1, 0);
-                continue;
-            }
-            // Take what fits of this spline (not its last segment: that one needs the
-            // final sample too), then close the chunk.
-            let fit = ((max_samples - samples) / per)
-                .min(max_nodes.saturating_sub(nodes))
-                .min(max_segments - segments)
-                .min(left - 1);
-            samples += fit * per;
-            nodes += fit;
-            segments += fit;
-            k += fit;
-            break;
-        }
-        // A chunk that ended on a whole spline counted one node too many for the next.
-        let node_count = if k == 0 { nodes - 1 } else { nodes };
-        assert!(segments > 0, "a chunk budget smaller than one segment");
-        chunks.push(Chunk {
-            start,
-            nodes: first_node..first_node + node_count,
-            samples: first_sample..first_sample + samples,
-            segments,
-        });
-    }
-    chunks
 }
 
 /// Packs a chunk: `nodes` gets [`node_floats`] f32 per node, `segments` one
@@ -188,86 +134,4 @@ fn pack_segments(curves: &Curves, chunk: &Chunk, segments: &mut [SegmentEntry]) 
             }
         }
     });
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The kernel parses and validates with naga (no GPU needed), and the Rust twins
-    /// match its layout.
-    #[test]
-    fn shader_validates_and_layouts_match() {
-        for dim in 1..=4 {
-            let module = naga::front::wgsl::parse_str(&crate::gpu::shader(dim))
-                .unwrap_or_else(|e| panic!("eval.wgsl for dim {dim}: {e}"));
-            naga::valid::Validator::new(
-                naga::valid::ValidationFlags::all(),
-                naga::valid::Capabilities::default(),
-            )
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("eval.wgsl for dim {dim}: {e:?}"));
-        }
-        let module = naga::front::wgsl::parse_str(&crate::gpu::shader(2)).unwrap();
-        let mut layouter = naga::proc::Layouter::default();
-        layouter.update(module.to_ctx()).unwrap();
-        let params = module
-            .types
-            .iter()
-            .find(|(_, t)| t.name.as_deref() == Some("Params"))
-            .expect("Params in eval.wgsl");
-        assert_eq!(layouter[params.0].size as usize, size_of::<Params>());
-        let constant = |name: &str| {
-            let (_, c) = module
-                .constants
-                .iter()
-                .find(|(_, c)| c.name.as_deref() == Some(name))
-                .unwrap();
-            match module.global_expressions[c.init] {
-                naga::Expression::Literal(naga::Literal::U32(v)) => v,
-                ref e => panic!("{name}: {e:?}"),
-            }
-        };
-        assert_eq!(constant("TILE"), TILE);
-        assert_eq!(constant("LAST_SEGMENT"), LAST_SEGMENT);
-        for entry in ["eval", "store_only", "eval_lanes", "store_only_lanes"] {
-            assert!(
-                module.entry_points.iter().any(|e| e.name == entry),
-                "{entry}"
-            );
-        }
-    }
-
-    /// Chunks tile the batch exactly: segments, nodes and samples, at any budget.
-    #[test]
-    fn chunks_tile_the_batch() {
-        let curves = crate::solve(crate::random::mixed(2, 50, 3));
-        let per = 5;
-        let offsets = crate::samples::sample_offsets(&curves, per as u32).unwrap();
-        for budget in [per + 1, per + 2, 3 * per, 64, 1000, usize::MAX / 2] {
-            let chunks = plan(&curves, per, &offsets, budget, budget, budget);
-            let (mut segments, mut sample) = (0, 0);
-            for c in &chunks {
-                assert_eq!(c.samples.start, sample);
-                assert!(
-                    c.samples.len() <= budget && c.nodes.len() <= budget && c.segments <= budget
-                );
-                assert_eq!(c.nodes.len(), c.segments + splines_touched(&curves, c));
-                sample = c.samples.end;
-                segments += c.segments;
-            }
-            assert_eq!(sample, *offsets.last().unwrap());
-            assert_eq!(segments, curves.total_segments());
-        }
-    }
-
-    /// Splines with a segment in the chunk (each brings one node more than segments).
-    fn splines_touched(curves: &Curves, c: &Chunk) -> usize {
-        let mut nodes = vec![0.0; c.nodes.len() * node_floats(curves.dim)];
-        let mut segments = vec![[0; 2]; c.segments];
-        pack(curves, c, &mut nodes, &mut segments);
-        let ends = segments.iter().filter(|s| s[0] & LAST_SEGMENT != 0).count();
-        let open_tail = usize::from(segments.last().is_some_and(|s| s[0] & LAST_SEGMENT == 0));
-        ends + open_tail
-    }
 }

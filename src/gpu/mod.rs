@@ -1,9 +1,275 @@
-//! The GPU path: device setup, the Pod twins of the kernel's data, and chunked evaluation.
+//! The GPU path, a chain with no circle: [`device`] (adapter, device, faults, waits) ←
+//! [`pipelines`] (the kernel per dim, pipeline cache) ← [`buffers`] (device memory, the
+//! two [`Transfer`] paths) ← [`stream`] (chunks in flight) ← [`Gpu`] here. [`layout`]
+//! holds the Pod twins of the kernel's data and the packing; [`plan`] cuts a batch into
+//! chunks, testable without a GPU.
 
+pub mod buffers;
 pub mod device;
-pub mod eval;
 pub mod layout;
+pub mod pipelines;
+pub mod plan;
+pub mod stream;
+#[cfg(test)]
+mod twin;
 
-pub use crate::samples::ChunkOut;
-pub use device::{Gpu, adapters};
-pub use eval::{Kernel, Shape, Timings, shader};
+use std::time::Duration;
+
+pub use buffers::Transfer;
+pub use device::{AdapterChoice, DEFAULT_WAIT_BOUND, is_hardware};
+pub use pipelines::{Kernel, Shape, shader};
+pub use stream::Timings;
+
+use crate::curves::Curves;
+use crate::error::{Error, Result};
+use crate::samples::{Collect, Samples, Sink};
+use crate::sampling::{Derivatives, Sampling};
+use buffers::SlotPool;
+use device::Device;
+use pipelines::Pipelines;
+use stream::{Context, Settings};
+
+/// How [`Gpu::with_options`] opens and uses a device. The library reads no environment
+/// variable; [`GpuOptions::from_env`] is the one documented place that does, for the
+/// `hermite` command.
+#[derive(Debug, Clone, Default)]
+pub struct GpuOptions {
+    /// Which adapter to open.
+    pub adapter: AdapterChoice,
+    /// The kernel shape (default: [`Shape::for_adapter`]).
+    pub shape: Option<Shape>,
+    /// The memory path (default: [`Transfer::Mapped`] where the device allows it).
+    pub transfer: Option<Transfer>,
+    /// A cap on the bytes of one output binding, below the device's (see
+    /// [`Gpu::set_max_chunk_bytes`]).
+    pub max_chunk_bytes: Option<u64>,
+}
+
+impl GpuOptions {
+    /// The options the environment asks for: `WGPU_BACKEND` (e.g. `vulkan`),
+    /// `WGPU_ADAPTER_NAME` (a case-insensitive substring of the adapter's name),
+    /// `HERMITE_KERNEL` (`tiles` or `lanes`) and `HERMITE_TRANSFER` (`mapped` or
+    /// `staging`). Unknown values of the last two are errors.
+    pub fn from_env() -> Result<Self> {
+        let var = |name| std::env::var(name).ok().filter(|v| !v.is_empty());
+        let shape = var("HERMITE_KERNEL")
+            .map(|v| {
+                Shape::from_name(&v).ok_or_else(|| {
+                    Error::Invalid(format!("HERMITE_KERNEL={v:?}: expected tiles or lanes"))
+                })
+            })
+            .transpose()?;
+        let transfer = var("HERMITE_TRANSFER")
+            .map(|v| match v.as_str() {
+                "mapped" => Ok(Transfer::Mapped),
+                "staging" => Ok(Transfer::Staging),
+                _ => Err(Error::Invalid(format!(
+                    "HERMITE_TRANSFER={v:?}: expected mapped or staging"
+                ))),
+            })
+            .transpose()?;
+        Ok(GpuOptions {
+            adapter: AdapterChoice {
+                backends: wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY),
+                name: var("WGPU_ADAPTER_NAME"),
+                hardware_only: false,
+            },
+            shape,
+            transfer,
+            max_chunk_bytes: None,
+        })
+    }
+}
+
+/// A device ready to evaluate splines: opened by this crate ([`Gpu::new`],
+/// [`Gpu::with_options`]) or the caller's own ([`Gpu::from_device`]). Pipelines and buffers
+/// are made on first use and kept; a `Gpu` may be shared between threads.
+pub struct Gpu {
+    device: Device,
+    pipelines: Pipelines,
+    pool: SlotPool,
+    settings: Settings,
+}
+
+impl Gpu {
+    /// Opens the best adapter (hardware first, then software) with default options.
+    pub fn new() -> Result<Self> {
+        Gpu::with_options(&GpuOptions::default())
+    }
+
+    /// Opens the adapter `options` choose.
+    pub fn with_options(options: &GpuOptions) -> Result<Self> {
+        Gpu::build(Device::open(&options.adapter)?, options)
+    }
+
+    /// Evaluates on a device and queue the caller already owns (a renderer's, say). Its
+    /// limits and features are used as they are; its error handlers are left alone.
+    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue) -> Result<Self> {
+        Gpu::build(Device::from_wgpu(device, queue), &GpuOptions::default())
+    }
+
+    fn build(device: Device, options: &GpuOptions) -> Result<Self> {
+        let pipelines = Pipelines::new(&device)?;
+        let mut gpu = Gpu {
+            settings: Settings {
+                shape: options.shape.unwrap_or(Shape::for_adapter(&device.info)),
+                transfer: if device.mappable_storage {
+                    Transfer::Mapped
+                } else {
+                    Transfer::Staging
+                },
+                max_chunk_bytes: options.max_chunk_bytes,
+            },
+            device,
+            pipelines,
+            pool: SlotPool::default(),
+        };
+        if let Some(t) = options.transfer {
+            gpu.set_transfer(t)?;
+        }
+        Ok(gpu)
+    }
+
+    fn context(&self) -> Context<'_> {
+        Context {
+            device: &self.device,
+            pipelines: &self.pipelines,
+            pool: &self.pool,
+            settings: self.settings,
+        }
+    }
+
+    /// Samples every spline of `curves` into memory.
+    pub fn evaluate(
+        &self,
+        curves: &Curves,
+        sampling: &Sampling,
+        derivatives: Derivatives,
+    ) -> Result<Samples> {
+        let mut out = Collect::default();
+        self.stream(curves, sampling, derivatives, &mut out)?;
+        Ok(out.into_samples())
+    }
+
+    /// Samples every spline of `curves`, telling `sink` the layout and then handing it each
+    /// chunk's results in order, so that memory stays bounded by the chunk size whatever
+    /// the total. Returns where the time went.
+    pub fn stream(
+        &self,
+        curves: &Curves,
+        sampling: &Sampling,
+        derivatives: Derivatives,
+        sink: &mut (impl Sink + ?Sized),
+    ) -> Result<Timings> {
+        self.context().stream(curves, sampling, derivatives, sink)
+    }
+
+    /// For benchmarks: the wall time of `kernel`'s dispatches alone (positions only, on
+    /// control data already uploaded), summed over the chunks.
+    pub fn time_kernel(
+        &self,
+        curves: &Curves,
+        sampling: &Sampling,
+        kernel: Kernel,
+    ) -> Result<Duration> {
+        self.context().time_kernel(curves, sampling, kernel)
+    }
+
+    /// The adapter in use.
+    pub fn info(&self) -> &wgpu::AdapterInfo {
+        &self.device.info
+    }
+
+    /// The device's limits.
+    pub fn limits(&self) -> &wgpu::Limits {
+        &self.device.limits
+    }
+
+    /// The device's features.
+    pub fn features(&self) -> wgpu::Features {
+        self.device.device.features()
+    }
+
+    /// The wgpu device (to share with a renderer).
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device.device
+    }
+
+    /// The wgpu queue.
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.device.queue
+    }
+
+    /// A one-line description: name, backend, device type, kernel shape, memory path.
+    pub fn describe(&self) -> String {
+        let i = &self.device.info;
+        format!(
+            "{} ({:?}, {:?}, {:?} kernel, {:?} transfer)",
+            i.name, i.backend, i.device_type, self.settings.shape, self.settings.transfer
+        )
+    }
+
+    /// The kernel shape in use.
+    pub fn shape(&self) -> Shape {
+        self.settings.shape
+    }
+
+    /// Chooses the kernel shape.
+    pub fn set_shape(&mut self, shape: Shape) {
+        self.settings.shape = shape;
+    }
+
+    /// The memory path in use.
+    pub fn transfer(&self) -> Transfer {
+        self.settings.transfer
+    }
+
+    /// Chooses the memory path: [`Transfer::Staging`] works on every device (and is what
+    /// discrete GPUs use); [`Transfer::Mapped`] needs a device that maps storage buffers.
+    pub fn set_transfer(&mut self, transfer: Transfer) -> Result<()> {
+        if transfer == Transfer::Mapped && !self.device.mappable_storage {
+            return Err(Error::Invalid(format!(
+                "{} cannot map storage buffers (MAPPABLE_PRIMARY_BUFFERS on a device sharing \
+                 host memory); use the staging transfer",
+                self.device.info.name
+            )));
+        }
+        self.settings.transfer = transfer;
+        Ok(())
+    }
+
+    /// Caps the bytes of one output binding (and so the chunk size) below the device's
+    /// limit, to exercise chunking with small batches or to measure other chunk sizes
+    /// (`hermite bench --chunk-mib`). `None` restores the device's limit.
+    pub fn set_max_chunk_bytes(&mut self, bytes: Option<u64>) {
+        self.settings.max_chunk_bytes = bytes;
+    }
+
+    /// Sets how long one wait on the device may take before it becomes [`Error::Gpu`].
+    pub fn set_wait_bound(&mut self, bound: Duration) {
+        self.device.wait_bound = bound;
+    }
+
+    /// Test seam: submits a command that wgpu's validation rejects (a copy past the end of
+    /// a buffer), so that tests can see a validation error come back as [`Error::Gpu`].
+    #[doc(hidden)]
+    pub fn inject_validation_error(&self) -> Result<()> {
+        let d = &self.device;
+        d.scoped("injected fault", || {
+            let buffer = |usage| {
+                d.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("fault"),
+                    size: 16,
+                    usage,
+                    mapped_at_creation: false,
+                })
+            };
+            let src = buffer(wgpu::BufferUsages::COPY_SRC);
+            let dst = buffer(wgpu::BufferUsages::COPY_DST);
+            let mut encoder = d.device.create_command_encoder(&Default::default());
+            encoder.copy_buffer_to_buffer(&src, 0, &dst, 0, 64);
+            d.queue.submit([encoder.finish()]);
+            Ok(())
+        })
+    }
+}

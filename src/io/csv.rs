@@ -1,46 +1,59 @@
 //! CSV input (`spline,x[,y[,z[,w]]]` rows, an optional header) and output
-//! (`spline,segment,t,x,y,...` with a header).
+//! (`spline,segment,t,x,y,...` with a header), the output a [`Sink`] written chunk by chunk.
 
 use std::io::Write;
+use std::path::PathBuf;
 
-use super::{AXES, Defaults};
+use super::{AXES, AtomicFile, Defaults};
 use crate::batch::{Batch, MAX_DIM};
 use crate::curves::Curves;
 use crate::error::{Error, Problem, Result};
-use crate::samples::{ChunkOut, Samples, parameter};
+use crate::samples::{ChunkOut, Sink};
+use crate::sampling::Layout;
 
 /// Parses CSV rows into a batch; rows with the same label in the first column form one
-/// spline, in order. Every spline takes `defaults`. Bad rows are reported with their line.
+/// spline, in order. Every spline takes `defaults`. The first row is a header when none of
+/// its fields is a number; any other row that does not parse is an error naming its line.
+/// Quoted fields and CRLF line ends are accepted; blank lines and lines starting with `#`
+/// are skipped.
 pub fn parse(text: &str, defaults: &Defaults) -> Result<Batch> {
-    let header = first_line(text);
+    let mut reader = ::csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(::csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_reader(text.as_bytes());
     let mut batch: Option<Batch> = None;
     let mut seen = std::collections::HashSet::new();
-    let mut label = "";
+    let mut label = String::new();
     let mut points: Vec<f64> = Vec::new();
-    for (number, line) in text.lines().enumerate().map(|(i, l)| (i + 1, l.trim())) {
-        if line.is_empty() || line.starts_with('#') {
+    let mut first_row = true;
+    let mut record = ::csv::StringRecord::new();
+    loop {
+        match reader.read_record(&mut record) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => return Err(Error::Parse(format!("{e}"))),
+        }
+        let number = record.position().map_or(0, ::csv::Position::line);
+        if record.iter().all(str::is_empty) {
             continue;
         }
-        let (id, rest) = line.split_once(',').unwrap_or((line, ""));
-        let id = id.trim();
-        let values: Vec<&str> = rest.split(',').map(str::trim).collect();
-        let Ok(coords) = values
+        let is_header =
+            std::mem::take(&mut first_row) && record.iter().all(|f| f.parse::<f64>().is_err());
+        if is_header {
+            continue;
+        }
+        let id = &record[0];
+        let values: Vec<&str> = record.iter().skip(1).collect();
+        let coords = values
             .iter()
-            .map(|v| v.parse::<f64>())
-            .collect::<Result<Vec<f64>, _>>()
-        else {
-            if number == header {
-                continue; // a header row
-            }
-            let bad = values
-                .iter()
-                .find(|v| v.parse::<f64>().is_err())
-                .unwrap_or(&"");
-            return Err(Error::Parse(format!(
-                "line {number}: '{bad}' is not a number"
-            )));
-        };
-        if coords.len() > MAX_DIM {
+            .map(|v| {
+                v.parse::<f64>()
+                    .map_err(|_| Error::Parse(format!("line {number}: '{v}' is not a number")))
+            })
+            .collect::<Result<Vec<f64>>>()?;
+        if coords.is_empty() || coords.len() > MAX_DIM {
             return Err(Error::Parse(format!(
                 "line {number}: {} coordinates; rows are spline,x[,y[,z[,w]]]",
                 coords.len()
@@ -55,12 +68,12 @@ pub fn parse(text: &str, defaults: &Defaults) -> Result<Batch> {
                 b.push(&points, defaults.end.clone(), &defaults.knots)?;
                 points.clear();
             }
-            if !seen.insert(id) {
+            if !seen.insert(id.to_owned()) {
                 return Err(Error::Parse(format!(
                     "line {number}: rows of spline '{id}' are not contiguous"
                 )));
             }
-            label = id;
+            id.clone_into(&mut label);
         }
         if coords.len() != b.dim() {
             return Err(Error::spline(
@@ -83,19 +96,49 @@ pub fn parse(text: &str, defaults: &Defaults) -> Result<Batch> {
     }
 }
 
-/// The number of the first line that is not blank or a comment.
-fn first_line(text: &str) -> usize {
-    text.lines()
-        .position(|l| !l.trim().is_empty() && !l.trim().starts_with('#'))
-        .map_or(0, |i| i + 1)
+/// CSV output: the header when the layout is known, then one row per sample, each chunk's
+/// rows formatted in parallel and written in order.
+pub struct Writer<'a> {
+    out: &'a mut dyn Write,
+    name: PathBuf,
+    curves: &'a Curves,
+    layout: Option<Layout>,
+}
+
+impl<'a> Writer<'a> {
+    /// Writes to `out` (named `name` in errors) the samples of `curves`.
+    pub fn new(out: &'a mut dyn Write, name: PathBuf, curves: &'a Curves) -> Self {
+        Writer {
+            out,
+            name,
+            curves,
+            layout: None,
+        }
+    }
+}
+
+impl Sink for Writer<'_> {
+    fn begin(&mut self, layout: &Layout) -> Result<()> {
+        write_header(self.out, layout.dim, layout.derivatives.first())
+            .map_err(|e| Error::io(&self.name, e))?;
+        self.layout = Some(layout.clone());
+        Ok(())
+    }
+
+    fn chunk(&mut self, chunk: &ChunkOut<'_>) -> Result<()> {
+        let layout = self.layout.as_ref().expect("begin comes first");
+        write_chunk(self.out, self.curves, layout, chunk).map_err(|e| Error::io(&self.name, e))
+    }
+}
+
+impl super::Writer for Writer<'_> {
+    fn finish(self: Box<Self>) -> Result<Vec<AtomicFile>> {
+        Ok(Vec::new())
+    }
 }
 
 /// Writes the header row: `spline,segment,t,x,y,...` (then `dx,dy,...` with derivatives).
-pub fn write_header(
-    out: &mut (impl Write + ?Sized),
-    dim: usize,
-    derivatives: bool,
-) -> std::io::Result<()> {
+fn write_header(out: &mut dyn Write, dim: usize, derivatives: bool) -> std::io::Result<()> {
     write!(out, "spline,segment,t")?;
     for axis in &AXES[..dim] {
         write!(out, ",{axis}")?;
@@ -108,12 +151,11 @@ pub fn write_header(
     writeln!(out)
 }
 
-/// Writes one row per sample of `chunk` (`offsets` from `sample_offsets`).
-pub fn write_chunk(
-    out: &mut (impl Write + ?Sized),
+/// Writes one row per sample of `chunk`.
+fn write_chunk(
+    out: &mut dyn Write,
     curves: &Curves,
-    samples_per_segment: u32,
-    offsets: &[usize],
+    layout: &Layout,
     chunk: &ChunkOut<'_>,
 ) -> std::io::Result<()> {
     use rayon::prelude::*;
@@ -128,7 +170,7 @@ pub fn write_chunk(
         .into_par_iter()
         .map(|rows| {
             let mut text = Vec::with_capacity(rows.len() * 48);
-            format_rows(&mut text, curves, samples_per_segment, offsets, chunk, rows).map(|()| text)
+            format_rows(&mut text, curves, layout, chunk, rows).map(|()| text)
         })
         .collect::<std::io::Result<_>>()?;
     text.iter().try_for_each(|t| out.write_all(t))
@@ -141,13 +183,12 @@ const ROWS_PER_PIECE: usize = 1 << 15;
 fn format_rows(
     out: &mut Vec<u8>,
     curves: &Curves,
-    samples_per_segment: u32,
-    offsets: &[usize],
+    layout: &Layout,
     chunk: &ChunkOut<'_>,
     rows: std::ops::Range<usize>,
 ) -> std::io::Result<()> {
-    let dim = curves.dim();
-    let per = samples_per_segment as usize;
+    let dim = layout.dim;
+    let offsets = &layout.offsets;
     let mut s = offsets
         .partition_point(|&o| o <= rows.start)
         .saturating_sub(1);
@@ -156,7 +197,7 @@ fn format_rows(
             s += 1;
         }
         let n = i - chunk.samples.start;
-        let (segment, t) = parameter(curves.knots(s), i - offsets[s], per);
+        let (segment, t) = layout.parameter(curves, s, i - offsets[s]);
         write!(out, "{s},{segment},{t}")?;
         for v in &chunk.points[n * dim..(n + 1) * dim] {
             write!(out, ",{v}")?;
@@ -171,18 +212,22 @@ fn format_rows(
     Ok(())
 }
 
-/// Writes all of `samples`: the header, then one row per sample.
-pub fn write(
-    out: &mut (impl Write + ?Sized),
-    curves: &Curves,
-    samples_per_segment: u32,
-    samples: &Samples,
-) -> std::io::Result<()> {
-    write_header(out, samples.dim, samples.derivatives.is_some())?;
-    let chunk = ChunkOut {
-        samples: 0..samples.len(),
-        points: &samples.points,
-        derivatives: samples.derivatives.as_deref(),
-    };
-    write_chunk(out, curves, samples_per_segment, &samples.offsets, &chunk)
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A first row with a number in it is data: a typo there is an error naming line 1,
+    /// not a header silently dropped.
+    #[test]
+    fn a_header_is_a_row_without_numbers() {
+        let d = Defaults::default();
+        let e = parse("0,1,2x\n0,2,3\n0,4,1\n", &d).unwrap_err().to_string();
+        assert!(e.contains("line 1") && e.contains("'2x'"), "{e}");
+        let b = parse("spline,x,y\r\n0,1,2\r\n0,2,3\r\n", &d).unwrap();
+        assert_eq!(b.total_points(), 2);
+        let b = parse("\"a\",1,2\n\"a\",\"2\",3\n# note\n\nb,0,0\nb,1,1\n", &d).unwrap();
+        assert_eq!((b.len(), b.total_points()), (2, 4));
+        let e = parse("spline,x\nlabel,x\n", &d).unwrap_err().to_string();
+        assert!(e.contains("line 2") && e.contains("'x'"), "{e}");
+    }
 }

@@ -1,15 +1,18 @@
-//! JSON input (`{"splines": [{"points": [[x, y], ...], ...}]}`) and output.
+//! JSON input (`{"splines": [{"points": [[x, y], ...], ...}]}`) and output, the output a
+//! [`Sink`] that streams spline by spline.
 
 use std::io::Write;
+use std::path::PathBuf;
 
 use serde::Deserialize;
 
-use super::Defaults;
+use super::{AtomicFile, Defaults};
 use crate::batch::{Batch, End, MAX_DIM};
 use crate::curves::Curves;
 use crate::error::{Error, Problem, Result};
 use crate::knots::Knots;
-use crate::samples::{Samples, parameters};
+use crate::samples::{ChunkOut, Sink};
+use crate::sampling::Layout;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -144,55 +147,130 @@ fn convert(
     Ok((end, knots))
 }
 
-/// Writes samples as `{"splines": [{"t": [...], "points": [[...]], "derivatives": [[...]]}]}`.
-pub fn write(
-    out: &mut (impl Write + ?Sized),
-    curves: &Curves,
-    samples_per_segment: u32,
-    samples: &Samples,
-) -> std::io::Result<()> {
-    let dim = samples.dim;
-    out.write_all(b"{\"splines\": [")?;
-    for s in 0..curves.len() {
-        if s > 0 {
-            out.write_all(b",")?;
-        }
-        out.write_all(b"\n{\"t\": [")?;
-        for (i, (_, t)) in parameters(curves, s, samples_per_segment).enumerate() {
-            write!(out, "{}{t}", if i > 0 { "," } else { "" })?;
-        }
-        out.write_all(b"], \"points\": ")?;
-        rows(
-            out,
-            &samples.points,
-            dim,
-            samples.offsets[s]..samples.offsets[s + 1],
-        )?;
-        if let Some(d) = &samples.derivatives {
-            out.write_all(b", \"derivatives\": ")?;
-            rows(out, d, dim, samples.offsets[s]..samples.offsets[s + 1])?;
-        }
-        out.write_all(b"}")?;
-    }
-    out.write_all(b"\n]}\n")
+/// JSON output, `{"splines": [{"t": [...], "points": [[...]], "derivatives": [[...]]}]}`,
+/// written spline by spline as chunks arrive: a spline's arrays are written once all of
+/// its samples are in, so only a spline that straddles two chunks is held back.
+pub struct Writer<'a> {
+    out: &'a mut dyn Write,
+    name: PathBuf,
+    curves: &'a Curves,
+    layout: Option<Layout>,
+    /// The next spline to write.
+    next: usize,
+    /// The samples of spline `next` from earlier chunks.
+    held_points: Vec<f32>,
+    held_derivatives: Vec<f32>,
 }
 
-fn rows(
-    out: &mut (impl Write + ?Sized),
-    values: &[f32],
-    dim: usize,
-    range: std::ops::Range<usize>,
+impl<'a> Writer<'a> {
+    /// Writes to `out` (named `name` in errors) the samples of `curves`.
+    pub fn new(out: &'a mut dyn Write, name: PathBuf, curves: &'a Curves) -> Self {
+        Writer {
+            out,
+            name,
+            curves,
+            layout: None,
+            next: 0,
+            held_points: Vec::new(),
+            held_derivatives: Vec::new(),
+        }
+    }
+
+    fn take_chunk(&mut self, chunk: &ChunkOut<'_>) -> std::io::Result<()> {
+        let layout = self.layout.as_ref().expect("begin comes first");
+        let (dim, offsets) = (layout.dim, &layout.offsets);
+        let mut at = chunk.samples.start;
+        while at < chunk.samples.end {
+            let s = self.next;
+            let end = offsets[s + 1].min(chunk.samples.end);
+            let local = (at - chunk.samples.start) * dim..(end - chunk.samples.start) * dim;
+            let points = &chunk.points[local.clone()];
+            let derivatives = chunk.derivatives.map(|d| &d[local]);
+            if end < offsets[s + 1] {
+                // The spline goes on in the next chunk: hold what it has so far.
+                self.held_points.extend_from_slice(points);
+                if let Some(d) = derivatives {
+                    self.held_derivatives.extend_from_slice(d);
+                }
+            } else if self.held_points.is_empty() {
+                spline(self.out, self.curves, layout, s, points, derivatives)?;
+                self.next += 1;
+            } else {
+                self.held_points.extend_from_slice(points);
+                if let Some(d) = derivatives {
+                    self.held_derivatives.extend_from_slice(d);
+                }
+                let d = derivatives.map(|_| &self.held_derivatives[..]);
+                spline(self.out, self.curves, layout, s, &self.held_points, d)?;
+                self.next += 1;
+                self.held_points.clear();
+                self.held_derivatives.clear();
+            }
+            at = end;
+        }
+        Ok(())
+    }
+}
+
+/// Writes spline `s` whole: its parameters, positions and derivatives.
+fn spline(
+    out: &mut dyn Write,
+    curves: &Curves,
+    layout: &Layout,
+    s: usize,
+    points: &[f32],
+    derivatives: Option<&[f32]>,
 ) -> std::io::Result<()> {
+    if s > 0 {
+        out.write_all(b",")?;
+    }
+    out.write_all(b"\n{\"t\": [")?;
+    for (i, (_, t)) in layout.parameters(curves, s).enumerate() {
+        write!(out, "{}{t}", if i > 0 { "," } else { "" })?;
+    }
+    out.write_all(b"], \"points\": ")?;
+    rows(out, points, layout.dim)?;
+    if let Some(d) = derivatives {
+        out.write_all(b", \"derivatives\": ")?;
+        rows(out, d, layout.dim)?;
+    }
+    out.write_all(b"}")
+}
+
+impl Sink for Writer<'_> {
+    fn begin(&mut self, layout: &Layout) -> Result<()> {
+        self.layout = Some(layout.clone());
+        self.out
+            .write_all(b"{\"splines\": [")
+            .map_err(|e| Error::io(&self.name, e))
+    }
+
+    fn chunk(&mut self, chunk: &ChunkOut<'_>) -> Result<()> {
+        self.take_chunk(chunk).map_err(|e| Error::io(&self.name, e))
+    }
+}
+
+impl super::Writer for Writer<'_> {
+    fn finish(self: Box<Self>) -> Result<Vec<AtomicFile>> {
+        debug_assert!(
+            self.layout
+                .as_ref()
+                .is_none_or(|l| self.next == l.splines())
+        );
+        self.out
+            .write_all(b"\n]}\n")
+            .map_err(|e| Error::io(&self.name, e))?;
+        Ok(Vec::new())
+    }
+}
+
+/// `[[x, y], ...]`: the samples in `values`, `dim` a row.
+fn rows(out: &mut dyn Write, values: &[f32], dim: usize) -> std::io::Result<()> {
     out.write_all(b"[")?;
-    for i in range.clone() {
-        out.write_all(if i > range.start { b",[" } else { b"[" })?;
-        for c in 0..dim {
-            write!(
-                out,
-                "{}{}",
-                if c > 0 { "," } else { "" },
-                values[i * dim + c]
-            )?;
+    for (i, row) in values.chunks_exact(dim).enumerate() {
+        out.write_all(if i > 0 { b",[" } else { b"[" })?;
+        for (c, v) in row.iter().enumerate() {
+            write!(out, "{}{v}", if c > 0 { "," } else { "" })?;
         }
         out.write_all(b"]")?;
     }

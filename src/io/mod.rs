@@ -1,4 +1,5 @@
-//! Files in and out: JSON and CSV input; CSV, JSON and NPY output, written atomically.
+//! Files in and out: JSON and CSV input; CSV, JSON and NPY output, each a [`Sink`] that
+//! writes chunk by chunk, every file written atomically.
 
 mod atomic;
 pub mod csv;
@@ -6,7 +7,7 @@ pub mod json;
 pub mod npy;
 
 use std::io::{Read, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 pub use atomic::{AtomicFile, remove_pending};
 
@@ -14,7 +15,8 @@ use crate::batch::{Batch, End};
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::knots::Knots;
-use crate::samples::{ChunkOut, Samples, sample_offsets};
+use crate::samples::{ChunkOut, Sink};
+use crate::sampling::Layout;
 
 /// Defaults for splines that do not say (all CSV splines; JSON splines without the key).
 #[derive(Debug, Clone, Default)]
@@ -68,7 +70,7 @@ fn prefix(name: &str, e: Error) -> Error {
 }
 
 /// Output formats.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
     /// `spline,segment,t,x,y,...` rows with a header.
     Csv,
@@ -78,25 +80,36 @@ pub enum Format {
     Npy,
 }
 
-/// Writes evaluated samples in `format` to `path` (atomically: all files appear complete or
-/// none does) or, without a path, to standard output. `evaluate` runs an evaluator that
-/// hands its chunks to the given sink in order; CSV and NPY are written chunk by chunk, so
-/// memory stays bounded by the chunk size. Returns the number of samples written.
+impl Format {
+    /// The format a file name asks for by its extension (`.json`, `.npy`), else CSV.
+    pub fn from_path(path: &Path) -> Self {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("json") => Format::Json,
+            Some("npy") => Format::Npy,
+            _ => Format::Csv,
+        }
+    }
+}
+
+/// One output format: a [`Sink`] for the samples that, once every chunk is in, finishes
+/// its text and hands back the sibling files it wrote, for committing with the main one.
+trait Writer: Sink {
+    fn finish(self: Box<Self>) -> Result<Vec<AtomicFile>>;
+}
+
+/// Writes evaluated samples in `format` to `path` (atomically: all files appear complete
+/// or none does) or, without a path, to standard output. `evaluate` runs an evaluator that
+/// streams its results into the sink it is given; every format is written chunk by chunk,
+/// so memory stays bounded by the chunk size (JSON holds back at most the one spline that
+/// straddles two chunks). Returns the number of samples written.
 pub fn write_samples(
     path: Option<&Path>,
     format: Format,
     curves: &Curves,
-    samples_per_segment: u32,
-    derivatives: bool,
-    evaluate: impl FnOnce(&mut dyn FnMut(ChunkOut<'_>) -> Result<()>) -> Result<()>,
+    evaluate: impl FnOnce(&mut dyn Sink) -> Result<()>,
 ) -> Result<usize> {
-    let offsets = sample_offsets(curves, samples_per_segment)?;
-    let total = offsets[curves.len()];
-    let dim = curves.dim();
-    let name = path.map_or(Path::new("standard output"), |p| p);
-    let err = |e| Error::io(name, e);
+    let name = path.map_or(PathBuf::from("standard output"), Path::to_path_buf);
     let mut main = path.map(AtomicFile::create).transpose()?;
-    let mut siblings = Vec::new();
     let stdout = std::io::stdout();
     let mut console;
     let out: &mut dyn Write = match main.as_mut() {
@@ -111,63 +124,43 @@ pub fn write_samples(
             &mut console
         }
     };
-    match format {
-        Format::Json => {
-            let mut samples = Samples::zeroed(curves, samples_per_segment, derivatives)?;
-            evaluate(&mut |c| {
-                samples.store(&c);
-                Ok(())
-            })?;
-            json::write(out, curves, samples_per_segment, &samples).map_err(err)?;
-        }
-        Format::Csv => {
-            csv::write_header(out, dim, derivatives).map_err(err)?;
-            evaluate(&mut |c| {
-                csv::write_chunk(out, curves, samples_per_segment, &offsets, &c).map_err(err)
-            })?;
-        }
-        Format::Npy => {
-            let path = path.expect("npy has a path");
-            let sibling = |suffix: &str| {
-                let stem = path
-                    .file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_default();
-                path.with_file_name(format!("{stem}.{suffix}.npy"))
-            };
-            let mut starts = AtomicFile::create(sibling("offsets"))?;
-            let starts_path = starts.path().to_path_buf();
-            let spline_starts: Vec<u64> =
-                offsets[..curves.len()].iter().map(|&o| o as u64).collect();
-            npy::write_u64(starts.writer(), &spline_starts)
-                .map_err(|e| Error::io(&starts_path, e))?;
-            let mut slopes = if derivatives {
-                Some(AtomicFile::create(sibling("derivatives"))?)
-            } else {
-                None
-            };
-            npy::header(out, "<f4", &[total, dim]).map_err(err)?;
-            if let Some(f) = slopes.as_mut() {
-                let p = f.path().to_path_buf();
-                npy::header(f.writer(), "<f4", &[total, dim]).map_err(|e| Error::io(&p, e))?;
-            }
-            evaluate(&mut |c| {
-                npy::write_data(out, c.points).map_err(err)?;
-                if let (Some(f), Some(d)) = (slopes.as_mut(), c.derivatives) {
-                    let p = f.path().to_path_buf();
-                    npy::write_data(f.writer(), d).map_err(|e| Error::io(&p, e))?;
-                }
-                Ok(())
-            })?;
-            siblings.push(starts);
-            siblings.extend(slopes);
-        }
-    }
-    out.flush().map_err(err)?;
+    let total;
+    let siblings = {
+        let mut writer: Box<dyn Writer + '_> = match format {
+            Format::Csv => Box::new(csv::Writer::new(&mut *out, name.clone(), curves)),
+            Format::Json => Box::new(json::Writer::new(&mut *out, name.clone(), curves)),
+            Format::Npy => Box::new(npy::Writer::new(&mut *out, path.expect("npy has a path"))),
+        };
+        let mut counted = Counted {
+            inner: &mut *writer,
+            total: 0,
+        };
+        evaluate(&mut counted)?;
+        total = counted.total;
+        writer.finish()?
+    };
+    out.flush().map_err(|e| Error::io(&name, e))?;
     main.into_iter()
         .chain(siblings)
         .try_for_each(AtomicFile::commit)?;
     Ok(total)
+}
+
+/// Passes everything on, noting the total from the layout.
+struct Counted<'a> {
+    inner: &'a mut dyn Writer,
+    total: usize,
+}
+
+impl Sink for Counted<'_> {
+    fn begin(&mut self, layout: &Layout) -> Result<()> {
+        self.total = layout.len();
+        self.inner.begin(layout)
+    }
+
+    fn chunk(&mut self, chunk: &ChunkOut<'_>) -> Result<()> {
+        self.inner.chunk(chunk)
+    }
 }
 
 /// Coordinate names for CSV headers.

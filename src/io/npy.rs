@@ -1,6 +1,13 @@
-//! NumPy `.npy` output (format version 1.0, little-endian).
+//! NumPy `.npy` output (format version 1.0, little-endian), a [`Sink`] written chunk by
+//! chunk.
 
 use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use super::AtomicFile;
+use crate::error::{Error, Result};
+use crate::samples::{ChunkOut, Sink};
+use crate::sampling::Layout;
 
 /// Writes the `.npy` header for an array of `descr` (`<f4`, `<u8`) and `shape`.
 pub fn header(
@@ -51,6 +58,80 @@ pub fn write_u64(out: &mut (impl Write + ?Sized), values: &[u64]) -> std::io::Re
     values
         .iter()
         .try_for_each(|v| out.write_all(&v.to_le_bytes()))
+}
+
+/// NPY output: `OUT.npy` (float32, shape (samples, dim)), `OUT.offsets.npy` (uint64 start
+/// of each spline) and, with derivatives, `OUT.derivatives.npy`; headers written once the
+/// layout is known, then the data chunk by chunk.
+pub struct Writer<'a> {
+    out: &'a mut dyn Write,
+    path: &'a Path,
+    derivatives: Option<AtomicFile>,
+    offsets: Option<AtomicFile>,
+}
+
+impl<'a> Writer<'a> {
+    /// Writes the positions to `out` (the file at `path`) and the siblings beside it.
+    pub fn new(out: &'a mut dyn Write, path: &'a Path) -> Self {
+        Writer {
+            out,
+            path,
+            derivatives: None,
+            offsets: None,
+        }
+    }
+
+    /// `OUT.suffix.npy` beside `OUT.npy`.
+    fn sibling(&self, suffix: &str) -> PathBuf {
+        let stem = self
+            .path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        self.path.with_file_name(format!("{stem}.{suffix}.npy"))
+    }
+}
+
+/// Writes through `f` to `file`, naming the file in errors.
+fn into(
+    file: &mut AtomicFile,
+    f: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
+    let path = file.path().to_path_buf();
+    f(file.writer()).map_err(|e| Error::io(path, e))
+}
+
+impl Sink for Writer<'_> {
+    fn begin(&mut self, layout: &Layout) -> Result<()> {
+        let mut offsets = AtomicFile::create(self.sibling("offsets"))?;
+        let starts: Vec<u64> = layout.offsets[..layout.splines()]
+            .iter()
+            .map(|&o| o as u64)
+            .collect();
+        into(&mut offsets, |w| write_u64(w, &starts))?;
+        self.offsets = Some(offsets);
+        let shape = [layout.len(), layout.dim];
+        if layout.derivatives.first() {
+            let mut d = AtomicFile::create(self.sibling("derivatives"))?;
+            into(&mut d, |w| header(w, "<f4", &shape))?;
+            self.derivatives = Some(d);
+        }
+        header(self.out, "<f4", &shape).map_err(|e| Error::io(self.path, e))
+    }
+
+    fn chunk(&mut self, chunk: &ChunkOut<'_>) -> Result<()> {
+        write_data(self.out, chunk.points).map_err(|e| Error::io(self.path, e))?;
+        if let (Some(f), Some(d)) = (self.derivatives.as_mut(), chunk.derivatives) {
+            into(f, |w| write_data(w, d))?;
+        }
+        Ok(())
+    }
+}
+
+impl super::Writer for Writer<'_> {
+    fn finish(self: Box<Self>) -> Result<Vec<AtomicFile>> {
+        Ok(self.offsets.into_iter().chain(self.derivatives).collect())
+    }
 }
 
 #[cfg(test)]

@@ -9,13 +9,20 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 use hermite::check::{F32_TOLERANCE, compare};
-use hermite::gpu::Gpu;
+use hermite::gpu::{Gpu, GpuOptions, Shape, Transfer};
 use hermite::{Batch, Curves, End, Samples};
 
+/// The command's reproducible random batches, shared with the tests.
+#[path = "../../src/cli/random.rs"]
+pub mod random;
+
 /// The GPU, or `None` (with a loud notice) when there is no adapter. With
-/// `HERMITE_REQUIRE_GPU=1` (set by CI) a missing adapter is a failure, not a skip.
+/// `HERMITE_REQUIRE_GPU=1` (set by CI) a missing adapter is a failure, not a skip. The
+/// environment's options apply (`WGPU_ADAPTER_NAME`, `HERMITE_KERNEL`, ...), as for the
+/// command.
 pub fn gpu() -> Option<Gpu> {
-    match Gpu::new() {
+    let options = GpuOptions::from_env().expect("the environment's GPU options are valid");
+    match Gpu::with_options(&options) {
         Ok(gpu) => {
             eprintln!("GPU tests on adapter: {}", gpu.describe());
             Some(gpu)
@@ -30,9 +37,38 @@ pub fn gpu() -> Option<Gpu> {
     }
 }
 
+/// Every configuration a GPU can evaluate in: both kernel shapes, each over both memory
+/// paths where the device maps storage buffers (else the staging path only).
+pub fn configurations(gpu: &Gpu) -> Vec<(Shape, Transfer)> {
+    let mappable = gpu
+        .features()
+        .contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
+    let transfers: &[Transfer] = if mappable {
+        &[Transfer::Mapped, Transfer::Staging]
+    } else {
+        &[Transfer::Staging]
+    };
+    [Shape::Tiles, Shape::Lanes]
+        .into_iter()
+        .flat_map(|s| transfers.iter().map(move |&t| (s, t)))
+        .collect()
+}
+
+/// Runs `f` with `gpu` set to each of [`configurations`], then restores its own.
+pub fn for_each_configuration(gpu: &mut Gpu, mut f: impl FnMut(&Gpu, String)) {
+    let own = (gpu.shape(), gpu.transfer());
+    for (shape, transfer) in configurations(gpu) {
+        gpu.set_shape(shape);
+        gpu.set_transfer(transfer).expect("a listed configuration");
+        f(gpu, format!("{shape:?} kernel, {transfer:?} transfer"));
+    }
+    gpu.set_shape(own.0);
+    gpu.set_transfer(own.1).expect("its own configuration");
+}
+
 /// Asserts that `samples` match the f64 reference of `curves` within [`F32_TOLERANCE`].
-pub fn assert_matches_reference(curves: &Curves, per: u32, samples: &Samples, what: &str) {
-    let c = compare(curves, per, samples).expect("reference fits in memory");
+pub fn assert_matches_reference(curves: &Curves, samples: &Samples, what: &str) {
+    let c = compare(curves, samples).expect("reference fits in memory");
     assert_eq!(
         c.samples,
         samples.len(),
@@ -51,16 +87,8 @@ pub fn assert_matches_reference(curves: &Curves, per: u32, samples: &Samples, wh
 /// Asserts that two f32 evaluations of `curves` have the same layout (dimension, offsets,
 /// lengths, derivatives present or not) and differ by at most `tolerance` times each
 /// segment's scale.
-pub fn assert_agree(
-    curves: &Curves,
-    per: u32,
-    a: &Samples,
-    b: &Samples,
-    tolerance: f64,
-    what: &str,
-) {
-    assert_eq!(a.dim, b.dim, "{what}: dimensions differ");
-    assert_eq!(a.offsets, b.offsets, "{what}: offsets differ");
+pub fn assert_agree(curves: &Curves, a: &Samples, b: &Samples, tolerance: f64, what: &str) {
+    assert_eq!(a.layout, b.layout, "{what}: layouts differ");
     assert_eq!(
         a.points.len(),
         b.points.len(),
@@ -72,14 +100,11 @@ pub fn assert_agree(
         "{what}: derivatives differ in presence or length"
     );
     let dim = curves.dim();
-    let per = per as usize;
     let (mut worst, mut bad, mut first_bad) = (0.0f64, 0usize, None);
     for s in 0..curves.len() {
-        let segments = curves.segments(s);
-        for i in 0..a.offsets[s + 1] - a.offsets[s] {
-            let k = (i / per).min(segments - 1);
+        for (i, (k, _)) in a.layout.parameters(curves, s).enumerate() {
             let (scale, dscale) = hermite::check::segment_scale(curves, s, k);
-            let at = (a.offsets[s] + i) * dim;
+            let at = (a.layout.offsets[s] + i) * dim;
             let mut check = |x: &[f32], y: &[f32], scale: f64| {
                 for c in 0..dim {
                     let rel = (f64::from(x[at + c]) - f64::from(y[at + c])).abs() / scale;
@@ -212,7 +237,7 @@ pub fn assert_success(out: &Output, what: &str) {
 pub type CsvRows = Vec<(usize, usize, String)>;
 
 /// Reads a CSV output (`spline,segment,t,x,...[,dx,...]`) back into samples.
-pub fn read_csv(path: &Path, dim: usize) -> (CsvRows, Samples) {
+pub fn read_csv(path: &Path, dim: usize, per: u32) -> (CsvRows, Samples) {
     let text = std::fs::read_to_string(path).expect("read csv output");
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
@@ -243,26 +268,17 @@ pub fn read_csv(path: &Path, dim: usize) -> (CsvRows, Samples) {
         derivs.extend(f[3 + dim..].iter().map(|v| v.parse::<f32>().unwrap()));
     }
     offsets.push(rows.len());
-    let samples = Samples {
-        dim,
-        offsets,
-        points,
-        derivatives: derivatives.then_some(derivs),
-    };
+    let samples = samples(per, dim, offsets, points, derivatives.then_some(derivs));
     (rows, samples)
 }
 
 /// Reads a JSON output back: the `t` of every spline, and the samples.
-pub fn read_json(path: &Path, dim: usize) -> (Vec<Vec<f64>>, Samples) {
+pub fn read_json(path: &Path, dim: usize, per: u32) -> (Vec<Vec<f64>>, Samples) {
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(path).expect("read json output"))
             .expect("the output is JSON");
     let splines = v["splines"].as_array().expect("splines");
-    let mut samples = Samples {
-        dim,
-        offsets: vec![0],
-        ..Samples::default()
-    };
+    let (mut offsets, mut points) = (vec![0], Vec::new());
     let mut ts = Vec::new();
     let mut derivs = Vec::new();
     let flat = |rows: &serde_json::Value, out: &mut Vec<f32>| {
@@ -279,19 +295,18 @@ pub fn read_json(path: &Path, dim: usize) -> (Vec<Vec<f64>>, Samples) {
             .iter()
             .map(|v| v.as_f64().unwrap())
             .collect();
-        flat(&s["points"], &mut samples.points);
-        assert_eq!(samples.points.len(), (samples.len() + t.len()) * dim);
+        let before = *offsets.last().unwrap();
+        flat(&s["points"], &mut points);
+        assert_eq!(points.len(), (before + t.len()) * dim);
         if !s["derivatives"].is_null() {
             flat(&s["derivatives"], &mut derivs);
-            assert_eq!(derivs.len(), samples.points.len());
+            assert_eq!(derivs.len(), points.len());
         }
-        samples.offsets.push(samples.len() + t.len());
+        offsets.push(before + t.len());
         ts.push(t);
     }
-    if !derivs.is_empty() {
-        samples.derivatives = Some(derivs);
-    }
-    (ts, samples)
+    let derivs = (!derivs.is_empty()).then_some(derivs);
+    (ts, samples(per, dim, offsets, points, derivs))
 }
 
 /// Reads an `.npy` file: (descr, shape, data bytes).
@@ -324,7 +339,7 @@ pub fn read_npy(path: &Path) -> (String, Vec<usize>, Vec<u8>) {
 
 /// Reads an NPY output (`OUT.npy`, `OUT.offsets.npy`, `OUT.derivatives.npy` if present)
 /// back into samples.
-pub fn read_npy_samples(path: &Path, dim: usize) -> Samples {
+pub fn read_npy_samples(path: &Path, dim: usize, per: u32) -> Samples {
     let f32s = |data: &[u8]| -> Vec<f32> {
         data.chunks_exact(4)
             .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
@@ -352,10 +367,26 @@ pub fn read_npy_samples(path: &Path, dim: usize) -> Samples {
         assert_eq!(dshape, shape);
         f32s(&ddata)
     });
-    Samples {
+    samples(per, dim, offsets, f32s(&data), derivatives)
+}
+
+/// Samples read back from a file, laid out at `per` samples per segment.
+fn samples(
+    per: u32,
+    dim: usize,
+    offsets: Vec<usize>,
+    points: Vec<f32>,
+    derivatives: Option<Vec<f32>>,
+) -> Samples {
+    let layout = hermite::Layout {
+        sampling: hermite::Sampling::per_segment(per),
+        derivatives: hermite::Derivatives::from_flag(derivatives.is_some()),
         dim,
         offsets,
-        points: f32s(&data),
+    };
+    Samples {
+        layout,
+        points,
         derivatives,
     }
 }

@@ -1,4 +1,8 @@
-//! The subcommands: `eval`, `check`, `bench`, `info`, `demo` (DESIGN.md §3).
+//! The subcommands: `eval`, `check`, `bench`, `info`, `demo` (DESIGN.md §3). Everything
+//! that prints, reads the environment or parses arguments lives here, in the binary.
+
+mod bench;
+mod random;
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -7,14 +11,10 @@ use std::time::Instant;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
-use crate::batch::End;
-use crate::check::{F32_TOLERANCE, Report};
-use crate::curves::Curves;
-use crate::error::{Error, Result};
-use crate::gpu::Gpu;
-use crate::io::{Defaults, Format};
-use crate::knots::Knots;
-use crate::samples::Samples;
+use hermite::check::{Comparison, F32_TOLERANCE};
+use hermite::gpu::{Gpu, GpuOptions};
+use hermite::io::{Defaults, Format};
+use hermite::{ChunkOut, Curves, Derivatives, End, Error, Knots, Result, Samples, Sampling, Sink};
 
 /// Evaluate millions of cubic splines at once on the GPU, checked against an f64 CPU reference.
 #[derive(Debug, Parser)]
@@ -41,7 +41,7 @@ enum Command {
         samples: u32,
     },
     /// Measure solve, upload, kernel, readback and end-to-end against this machine's ceilings.
-    Bench(crate::bench::Options),
+    Bench(bench::Options),
     /// List the adapters, the one chosen, its limits and features.
     Info,
     /// Solve the seed's five-point example and a large generated batch, end to end.
@@ -63,7 +63,7 @@ struct EvalArgs {
     backend: BackendChoice,
     /// Output format (default: from the output's extension, else csv).
     #[arg(long, value_enum)]
-    format: Option<Format>,
+    format: Option<FormatArg>,
     /// Also write first derivatives.
     #[arg(long)]
     derivatives: bool,
@@ -78,15 +78,24 @@ struct EvalArgs {
 /// Outputs at least this large show progress on a terminal.
 const PROGRESS_SAMPLES: usize = 5_000_000;
 
-/// Samples per piece when the CPU streams to a file.
-const CPU_CHUNK_SAMPLES: usize = 1 << 22;
+/// `--format`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum FormatArg {
+    /// `spline,segment,t,x,y,...` rows with a header.
+    Csv,
+    /// `{"splines": [{"t": [...], "points": [[...]], "derivatives": [[...]]}]}`.
+    Json,
+    /// OUT.npy (float32, samples x dim) with OUT.offsets.npy beside it.
+    Npy,
+}
 
 /// `--backend`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum BackendChoice {
-    /// A GPU if there is one (hardware first, then software), else the CPU.
+    /// A hardware GPU if there is one, else the CPU (a software adapter such as lavapipe
+    /// runs on the same cores, more slowly than the CPU path).
     Auto,
-    /// The GPU; an error when there is no adapter.
+    /// Any GPU adapter, software ones included; an error when there is none.
     Gpu,
     /// The fast f32 CPU path.
     Cpu,
@@ -101,7 +110,7 @@ pub fn run(cli: Cli) -> ExitCode {
             seed,
             samples,
         } => check(splines, seed, samples),
-        Command::Bench(options) => crate::bench::run(&options),
+        Command::Bench(options) => bench::run(&options),
         Command::Info => info(),
         Command::Demo => demo(),
     };
@@ -114,6 +123,12 @@ pub fn run(cli: Cli) -> ExitCode {
     }
 }
 
+/// The GPU the command uses: the environment's options (`WGPU_BACKEND`,
+/// `WGPU_ADAPTER_NAME`, `HERMITE_KERNEL`, `HERMITE_TRANSFER`), any adapter.
+pub fn open_gpu() -> Result<Gpu> {
+    Gpu::with_options(&GpuOptions::from_env()?)
+}
+
 /// The evaluator a `--backend` choice resolves to.
 pub enum Backend {
     /// The GPU.
@@ -123,18 +138,34 @@ pub enum Backend {
 }
 
 impl Backend {
-    /// Opens the backend; `auto` falls back to the CPU with a one-line notice.
+    /// Opens the backend; `auto` takes a hardware GPU, else the CPU with a one-line notice.
     pub fn open(choice: BackendChoice) -> Result<Self> {
         match choice {
             BackendChoice::Cpu => Ok(Backend::Cpu),
-            BackendChoice::Gpu => Ok(Backend::Gpu(Box::new(Gpu::new()?))),
-            BackendChoice::Auto => match Gpu::new() {
-                Ok(gpu) => Ok(Backend::Gpu(Box::new(gpu))),
-                Err(e) => {
-                    eprintln!("hermite: no GPU ({e}); evaluating on the CPU");
-                    Ok(Backend::Cpu)
+            BackendChoice::Gpu => Ok(Backend::Gpu(Box::new(open_gpu()?))),
+            BackendChoice::Auto => {
+                let mut options = GpuOptions::from_env()?;
+                options.adapter.hardware_only = true;
+                match Gpu::with_options(&options) {
+                    Ok(gpu) => Ok(Backend::Gpu(Box::new(gpu))),
+                    Err(Error::NoAdapter(_)) => {
+                        eprintln!(
+                            "hermite: no hardware GPU{}; evaluating on the CPU (--backend gpu \
+                             takes software adapters too)",
+                            options
+                                .adapter
+                                .name
+                                .map(|n| format!(" matching WGPU_ADAPTER_NAME={n:?}"))
+                                .unwrap_or_default()
+                        );
+                        Ok(Backend::Cpu)
+                    }
+                    Err(e) => {
+                        eprintln!("hermite: no GPU ({e}); evaluating on the CPU");
+                        Ok(Backend::Cpu)
+                    }
                 }
-            },
+            }
         }
     }
 
@@ -146,56 +177,68 @@ impl Backend {
         }
     }
 
-    /// Samples `curves`, handing the results to `sink` chunk by chunk, in order.
-    pub fn evaluate_chunks(
+    /// Samples `curves`, streaming the results into `sink`.
+    pub fn stream(
         &self,
         curves: &Curves,
-        samples_per_segment: u32,
-        derivatives: bool,
-        sink: impl FnMut(crate::samples::ChunkOut<'_>) -> Result<()>,
+        sampling: &Sampling,
+        derivatives: Derivatives,
+        sink: &mut (impl Sink + ?Sized),
     ) -> Result<()> {
         match self {
-            Backend::Gpu(gpu) => gpu
-                .evaluate_chunks(
-                    curves,
-                    samples_per_segment,
-                    derivatives,
-                    crate::gpu::Kernel::Eval,
-                    sink,
-                )
-                .map(|_| ()),
-            Backend::Cpu => crate::cpu::evaluate_chunks(
-                curves,
-                samples_per_segment,
-                derivatives,
-                CPU_CHUNK_SAMPLES,
-                sink,
-            ),
+            Backend::Gpu(gpu) => gpu.stream(curves, sampling, derivatives, sink).map(|_| ()),
+            Backend::Cpu => hermite::cpu::stream(curves, sampling, derivatives, sink),
         }
     }
 
-    /// Samples `curves`.
+    /// Samples `curves` into memory.
     pub fn evaluate(
         &self,
         curves: &Curves,
-        samples_per_segment: u32,
-        derivatives: bool,
+        sampling: &Sampling,
+        derivatives: Derivatives,
     ) -> Result<Samples> {
         match self {
-            Backend::Gpu(gpu) => gpu.evaluate(curves, samples_per_segment, derivatives),
-            Backend::Cpu => crate::cpu::evaluate(curves, samples_per_segment, derivatives),
+            Backend::Gpu(gpu) => gpu.evaluate(curves, sampling, derivatives),
+            Backend::Cpu => hermite::cpu::evaluate(curves, sampling, derivatives),
         }
+    }
+}
+
+/// Passes chunks on, showing progress on standard error.
+struct Progress<'a> {
+    inner: &'a mut dyn Sink,
+    total: usize,
+    watch: bool,
+}
+
+impl Sink for Progress<'_> {
+    fn begin(&mut self, layout: &hermite::Layout) -> Result<()> {
+        self.total = layout.len();
+        self.watch &= self.total >= PROGRESS_SAMPLES;
+        self.inner.begin(layout)
+    }
+
+    fn chunk(&mut self, chunk: &ChunkOut<'_>) -> Result<()> {
+        self.inner.chunk(chunk)?;
+        if self.watch {
+            let end = chunk.samples.end;
+            eprint!(
+                "\rhermite: {end} / {} samples ({:.0} %)",
+                self.total,
+                100.0 * end as f64 / self.total as f64
+            );
+        }
+        Ok(())
     }
 }
 
 fn eval(args: &EvalArgs) -> Result<ExitCode> {
     let format = match (args.format, &args.output) {
-        (Some(format), _) => format,
-        (None, Some(path)) => match path.extension().and_then(|e| e.to_str()) {
-            Some("json") => Format::Json,
-            Some("npy") => Format::Npy,
-            _ => Format::Csv,
-        },
+        (Some(FormatArg::Csv), _) => Format::Csv,
+        (Some(FormatArg::Json), _) => Format::Json,
+        (Some(FormatArg::Npy), _) => Format::Npy,
+        (None, Some(path)) => Format::from_path(path),
         (None, None) => Format::Csv,
     };
     let defaults = Defaults {
@@ -203,37 +246,27 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
         knots: Knots::from_name(&args.knots)
             .map_err(|p| Error::Invalid(format!("--knots: {p}")))?,
     };
+    let sampling = Sampling::per_segment(args.samples);
+    sampling.validate()?;
+    let derivatives = Derivatives::from_flag(args.derivatives);
     let started = Instant::now();
-    let batch = crate::io::read_input(&args.input, &defaults)?;
-    let curves = crate::solve(batch);
+    let batch = hermite::io::read_input(&args.input, &defaults)?;
+    let curves = hermite::solve(batch);
     let backend = Backend::open(args.backend)?;
-    let (per, derivatives) = (args.samples, args.derivatives);
     // Progress on standard error, chunk by chunk, when someone is watching a long run.
-    let total = crate::samples::sample_offsets(&curves, per)?[curves.len()];
-    let watch = std::io::stderr().is_terminal() && total >= PROGRESS_SAMPLES;
-    let written = crate::io::write_samples(
-        args.output.as_deref(),
-        format,
-        &curves,
-        per,
-        derivatives,
-        |sink| {
-            backend.evaluate_chunks(&curves, per, derivatives, |chunk| {
-                let end = chunk.samples.end;
-                sink(chunk)?;
-                if watch {
-                    eprint!(
-                        "\rhermite: {end} / {total} samples ({:.0} %)",
-                        100.0 * end as f64 / total as f64
-                    );
-                }
-                Ok(())
-            })
-        },
-    )?;
-    if watch {
-        eprintln!();
-    }
+    let watch = std::io::stderr().is_terminal();
+    let written = hermite::io::write_samples(args.output.as_deref(), format, &curves, |sink| {
+        let mut progress = Progress {
+            inner: sink,
+            total: 0,
+            watch,
+        };
+        let result = backend.stream(&curves, &sampling, derivatives, &mut progress);
+        if progress.watch {
+            eprintln!();
+        }
+        result
+    })?;
     if let Some(path) = &args.output {
         eprintln!(
             "hermite: {written} samples of {} splines on {} in {:.3} s -> {}",
@@ -246,47 +279,44 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn print_report(report: &Report) {
-    println!("adapter: {}", report.adapter);
-    for (i, c) in report.dims.iter().enumerate() {
+/// `hermite check`: per dimension 1 to 4, a random mixed batch (every end condition ×
+/// knot spacing) evaluated on the GPU and compared with the f64 reference.
+fn check(splines: usize, seed: u64, samples: u32) -> Result<ExitCode> {
+    let gpu = open_gpu()?;
+    let sampling = Sampling::per_segment(samples);
+    let started = Instant::now();
+    println!("adapter: {}", gpu.describe());
+    let mut total = Comparison::default();
+    let mut offset = 0;
+    for dim in 1..=4 {
+        let count = splines / 4 + usize::from(dim <= splines % 4);
+        let curves = hermite::solve(random::mixed(dim, count, seed.wrapping_add(dim as u64)));
+        let got = gpu.evaluate(&curves, &sampling, Derivatives::First)?;
+        let c = hermite::check::compare(&curves, &got)?;
         println!(
-            "dim {}: {} samples, max abs error {:.3e}, max relative error {:.3e}, {} outside tolerance",
-            i + 1,
-            c.samples,
-            c.max_abs,
-            c.max_rel,
-            c.failures
+            "dim {dim}: {} samples, max abs error {:.3e}, max relative error {:.3e}, {} outside tolerance",
+            c.samples, c.max_abs, c.max_rel, c.failures
         );
+        total.merge(&c, offset);
+        offset += count;
     }
-    let t = &report.total;
     println!(
         "total: {} samples, max abs error {:.3e}, max relative error {:.3e} (tolerance {F32_TOLERANCE:.0e}), worst spline {}",
-        t.samples, t.max_abs, t.max_rel, t.worst_spline
+        total.samples, total.max_abs, total.max_rel, total.worst_spline
     );
-}
-
-fn check(splines: usize, seed: u64, samples: u32) -> Result<ExitCode> {
-    let gpu = Gpu::new()?;
-    let started = Instant::now();
-    let report = crate::check::check(&gpu.describe(), splines, seed, samples, |c| {
-        gpu.evaluate(c, samples, true)
-    })?;
-    print_report(&report);
     println!("time: {:.2} s", started.elapsed().as_secs_f64());
-    if report.total.passed() {
+    if total.passed() {
         println!("check passed");
         Ok(ExitCode::SUCCESS)
     } else {
-        println!(
-            "check FAILED: {} samples outside tolerance",
-            report.total.failures
-        );
+        println!("check FAILED: {} samples outside tolerance", total.failures);
         Ok(ExitCode::from(1))
     }
 }
 
 fn info() -> Result<ExitCode> {
-    let (adapters, chosen) = crate::gpu::adapters();
+    let options = GpuOptions::from_env()?;
+    let (adapters, chosen) = options.adapter.list();
     if adapters.is_empty() {
         println!(
             "no adapters found (WGPU_BACKEND={:?})",
@@ -304,7 +334,7 @@ fn info() -> Result<ExitCode> {
             a.name, a.backend, a.device_type, a.driver, a.driver_info
         );
     }
-    let gpu = Gpu::new()?;
+    let gpu = Gpu::with_options(&options)?;
     let l = gpu.limits();
     println!("chosen: {}", gpu.describe());
     println!(
@@ -324,23 +354,27 @@ fn info() -> Result<ExitCode> {
         "  max_compute_workgroup_storage_size: {}",
         l.max_compute_workgroup_storage_size
     );
-    println!("  features: {:?}", gpu.device.features());
+    println!("  features: {:?}", gpu.features());
     println!(
-        "  storage buffers mapped directly: {}",
-        gpu.mappable_storage
+        "  --backend auto: {}",
+        if hermite::gpu::is_hardware(gpu.info()) {
+            "this GPU"
+        } else {
+            "the CPU (no hardware GPU)"
+        }
     );
     Ok(ExitCode::SUCCESS)
 }
 
 fn demo() -> Result<ExitCode> {
-    println!("1. The seed example: five points, natural end, uniform knots");
-    let mut batch = crate::Batch::new(2)?;
+    println!("1. The five-point example: natural end, uniform knots");
+    let mut batch = hermite::Batch::new(2)?;
     batch.push(
         &[0.0, 0.0, 1.0, 2.0, 3.0, 3.0, 6.0, 3.0, 8.0, 0.0],
         End::Natural,
         &Knots::Uniform,
     )?;
-    let seed = crate::solve(batch);
+    let seed = hermite::solve(batch);
     for (i, m) in seed.slopes(0).chunks(2).enumerate() {
         println!("   D_{i} = ({:.6}, {:.6})", m[0], m[1]);
     }
@@ -348,31 +382,36 @@ fn demo() -> Result<ExitCode> {
         let e = seed.eval(0, x);
         println!("   p({x}) = ({:.6}, {:.6})", e.value[0], e.value[1]);
     }
-    let backend = Backend::open(BackendChoice::Auto)?;
+    let backend = match open_gpu() {
+        Ok(gpu) => Backend::Gpu(Box::new(gpu)),
+        Err(e) => {
+            eprintln!("hermite: no GPU ({e}); the demo runs on the CPU");
+            Backend::Cpu
+        }
+    };
     let (splines, points, per) = (20_000, 16, 32);
+    let sampling = Sampling::per_segment(per);
     println!(
         "2. A generated batch: {splines} natural splines x {points} points, {per} samples per segment, on {}",
         backend.describe()
     );
     let t = Instant::now();
-    let batch = crate::random::uniform(2, splines, points, 7);
+    let batch = random::uniform(2, splines, points, 7);
     let generated = t.elapsed();
     let t = Instant::now();
-    let curves = crate::solve(batch);
+    let curves = hermite::solve(batch);
     let solved = t.elapsed();
     let t = Instant::now();
-    let samples = backend.evaluate(&curves, per, true)?;
+    let samples = backend.evaluate(&curves, &sampling, Derivatives::First)?;
     let first = t.elapsed();
     let t = Instant::now();
-    let samples_again = backend.evaluate(&curves, per, true)?;
+    let samples_again = backend.evaluate(&curves, &sampling, Derivatives::First)?;
     let again = t.elapsed();
     if samples != samples_again {
-        return Err(Error::Gpu(
-            "two evaluations of the same batch differ".into(),
-        ));
+        return Err(Error::gpu("two evaluations of the same batch differ"));
     }
     let t = Instant::now();
-    let c = crate::check::compare(&curves, per, &samples)?;
+    let c = hermite::check::compare(&curves, &samples)?;
     println!(
         "   generated in {:.1} ms, solved in {:.1} ms; {} samples with derivatives evaluated into fresh memory in {:.1} ms \
          ({:.0} M samples/s; the first call, which builds the pipeline, took {:.1} ms)",

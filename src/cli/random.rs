@@ -1,8 +1,9 @@
-//! Reproducible random batches for `hermite check`, `bench` and `demo` (no dependency:
-//! SplitMix64 is enough for test data).
+//! Reproducible random batches for `hermite check`, `bench` and `demo`, and for the test
+//! suites, which include this file by path (no dependency: SplitMix64 is enough for test
+//! data).
 
-use crate::batch::{Batch, End, MAX_DIM};
-use crate::knots::Knots;
+use hermite::batch::MAX_DIM;
+use hermite::{Batch, End, Knots};
 
 /// SplitMix64: a small, fast, well-mixed generator.
 #[derive(Debug, Clone)]

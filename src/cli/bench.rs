@@ -1,0 +1,566 @@
+//! `hermite bench`: every phase timed against ceilings measured in the same run — a plain
+//! CPU store loop writing the same output (memory-write ceiling) and, for the GPU, the
+//! `store_only` kernel writing the same output with the same dispatch shape.
+
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+
+use hermite::gpu::{Gpu, Kernel};
+use hermite::{ChunkOut, Curves, Derivatives, Error, Layout, Result, Sampling};
+
+use super::random;
+
+/// Options of `hermite bench`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Options {
+    /// Splines in the batch.
+    #[arg(long, default_value_t = 100_000)]
+    pub splines: usize,
+    /// Points per spline.
+    #[arg(long, default_value_t = 16)]
+    pub points: usize,
+    /// Samples per segment.
+    #[arg(long, default_value_t = 32)]
+    pub samples: u32,
+    /// Coordinates per point (1 to 4).
+    #[arg(long, default_value_t = 2)]
+    pub dim: usize,
+    /// Which backends to measure.
+    #[arg(long, value_enum, default_value_t = Which::Both)]
+    pub backend: Which,
+    /// Runs per figure (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    pub runs: usize,
+    /// One JSON object per backend instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Sweep total samples from 1e5 to 1e9, streaming chunk by chunk (bounded memory).
+    #[arg(long)]
+    pub sweep: bool,
+    /// GPU chunk size in MiB of output (default: the adapter's binding limit).
+    #[arg(long, value_name = "MIB")]
+    pub chunk_mib: Option<u64>,
+}
+
+/// `--backend` of `hermite bench`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Which {
+    /// The GPU only.
+    Gpu,
+    /// The CPU only.
+    Cpu,
+    /// Both, side by side.
+    Both,
+}
+
+/// The GPU, with the chunk size asked for.
+fn gpu(o: &Options) -> Result<Gpu> {
+    let mut gpu = super::open_gpu()?;
+    if let Some(mib) = o.chunk_mib {
+        gpu.set_max_chunk_bytes(Some(mib.max(1).saturating_mul(1 << 20)));
+    }
+    Ok(gpu)
+}
+
+/// The median of `runs` timings of `f`.
+fn median(runs: usize, mut f: impl FnMut() -> Result<Duration>) -> Result<Duration> {
+    medians(runs, |_| f()).map(|[d]| d)
+}
+
+/// Medians of N measurements taken in turn, run after run (`f(i)` takes measurement `i`), so
+/// that the shared machine's drift hits each alike and their ratios stay fair.
+fn medians<const N: usize>(
+    runs: usize,
+    mut f: impl FnMut(usize) -> Result<Duration>,
+) -> Result<[Duration; N]> {
+    let mut times: [Vec<Duration>; N] = std::array::from_fn(|_| Vec::new());
+    for _ in 0..runs.max(1) {
+        for (i, t) in times.iter_mut().enumerate() {
+            t.push(f(i)?);
+        }
+    }
+    Ok(times.map(|mut t| {
+        t.sort();
+        t[t.len() / 2]
+    }))
+}
+
+fn time(f: impl FnOnce()) -> Duration {
+    let t = Instant::now();
+    f();
+    t.elapsed()
+}
+
+/// A plain parallel store loop over `out` (the memory-write ceiling).
+fn store_loop(out: &mut [f32]) {
+    out.par_chunks_mut(1 << 16)
+        .enumerate()
+        .for_each(|(i, c)| c.fill(i as f32));
+}
+
+/// The batch measured, common to both backends.
+#[derive(Debug, Clone, serde::Serialize)]
+struct BatchFigures {
+    splines: usize,
+    points: usize,
+    samples_per_segment: u32,
+    dim: usize,
+    samples: usize,
+    output_bytes: usize,
+}
+
+/// The slope solve, common to both backends.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+struct SolveFigures {
+    /// The solve reusing the memory of the previous result (steady state).
+    solve_s: f64,
+    solve_knots_per_s: f64,
+    /// The solve into freshly allocated memory (page faults included).
+    solve_fresh_memory_s: f64,
+    solve_fresh_memory_knots_per_s: f64,
+}
+
+/// What only the CPU backend has.
+#[derive(Debug, Clone, serde::Serialize)]
+struct CpuOnly {
+    /// The same evaluation into freshly allocated memory (page faults included).
+    fresh_memory_samples_per_s: f64,
+}
+
+/// What only the GPU backend has.
+#[derive(Debug, Clone, serde::Serialize)]
+struct GpuOnly {
+    /// The store-only kernel: same output, same dispatch shape, same chunks.
+    gpu_store_ceiling_samples_per_s: f64,
+    /// Packing control data into f32 tables and handing them to the device.
+    upload_s: f64,
+    /// Of which packing.
+    pack_s: f64,
+    /// Time the CPU spent waiting for the device (the rest overlaps).
+    wait_s: f64,
+    readback_s: f64,
+    /// The output bytes of the largest chunk.
+    chunk_bytes: u64,
+}
+
+#[derive(Debug, Clone, serde::Serialize)]
+#[serde(untagged)]
+enum Only {
+    Cpu(CpuOnly),
+    Gpu(GpuOnly),
+}
+
+/// The figures of one backend: the kernel (the GPU kernel alone, or the CPU evaluation into
+/// touched memory) and end to end (solve + evaluate into the caller's memory) against the
+/// backend's ceiling (the store-only kernel, or the CPU store loop).
+#[derive(Debug, Clone, serde::Serialize)]
+struct Figures {
+    /// "cpu" or "gpu".
+    backend: &'static str,
+    /// What ran it: the adapter, or the CPU's thread count.
+    device: String,
+    #[serde(flatten)]
+    batch: BatchFigures,
+    #[serde(flatten)]
+    solve: SolveFigures,
+    /// The plain CPU store loop into touched memory (measured once per run of bench).
+    cpu_store_ceiling_samples_per_s: f64,
+    kernel_s: f64,
+    kernel_samples_per_s: f64,
+    end_to_end_s: f64,
+    end_to_end_samples_per_s: f64,
+    end_to_end_gb_per_s: f64,
+    kernel_fraction_of_ceiling: f64,
+    end_to_end_fraction_of_ceiling: f64,
+    chunks: usize,
+    #[serde(flatten)]
+    only: Only,
+}
+
+/// The batch, its solve timings and a touched output buffer, shared by both backends.
+struct Setup {
+    batch: hermite::Batch,
+    curves: Curves,
+    layout: Layout,
+    out: Vec<f32>,
+    spare: Vec<f64>,
+    figures: BatchFigures,
+    solve: SolveFigures,
+}
+
+impl Setup {
+    fn new(o: &Options) -> Result<Self> {
+        let batch = random::uniform(o.dim, o.splines, o.points, 1);
+        let knots = batch.total_points() as f64;
+        let fresh = median(o.runs, || {
+            let b = batch.clone();
+            let t = Instant::now();
+            let c = hermite::solve(b);
+            let d = t.elapsed();
+            drop(c);
+            Ok(d)
+        })?;
+        let mut setup = {
+            let curves = hermite::solve(batch.clone());
+            let layout = Layout::new(
+                &curves,
+                &Sampling::per_segment(o.samples),
+                Derivatives::None,
+            )?;
+            let floats = layout.floats();
+            hermite::samples::ensure_fits("the benchmark's output", floats as u128 * 4)?;
+            let mut out = vec![0f32; floats];
+            store_loop(&mut out); // touch every page once, outside the timings
+            Setup {
+                spare: hermite::solve(batch.clone()).into_spare(),
+                figures: BatchFigures {
+                    splines: o.splines,
+                    points: o.points,
+                    samples_per_segment: o.samples,
+                    dim: o.dim,
+                    samples: layout.len(),
+                    output_bytes: floats * 4,
+                },
+                solve: SolveFigures {
+                    solve_s: 0.0,
+                    solve_knots_per_s: 0.0,
+                    solve_fresh_memory_s: fresh.as_secs_f64(),
+                    solve_fresh_memory_knots_per_s: knots / fresh.as_secs_f64(),
+                },
+                batch,
+                curves,
+                layout,
+                out,
+            }
+        };
+        // Steady state: a caller solving batch after batch hands the slopes' memory back.
+        let solve = median(o.runs, || {
+            let (c, d) = setup.solve_again();
+            setup.give_back(c);
+            Ok(d)
+        })?;
+        setup.solve.solve_s = solve.as_secs_f64();
+        setup.solve.solve_knots_per_s = knots / solve.as_secs_f64();
+        Ok(setup)
+    }
+
+    /// Solves the batch again into the spare memory of the last solve; the caller hands the
+    /// result's memory back with [`Setup::give_back`].
+    fn solve_again(&mut self) -> (Curves, Duration) {
+        let b = self.batch.clone();
+        let t = Instant::now();
+        let c = hermite::solve::solve_reusing(b, std::mem::take(&mut self.spare));
+        let d = t.elapsed();
+        (c, d)
+    }
+
+    fn give_back(&mut self, c: Curves) {
+        self.spare = c.into_spare();
+    }
+
+    fn rate(&self, d: Duration) -> f64 {
+        self.layout.len() as f64 / d.as_secs_f64()
+    }
+
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "the figures every backend has, by name"
+    )]
+    fn figures(
+        &self,
+        backend: &'static str,
+        device: String,
+        cpu_ceiling: Duration,
+        ceiling: Duration,
+        kernel: Duration,
+        e2e: Duration,
+        chunks: usize,
+        only: Only,
+    ) -> Figures {
+        Figures {
+            backend,
+            device,
+            batch: self.figures.clone(),
+            solve: self.solve,
+            cpu_store_ceiling_samples_per_s: self.rate(cpu_ceiling),
+            kernel_s: kernel.as_secs_f64(),
+            kernel_samples_per_s: self.rate(kernel),
+            end_to_end_s: e2e.as_secs_f64(),
+            end_to_end_samples_per_s: self.rate(e2e),
+            end_to_end_gb_per_s: self.figures.output_bytes as f64 / e2e.as_secs_f64() / 1e9,
+            kernel_fraction_of_ceiling: ceiling.as_secs_f64() / kernel.as_secs_f64(),
+            end_to_end_fraction_of_ceiling: ceiling.as_secs_f64() / e2e.as_secs_f64(),
+            chunks,
+            only,
+        }
+    }
+}
+
+/// The CPU store ceiling, interleaved with the CPU evaluation when that is measured too.
+fn cpu_figures(o: &Options, setup: &mut Setup) -> Result<(Duration, Option<Figures>)> {
+    if o.backend == Which::Gpu {
+        let ceiling = median(o.runs, || Ok(time(|| store_loop(&mut setup.out))))?;
+        return Ok((ceiling, None));
+    }
+    let sampling = Sampling::per_segment(o.samples);
+    let [ceiling, kernel, e2e] = medians(o.runs, |i| {
+        Ok(match i {
+            0 => time(|| store_loop(&mut setup.out)),
+            1 => {
+                let t = Instant::now();
+                hermite::cpu::evaluate_into(&setup.curves, &setup.layout, &mut setup.out, None)?;
+                t.elapsed()
+            }
+            _ => {
+                let (c, solved) = setup.solve_again();
+                let t = Instant::now();
+                hermite::cpu::evaluate_into(&c, &setup.layout, &mut setup.out, None)?;
+                let d = solved + t.elapsed();
+                setup.give_back(c);
+                d
+            }
+        })
+    })?;
+    let fresh = median(o.runs, || {
+        let t = Instant::now();
+        let s = hermite::cpu::evaluate(&setup.curves, &sampling, Derivatives::None)?;
+        let d = t.elapsed();
+        drop(s);
+        Ok(d)
+    })?;
+    let only = Only::Cpu(CpuOnly {
+        fresh_memory_samples_per_s: setup.rate(fresh),
+    });
+    let device = format!("{} threads", rayon::current_num_threads());
+    let f = setup.figures("cpu", device, ceiling, ceiling, kernel, e2e, 1, only);
+    Ok((ceiling, Some(f)))
+}
+
+/// The store-only kernel, the kernel and the GPU end to end, interleaved.
+fn gpu_figures(o: &Options, setup: &mut Setup, cpu_ceiling: Duration) -> Result<Figures> {
+    let gpu = gpu(o)?;
+    let sampling = Sampling::per_segment(o.samples);
+    // Warm up: pipelines and buffers are made on first use.
+    gpu.time_kernel(&setup.curves, &sampling, Kernel::StoreOnly)?;
+    gpu.time_kernel(&setup.curves, &sampling, Kernel::Eval)?;
+    let mut phases = Vec::new();
+    let dim = o.dim;
+    let [store, kernel, e2e] = medians(o.runs, |i| {
+        if i < 2 {
+            let kernel = [Kernel::StoreOnly, Kernel::Eval][i];
+            return gpu.time_kernel(&setup.curves, &sampling, kernel);
+        }
+        let (c, solved) = setup.solve_again();
+        let t = Instant::now();
+        let out = &mut setup.out;
+        let mut copy = |chunk: &ChunkOut<'_>| {
+            let range = chunk.samples.start * dim..chunk.samples.end * dim;
+            hermite::samples::parallel_copy(&mut out[range], chunk.points);
+            Ok(())
+        };
+        let timings = gpu.stream(&c, &sampling, Derivatives::None, &mut copy)?;
+        let d = solved + t.elapsed();
+        setup.give_back(c);
+        phases.push((d, timings));
+        Ok(d)
+    })?;
+    phases.sort_by_key(|p| p.0);
+    let t = phases[phases.len() / 2].1;
+    let only = Only::Gpu(GpuOnly {
+        gpu_store_ceiling_samples_per_s: setup.rate(store),
+        upload_s: (t.pack + t.upload).as_secs_f64(),
+        pack_s: t.pack.as_secs_f64(),
+        wait_s: t.wait.as_secs_f64(),
+        readback_s: t.readback.as_secs_f64(),
+        chunk_bytes: t.chunk_bytes,
+    });
+    Ok(setup.figures(
+        "gpu",
+        gpu.describe(),
+        cpu_ceiling,
+        store,
+        kernel,
+        e2e,
+        t.chunks,
+        only,
+    ))
+}
+
+/// Runs the benchmark.
+pub fn run(o: &Options) -> Result<ExitCode> {
+    if o.points < 2 || o.samples == 0 || o.splines == 0 || !(1..=4).contains(&o.dim) {
+        return Err(Error::Invalid(
+            "bench needs --points >= 2, --samples >= 1, --splines >= 1 and --dim 1 to 4".into(),
+        ));
+    }
+    if o.sweep {
+        return sweep(o);
+    }
+    let mut setup = Setup::new(o)?;
+    let (cpu_ceiling, cpu) = cpu_figures(o, &mut setup)?;
+    let mut results: Vec<Figures> = cpu.into_iter().collect();
+    if o.backend != Which::Cpu {
+        results.push(gpu_figures(o, &mut setup, cpu_ceiling)?);
+    }
+    for f in &results {
+        if o.json {
+            println!("{}", serde_json::to_string(f).expect("figures serialise"));
+        } else {
+            print_table(f);
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_table(f: &Figures) {
+    let ms = |s: f64| format!("{:9.2} ms", s * 1e3);
+    let m = |r: f64| format!("{:8.0} M samples/s", r / 1e6);
+    let (b, v) = (&f.batch, &f.solve);
+    println!("== {} on {} ==", f.backend, f.device);
+    println!(
+        "batch: {} splines x {} points, {} samples per segment, dim {}: {} samples, {:.1} MB out, {} chunk(s)",
+        b.splines,
+        b.points,
+        b.samples_per_segment,
+        b.dim,
+        b.samples,
+        b.output_bytes as f64 / 1e6,
+        f.chunks
+    );
+    let gpu = match &f.only {
+        Only::Gpu(g) => Some(g),
+        Only::Cpu(_) => None,
+    };
+    if let Some(g) = gpu {
+        println!(
+            "chunks of up to {:.1} MB (--chunk-mib to change)",
+            g.chunk_bytes as f64 / 1e6
+        );
+    }
+    println!(
+        "solve            {}  {:8.0} M knots/s  (reusing memory; into fresh memory {:.2} ms, {:.0} M knots/s)",
+        ms(v.solve_s),
+        v.solve_knots_per_s / 1e6,
+        v.solve_fresh_memory_s * 1e3,
+        v.solve_fresh_memory_knots_per_s / 1e6
+    );
+    println!(
+        "cpu store loop   {}  (memory-write ceiling, touched memory)",
+        m(f.cpu_store_ceiling_samples_per_s)
+    );
+    if let Some(g) = gpu {
+        println!(
+            "store-only kernel{}  (GPU ceiling, same output and dispatch)",
+            m(g.gpu_store_ceiling_samples_per_s)
+        );
+        println!(
+            "pack + upload    {}  (packing {:.2} ms)",
+            ms(g.upload_s),
+            g.pack_s * 1e3
+        );
+    }
+    println!(
+        "{}       {}  {}  {:5.1}% of ceiling",
+        if gpu.is_some() {
+            "kernel    "
+        } else {
+            "evaluate  "
+        },
+        ms(f.kernel_s),
+        m(f.kernel_samples_per_s),
+        100.0 * f.kernel_fraction_of_ceiling
+    );
+    match &f.only {
+        Only::Cpu(c) => println!(
+            "evaluate (fresh memory, page faults included)    {}",
+            m(c.fresh_memory_samples_per_s)
+        ),
+        Only::Gpu(g) => println!(
+            "readback         {}  (and {:.2} ms waiting for the device)",
+            ms(g.readback_s),
+            g.wait_s * 1e3
+        ),
+    }
+    println!(
+        "end to end       {}  {}  {:5.2} GB/s  {:5.1}% of ceiling  (solve + evaluate into the caller's memory)",
+        ms(f.end_to_end_s),
+        m(f.end_to_end_samples_per_s),
+        f.end_to_end_gb_per_s,
+        100.0 * f.end_to_end_fraction_of_ceiling
+    );
+}
+
+/// Peak resident memory of this process so far (`VmHWM`), in bytes, where Linux reports it.
+fn peak_memory() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    Some(line.split_whitespace().nth(1)?.parse::<u64>().ok()? * 1024)
+}
+
+fn sweep(o: &Options) -> Result<ExitCode> {
+    let per_spline = (o.points - 1) * o.samples as usize + 1;
+    let gpu = if o.backend == Which::Cpu {
+        None
+    } else {
+        Some(gpu(o)?)
+    };
+    let sampling = Sampling::per_segment(o.samples);
+    let mut buffer = Vec::new();
+    if !o.json {
+        println!("total samples  backend  seconds  M samples/s  ns/sample  peak memory MB");
+    }
+    for exp in 5..=9 {
+        let splines = (10usize.pow(exp) / per_spline).max(1);
+        let curves = hermite::solve(random::uniform(o.dim, splines, o.points, exp.into()));
+        let total = Layout::new(&curves, &sampling, Derivatives::None)?.len();
+        let mut rows = Vec::new();
+        if o.backend != Which::Gpu {
+            let mut consume = |c: &ChunkOut<'_>| {
+                std::hint::black_box(c.points);
+                Ok(())
+            };
+            hermite::cpu::stream(&curves, &sampling, Derivatives::None, &mut consume)?;
+            let d = median(o.runs, || {
+                let t = Instant::now();
+                hermite::cpu::stream(&curves, &sampling, Derivatives::None, &mut consume)?;
+                Ok(t.elapsed())
+            })?;
+            rows.push(("cpu", d));
+        }
+        if let Some(gpu) = &gpu {
+            let mut copy = |c: &ChunkOut<'_>| {
+                let n = c.points.len();
+                buffer.resize(buffer.len().max(n), 0.0);
+                buffer[..n].copy_from_slice(c.points);
+                Ok(())
+            };
+            gpu.stream(&curves, &sampling, Derivatives::None, &mut copy)?;
+            let d = median(o.runs, || {
+                let t = Instant::now();
+                gpu.stream(&curves, &sampling, Derivatives::None, &mut copy)?;
+                Ok(t.elapsed())
+            })?;
+            rows.push(("gpu", d));
+        }
+        let peak = peak_memory().map_or(f64::NAN, |b| b as f64 / 1e6);
+        for (backend, d) in rows {
+            let s = d.as_secs_f64();
+            if o.json {
+                println!(
+                    "{}",
+                    serde_json::json!({"sweep": true, "backend": backend, "samples": total, "seconds": s,
+                        "samples_per_s": total as f64 / s, "peak_memory_bytes": peak * 1e6})
+                );
+            } else {
+                println!(
+                    "{total:>13}  {backend:>7}  {s:7.3}  {:11.0}  {:9.2}  {peak:14.0}",
+                    total as f64 / s / 1e6,
+                    s * 1e9 / total as f64
+                );
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,246 @@
+//! The kernels: `shaders/eval.wgsl` behind a prelude per dim, the bind group layout, and
+//! one compute pipeline per (entry point, dim, S, derivatives), made on first use.
+
+use std::collections::HashMap;
+use std::sync::Mutex;
+
+use super::device::Device;
+use super::layout::{TILE, node_vec4s};
+use crate::error::Result;
+
+/// The kernel source (`shaders/eval.wgsl`), without its prelude.
+const SHADER: &str = include_str!("../../shaders/eval.wgsl");
+
+/// The kernel for points of `dim` coordinates: `shaders/eval.wgsl` after a prelude that
+/// fixes what WGSL cannot choose by override constant. `Vec`, a point's type, keeps the
+/// arithmetic to `dim` components without relying on the driver to drop unused ones;
+/// `Element` is the output's element type, one vector store per sample (three scalar
+/// stores for dim 3, whose vec3 array elements would be padded to 16 bytes);
+/// `NODE_VEC4S` is the node record's size, and `head`/`tail` read a point and a slope out
+/// of its vec4s. `TILE` (the workgroup size) comes from [`TILE`] here, so the two cannot
+/// disagree.
+pub fn shader(dim: usize) -> String {
+    let (vec, head, tail, element, elements, pick) = match dim {
+        1 => ("f32", "v.x", "v.z", "f32", 1, "v"),
+        2 => ("vec2<f32>", "v.xy", "v.zw", "vec2<f32>", 1, "v"),
+        3 => ("vec3<f32>", "v.xyz", "v.xyz", "f32", 3, "v[c]"),
+        _ => ("vec4<f32>", "v", "v", "vec4<f32>", 1, "v"),
+    };
+    format!(
+        "// Prelude for dim {dim}, written by shader() in src/gpu/pipelines.rs.\n\
+         const DIM: u32 = {dim}u;\n\
+         const TILE: u32 = {TILE}u;\n\
+         const NODE_VEC4S: u32 = {vec4s}u;\n\
+         alias Vec = {vec};\n\
+         fn head(v: vec4<f32>) -> Vec {{ return {head}; }}\n\
+         fn tail(v: vec4<f32>) -> Vec {{ return {tail}; }}\n\
+         alias Element = {element};\n\
+         const ELEMENTS: u32 = {elements}u;\n\
+         fn element(v: Vec, c: u32) -> Element {{ return {pick}; }}\n\n{SHADER}",
+        vec4s = node_vec4s(dim),
+    )
+}
+
+/// Which kernel of `shaders/eval.wgsl` to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Kernel {
+    /// The Hermite evaluation.
+    Eval,
+    /// The same stores with no loads or arithmetic (a benchmark's ceiling).
+    StoreOnly,
+}
+
+/// How the kernel's invocations map onto samples (both shapes give the same results
+/// within f32 rounding).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Shape {
+    /// `eval`: a workgroup stages [`TILE`] segments, then neighbouring invocations write
+    /// neighbouring samples (coalesced stores, what real GPUs want).
+    Tiles,
+    /// `eval_lanes`: one invocation per segment looping over its samples (fastest where
+    /// the "GPU" is a CPU's SIMD lanes, as on lavapipe).
+    Lanes,
+}
+
+impl Shape {
+    /// The shape for an adapter: lanes on CPU adapters, tiles elsewhere.
+    pub fn for_adapter(info: &wgpu::AdapterInfo) -> Self {
+        if info.device_type == wgpu::DeviceType::Cpu {
+            Shape::Lanes
+        } else {
+            Shape::Tiles
+        }
+    }
+
+    /// `tiles` or `lanes`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "tiles" => Some(Shape::Tiles),
+            "lanes" => Some(Shape::Lanes),
+            _ => None,
+        }
+    }
+
+    fn entry_point(self, kernel: Kernel) -> &'static str {
+        match (self, kernel) {
+            (Shape::Tiles, Kernel::Eval) => "eval",
+            (Shape::Tiles, Kernel::StoreOnly) => "store_only",
+            (Shape::Lanes, Kernel::Eval) => "eval_lanes",
+            (Shape::Lanes, Kernel::StoreOnly) => "store_only_lanes",
+        }
+    }
+}
+
+/// A pipeline's entry point, dim (its shader module) and override constants (S,
+/// derivatives).
+type PipelineKey = (&'static str, usize, u32, bool);
+
+/// The bind group layout, one shader module per dim and one pipeline per key.
+pub(crate) struct Pipelines {
+    pub(crate) layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+    modules: Mutex<HashMap<usize, wgpu::ShaderModule>>,
+    pipelines: Mutex<HashMap<PipelineKey, wgpu::ComputePipeline>>,
+}
+
+impl Pipelines {
+    /// The layouts every kernel shares: params (uniform), nodes, segments, the basis table
+    /// (read-only storage), points and derivatives (read-write storage).
+    pub(crate) fn new(device: &Device) -> Result<Self> {
+        device.scoped("the bind group layout", || {
+            let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
+                binding,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            };
+            let storage = |read_only| wgpu::BufferBindingType::Storage { read_only };
+            let d = &device.device;
+            let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("eval"),
+                entries: &[
+                    entry(0, wgpu::BufferBindingType::Uniform),
+                    entry(1, storage(true)),
+                    entry(2, storage(true)),
+                    entry(3, storage(true)),
+                    entry(4, storage(false)),
+                    entry(5, storage(false)),
+                ],
+            });
+            let pipeline_layout = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("eval"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            Ok(Pipelines {
+                layout,
+                pipeline_layout,
+                modules: Mutex::default(),
+                pipelines: Mutex::default(),
+            })
+        })
+    }
+
+    /// The pipeline of `kernel` in `shape` for `dim`, S and derivatives.
+    pub(crate) fn get(
+        &self,
+        device: &Device,
+        shape: Shape,
+        kernel: Kernel,
+        dim: usize,
+        per: u32,
+        derivatives: bool,
+    ) -> Result<wgpu::ComputePipeline> {
+        let key = (shape.entry_point(kernel), dim, per, derivatives);
+        let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(p) = cache.get(&key) {
+            return Ok(p.clone());
+        }
+        let constants = [
+            ("SAMPLES", f64::from(per)),
+            ("DERIVATIVES", f64::from(u8::from(derivatives))),
+        ];
+        let pipeline = device.scoped("creating the pipeline", || {
+            let mut modules = self.modules.lock().unwrap_or_else(|p| p.into_inner());
+            let module = modules.entry(dim).or_insert_with(|| {
+                device
+                    .device
+                    .create_shader_module(wgpu::ShaderModuleDescriptor {
+                        label: Some("eval.wgsl"),
+                        source: wgpu::ShaderSource::Wgsl(shader(dim).into()),
+                    })
+            });
+            Ok(device
+                .device
+                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(key.0),
+                    layout: Some(&self.pipeline_layout),
+                    module,
+                    entry_point: Some(key.0),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &constants,
+                        zero_initialize_workgroup_memory: false,
+                    },
+                    cache: None,
+                }))
+        })?;
+        cache.insert(key, pipeline.clone());
+        Ok(pipeline)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gpu::layout::{LAST_SEGMENT, Params};
+
+    /// The kernel parses and validates with naga (no GPU needed) for every dim, its
+    /// workgroups are [`TILE`] wide, and the Rust twins match its layout.
+    #[test]
+    fn shader_validates_and_layouts_match() {
+        for dim in 1..=4 {
+            let module = naga::front::wgsl::parse_str(&shader(dim))
+                .unwrap_or_else(|e| panic!("eval.wgsl for dim {dim}: {e}"));
+            naga::valid::Validator::new(
+                naga::valid::ValidationFlags::all(),
+                naga::valid::Capabilities::default(),
+            )
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("eval.wgsl for dim {dim}: {e:?}"));
+            for entry in ["eval", "store_only", "eval_lanes", "store_only_lanes"] {
+                let e = module
+                    .entry_points
+                    .iter()
+                    .find(|e| e.name == entry)
+                    .unwrap_or_else(|| panic!("{entry} in eval.wgsl"));
+                assert_eq!(e.workgroup_size, [TILE, 1, 1], "{entry}: workgroup size");
+            }
+        }
+        let module = naga::front::wgsl::parse_str(&shader(2)).unwrap();
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).unwrap();
+        let params = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some("Params"))
+            .expect("Params in eval.wgsl");
+        assert_eq!(layouter[params.0].size as usize, size_of::<Params>());
+        let constant = |name: &str| {
+            let (_, c) = module
+                .constants
+                .iter()
+                .find(|(_, c)| c.name.as_deref() == Some(name))
+                .unwrap();
+            match module.global_expressions[c.init] {
+                naga::Expression::Literal(naga::Literal::U32(v)) => v,
+                ref e => panic!("{name}: {e:?}"),
+            }
+        };
+        assert_eq!(constant("TILE"), TILE);
+        assert_eq!(constant("LAST_SEGMENT"), LAST_SEGMENT);
+    }
+}

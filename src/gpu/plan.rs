@@ -1,0 +1,179 @@
+//! Chunk planning, pure and testable without a GPU: how many samples, nodes and segments
+//! one dispatch may hold on a device ([`Budget`]), and the batch cut into [`Chunk`]s that
+//! respect it ([`plan`]).
+
+use super::layout::{Chunk, SegmentEntry, TILE, node_floats};
+use crate::curves::Curves;
+use crate::error::{Error, Result};
+
+/// What one chunk may hold on a device: its output, node table and segment table must
+/// each fit one storage binding, and its workgroups one dispatch dimension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Budget {
+    /// Samples (positions of `dim` f32; derivatives take the same again).
+    pub samples: usize,
+    /// Nodes in the node table.
+    pub nodes: usize,
+    /// Segments in the segment table (and so `TILE` times the workgroups).
+    pub segments: usize,
+}
+
+impl Budget {
+    /// The budget for `dim`-D points at `per` samples per segment on a device with
+    /// `limits`, its bindings capped at `max_chunk_bytes` when given. Refused when not
+    /// even one segment (with its spline's final sample) would fit.
+    pub fn for_limits(
+        limits: &wgpu::Limits,
+        max_chunk_bytes: Option<u64>,
+        dim: usize,
+        per: u32,
+    ) -> Result<Self> {
+        let device = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size)
+            .min(u64::from(u32::MAX));
+        let binding = device.min(max_chunk_bytes.unwrap_or(u64::MAX));
+        let samples = (binding / (4 * dim as u64)) as usize;
+        let nodes = (binding / (4 * node_floats(dim) as u64)) as usize;
+        let workgroups = u64::from(limits.max_compute_workgroups_per_dimension);
+        let entry = size_of::<SegmentEntry>() as u64;
+        let segments = (workgroups * u64::from(TILE)).min(binding / entry) as usize;
+        if per as usize + 1 > samples || nodes < 2 || segments < 1 || table_bytes(per) > device {
+            return Err(Error::Invalid(format!(
+                "{per} samples per segment do not fit one GPU chunk of {binding} bytes"
+            )));
+        }
+        Ok(Budget {
+            samples,
+            nodes,
+            segments,
+        })
+    }
+}
+
+/// Bytes of the basis table for S samples per segment: two vec4 per parameter `j / S`,
+/// `j = 0..=S`.
+pub fn table_bytes(samples_per_segment: u32) -> u64 {
+    (u64::from(samples_per_segment) + 1) * 32
+}
+
+/// Splits the batch (sampled at `per` samples per segment, spline `s`'s samples starting
+/// at `offsets[s]`) into chunks within `budget`, splitting inside splines where needed.
+/// Every chunk holds at least one segment ([`Budget::for_limits`] makes sure one fits).
+pub fn plan(curves: &Curves, per: usize, offsets: &[usize], budget: Budget) -> Vec<Chunk> {
+    let (max_samples, max_nodes, max_segments) = (budget.samples, budget.nodes, budget.segments);
+    let mut chunks = Vec::new();
+    let (mut s, mut k) = (0, 0);
+    while s < curves.len() {
+        let start = (s, k);
+        let first_node = curves.node_offsets[s] + k;
+        let first_sample = offsets[s] + k * per;
+        let (mut samples, mut nodes, mut segments) = (0, 1, 0);
+        while s < curves.len() {
+            let left = curves.segments(s) - k;
+            if samples + left * per < max_samples
+                && nodes + left <= max_nodes
+                && segments + left <= max_segments
+            {
+                samples += left * per + 1;
+                nodes += left + 1;
+                segments += left;
+                (s, k) = (s + 1, 0);
+                continue;
+            }
+            // Take what fits of this spline (not its last segment: that one needs the
+            // final sample too), then close the chunk.
+            let fit = ((max_samples - samples) / per)
+                .min(max_nodes.saturating_sub(nodes))
+                .min(max_segments - segments)
+                .min(left - 1);
+            samples += fit * per;
+            nodes += fit;
+            segments += fit;
+            k += fit;
+            break;
+        }
+        // A chunk that ended on a whole spline counted one node too many for the next.
+        let node_count = if k == 0 { nodes - 1 } else { nodes };
+        assert!(segments > 0, "a chunk budget smaller than one segment");
+        chunks.push(Chunk {
+            start,
+            nodes: first_node..first_node + node_count,
+            samples: first_sample..first_sample + samples,
+            segments,
+        });
+    }
+    chunks
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gpu::layout::{LAST_SEGMENT, pack};
+    use crate::sampling::{Derivatives, Layout, Sampling};
+
+    /// Chunks tile the batch exactly: segments, nodes and samples, at any budget.
+    #[test]
+    fn chunks_tile_the_batch() {
+        let curves = crate::solve(crate::random::mixed(2, 50, 3));
+        let per = 5;
+        let layout = Layout::new(&curves, &Sampling::PerSegment(per), Derivatives::None).unwrap();
+        let offsets = &layout.offsets;
+        for b in [
+            per as usize + 1,
+            per as usize + 2,
+            3 * per as usize,
+            64,
+            1000,
+            usize::MAX / 2,
+        ] {
+            let budget = Budget {
+                samples: b,
+                nodes: b,
+                segments: b,
+            };
+            let chunks = plan(&curves, per as usize, offsets, budget);
+            let (mut segments, mut sample) = (0, 0);
+            for c in &chunks {
+                assert_eq!(c.samples.start, sample);
+                assert!(c.samples.len() <= b && c.nodes.len() <= b && c.segments <= b);
+                assert_eq!(c.nodes.len(), c.segments + splines_touched(&curves, c));
+                sample = c.samples.end;
+                segments += c.segments;
+            }
+            assert_eq!(sample, layout.len());
+            assert_eq!(segments, curves.total_segments());
+        }
+    }
+
+    /// Splines with a segment in the chunk (each brings one node more than segments).
+    fn splines_touched(curves: &Curves, c: &Chunk) -> usize {
+        let mut nodes = vec![0.0; c.nodes.len() * node_floats(curves.dim())];
+        let mut segments = vec![[0; 2]; c.segments];
+        pack(curves, c, &mut nodes, &mut segments);
+        let ends = segments.iter().filter(|s| s[0] & LAST_SEGMENT != 0).count();
+        let open_tail = usize::from(segments.last().is_some_and(|s| s[0] & LAST_SEGMENT == 0));
+        ends + open_tail
+    }
+
+    /// lavapipe's limits give its 128 MiB binding and 65 535 workgroups; a cap below one
+    /// segment's samples is refused, and so is an S whose table would not fit.
+    #[test]
+    fn budgets_follow_the_limits() {
+        let limits = wgpu::Limits {
+            max_storage_buffer_binding_size: 128 << 20,
+            max_buffer_size: 1 << 40,
+            max_compute_workgroups_per_dimension: 65_535,
+            ..wgpu::Limits::default()
+        };
+        let b = Budget::for_limits(&limits, None, 2, 32).unwrap();
+        assert_eq!(b.samples, (128 << 20) / 8);
+        assert_eq!(b.nodes, (128 << 20) / 16);
+        assert_eq!(b.segments, 65_535 * TILE as usize);
+        let capped = Budget::for_limits(&limits, Some(4096), 3, 32).unwrap();
+        assert_eq!(capped.samples, 4096 / 12);
+        assert!(Budget::for_limits(&limits, Some(32 * 8), 2, 32).is_err());
+        assert!(Budget::for_limits(&limits, Some(33 * 8), 2, 32).is_ok());
+        assert!(Budget::for_limits(&limits, None, 2, u32::MAX).is_err());
+    }
+}

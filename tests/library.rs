@@ -1,0 +1,88 @@
+//! The library as a dependency sees it: no command-line crates in its tree without the
+//! default `cli` feature, and its samples know their layout.
+
+use hermite::{Batch, Derivatives, End, Knots, Sampling};
+
+/// The crates a library user does not want from a spline library.
+const COMMAND_LINE_CRATES: [&str; 3] = ["clap", "ctrlc", "env_logger"];
+
+/// The normal dependency tree of this package, one crate name per line.
+fn tree(features: &[&str]) -> Vec<String> {
+    let mut args = vec![
+        "tree",
+        "--locked",
+        "--offline",
+        "-e",
+        "normal",
+        "--prefix",
+        "none",
+    ];
+    args.extend_from_slice(features);
+    let out = std::process::Command::new(env!("CARGO"))
+        .args(&args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("cargo runs");
+    assert!(
+        out.status.success(),
+        "cargo tree failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .filter_map(|l| l.split_whitespace().next().map(str::to_owned))
+        .collect()
+}
+
+#[test]
+fn without_default_features_no_command_line_crates() {
+    let library = tree(&["--no-default-features"]);
+    assert!(library.iter().any(|c| c == "wgpu"), "{library:?}");
+    for c in COMMAND_LINE_CRATES {
+        assert!(!library.iter().any(|l| l == c), "{c} in the library's tree");
+    }
+    // The command still has them (so the check above can see them when they leak).
+    let command = tree(&[]);
+    for c in COMMAND_LINE_CRATES {
+        assert!(
+            command.iter().any(|l| l == c),
+            "{c} missing from the command's tree"
+        );
+    }
+}
+
+/// `check::compare` refuses samples whose layout is not the curves' (another S, another
+/// batch, a doctored offset) instead of misreading them.
+#[test]
+fn compare_refuses_a_mismatched_layout() {
+    let mut batch = Batch::new(2).unwrap();
+    batch
+        .push(
+            &[0.0, 0.0, 1.0, 2.0, 3.0, 3.0],
+            End::Natural,
+            &Knots::Uniform,
+        )
+        .unwrap();
+    let curves = hermite::solve(batch.clone());
+    let samples =
+        hermite::cpu::evaluate(&curves, &Sampling::per_segment(8), Derivatives::First).unwrap();
+    assert!(hermite::check::compare(&curves, &samples).unwrap().passed());
+    let mut wrong = samples.clone();
+    wrong.layout.sampling = Sampling::per_segment(4);
+    let e = hermite::check::compare(&curves, &wrong)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("do not match"), "{e}");
+    batch
+        .push(&[0.0, 0.0, 1.0, 1.0], End::Natural, &Knots::Uniform)
+        .unwrap();
+    let other = hermite::solve(batch);
+    assert!(hermite::check::compare(&other, &samples).is_err());
+    let mut short = samples.clone();
+    short.points.pop();
+    assert!(hermite::check::compare(&curves, &short).is_err());
+    let mut missing = samples;
+    missing.derivatives = None;
+    assert!(hermite::check::compare(&curves, &missing).is_err());
+}

@@ -512,3 +512,42 @@ fn command_line_gpu_matches_cpu_in_every_format() {
         assert!(rows.next().is_none(), "more csv rows than samples");
     }
 }
+
+/// A caller's own device (a renderer's, say), opened without `MAPPABLE_PRIMARY_BUFFERS`:
+/// `Gpu::from_device` evaluates on it over the staging path, matches the reference, and
+/// leaves the device usable by its owner.
+#[test]
+fn a_callers_device_evaluates_over_staging() {
+    let Some(ours) = common::gpu() else { return };
+    let name = ours.info().name.clone();
+    drop(ours);
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+    desc.backends = wgpu::Backends::all();
+    let instance = wgpu::Instance::new(desc);
+    let adapter = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()))
+        .into_iter()
+        .find(|a| a.get_info().name == name)
+        .expect("the adapter the tests use");
+    let (device, queue) =
+        pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).unwrap();
+    let gpu = Gpu::from_device(device.clone(), queue.clone()).unwrap();
+    assert_eq!(gpu.transfer(), Transfer::Staging, "{}", gpu.describe());
+    let curves = solve(mixed(3, 30, 77));
+    let samples = gpu
+        .evaluate(&curves, &Sampling::PerSegment(9), Derivatives::First)
+        .unwrap();
+    assert_matches_reference(&curves, &samples, "a caller's device");
+    drop(gpu);
+    // The owner's device and queue still work.
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("the caller's"),
+        size: 64,
+        usage: wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    queue.write_buffer(&buffer, 0, &[1; 64]);
+    queue.submit([]);
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .expect("the caller's device is still usable");
+}

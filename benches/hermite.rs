@@ -58,7 +58,7 @@ fn evaluate(c: &mut Criterion) {
     g.throughput(Throughput::Elements(total as u64));
     g.sample_size(10);
     g.bench_function("cpu f32, touched memory", |b| {
-        b.iter(|| hermite::cpu::evaluate_into(&curves, &layout, &mut out, None).unwrap())
+        b.iter(|| hermite::cpu::evaluate_into(&curves, &layout, &mut out, None, None).unwrap())
     });
     match GpuOptions::from_env().and_then(|o| Gpu::with_options(&o)) {
         Ok(gpu) => {

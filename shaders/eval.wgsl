@@ -17,7 +17,7 @@
 // from a table shared by all. `eval_lanes`, for CPU adapters: one invocation per segment.
 
 override SAMPLES: u32 = 16u;     // S, samples per segment
-override DERIVATIVES: bool = false;
+override DERIVATIVES: u32 = 0u;  // the order of derivatives written besides positions: 0, 1, 2
 
 const LAST_SEGMENT: u32 = 0x80000000u;
 
@@ -34,10 +34,12 @@ struct Params {
 @group(0) @binding(1) var<storage, read> nodes: array<vec4<f32>>;
 // Per segment: its first node | LAST_SEGMENT for a spline's last, and the bits of its h.
 @group(0) @binding(2) var<storage, read> segments: array<vec2<u32>>;
-// For j = 0..=S: table[2j] = (H0, H1, H2, H3)(j/S), table[2j + 1] = their derivatives.
+// For j = 0..=S: table[3j] = (H0, H1, H2, H3)(j/S), table[3j + 1] and table[3j + 2] their
+// first and second derivatives.
 @group(0) @binding(3) var<storage, read> table: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read_write> points: array<Element>;
 @group(0) @binding(5) var<storage, read_write> derivatives: array<Element>;
+@group(0) @binding(6) var<storage, read_write> second_derivatives: array<Element>;
 
 // A node's point and slope.
 struct Node {
@@ -103,13 +105,29 @@ fn hermite_d1(dw: vec4<f32>, s: Segment) -> Vec {
     return (dw.w * s.dp + dw.y * s.d0 + dw.z * s.d1) * s.inv_h;
 }
 
-fn store(sample: u32, value: Vec, derivative: Vec) {
+// The second derivative (H0'' = -H3''): (H3'' (p1 - p0) + H1'' d0 + H2'' d1) / h / h.
+fn hermite_d2(ddw: vec4<f32>, s: Segment) -> Vec {
+    return (ddw.w * s.dp + ddw.y * s.d0 + ddw.z * s.d1) * s.inv_h * s.inv_h;
+}
+
+// (H0'', H1'', H2'', H3'')(u), as `bases_d2` in src/basis.rs.
+fn bases_d2(u: f32) -> vec4<f32> {
+    let h3 = 6.0 - 12.0 * u;
+    return vec4<f32>(-h3, 6.0 * u - 4.0, 6.0 * u - 2.0, h3);
+}
+
+fn store(sample: u32, value: Vec, derivative: Vec, second: Vec) {
     for (var c = 0u; c < ELEMENTS; c++) {
         points[sample * ELEMENTS + c] = element(value, c);
     }
-    if DERIVATIVES {
+    if DERIVATIVES >= 1u {
         for (var c = 0u; c < ELEMENTS; c++) {
             derivatives[sample * ELEMENTS + c] = element(derivative, c);
+        }
+    }
+    if DERIVATIVES >= 2u {
+        for (var c = 0u; c < ELEMENTS; c++) {
+            second_derivatives[sample * ELEMENTS + c] = element(second, c);
         }
     }
 }
@@ -117,10 +135,14 @@ fn store(sample: u32, value: Vec, derivative: Vec) {
 // One sample at parameter u, its bases computed (eval_lanes and the final knots).
 fn sample_at(s: Segment, sample: u32, u: f32) {
     var derivative = Vec(0.0);
-    if DERIVATIVES {
+    var second = Vec(0.0);
+    if DERIVATIVES >= 1u {
         derivative = hermite_d1(bases_d1(u), s);
     }
-    store(sample, hermite(bases(u), s), derivative);
+    if DERIVATIVES >= 2u {
+        second = hermite_d2(bases_d2(u), s);
+    }
+    store(sample, hermite(bases(u), s), derivative, second);
 }
 
 var<workgroup> tile: array<Segment, TILE>;
@@ -138,10 +160,14 @@ fn eval(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) i
         let j = r - l * SAMPLES;
         let s = tile[l];
         var derivative = Vec(0.0);
-        if DERIVATIVES {
-            derivative = hermite_d1(table[2u * j + 1u], s);
+        var second = Vec(0.0);
+        if DERIVATIVES >= 1u {
+            derivative = hermite_d1(table[3u * j + 1u], s);
         }
-        store(s.first + j, hermite(table[2u * j], s), derivative);
+        if DERIVATIVES >= 2u {
+            second = hermite_d2(table[3u * j + 2u], s);
+        }
+        store(s.first + j, hermite(table[3u * j], s), derivative, second);
     }
     // The final knot (u = 1) of a spline whose last segment is here.
     if i < count && tile[i].last {
@@ -180,7 +206,7 @@ fn store_only_lanes(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     for (var j = 0u; j < SAMPLES; j++) {
         let sample = g * SAMPLES + j;
-        store(sample, Vec(f32(sample)), Vec(0.0));
+        store(sample, Vec(f32(sample)), Vec(0.0), Vec(0.0));
     }
 }
 
@@ -191,6 +217,6 @@ fn store_only(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_in
     let count = min(TILE, params.segments - first_segment);
     let base = first_segment * SAMPLES;
     for (var r = i; r < count * SAMPLES; r += TILE) {
-        store(base + r, Vec(f32(base + r)), Vec(0.0));
+        store(base + r, Vec(f32(base + r)), Vec(0.0), Vec(0.0));
     }
 }

@@ -56,24 +56,15 @@ pub fn bezier(p0: f64, d0: f64, d1: f64, p1: f64) -> [f64; 4] {
     [p0, p0 + d0 / 3.0, p1 - d1 / 3.0, p1]
 }
 
-/// The bases and their first derivatives at the `S + 1` parameters `u = j / S`,
-/// `j = 0..=S`, in f32: one table serves every segment of a batch (the CPU fast path
-/// and the GPU kernel read the same table).
-pub fn table(samples_per_segment: u32) -> Vec<[f32; 8]> {
+/// The bases, their first and their second derivatives at the `S + 1` parameters
+/// `u = j / S`, `j = 0..=S`, in f32 (a row: H0..H3, H0'..H3', H0''..H3''): one table serves
+/// every segment of a batch (the CPU fast path and the GPU kernel read the same table).
+pub fn table(samples_per_segment: u32) -> Vec<[f32; 12]> {
     (0..=samples_per_segment)
         .map(|j| {
             let u = f64::from(j) / f64::from(samples_per_segment);
-            let (h, d) = (bases(u), bases_d1(u));
-            [
-                h[0] as f32,
-                h[1] as f32,
-                h[2] as f32,
-                h[3] as f32,
-                d[0] as f32,
-                d[1] as f32,
-                d[2] as f32,
-                d[3] as f32,
-            ]
+            let (h, d, dd) = (bases(u), bases_d1(u), bases_d2(u));
+            std::array::from_fn(|i| [h, d, dd][i / 4][i % 4] as f32)
         })
         .collect()
 }

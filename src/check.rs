@@ -65,17 +65,38 @@ pub fn segment_scale(curves: &Curves, s: usize, k: usize) -> (f64, f64) {
     (scale, scale / h)
 }
 
+/// The scale second derivatives of segment `k` of spline `s` are measured against: the
+/// control data's magnitude times the largest second-derivative basis (|H0''| = |H3''| = 6
+/// at the ends), over `h²`. The f32 sum of three products of up to 18 times that magnitude
+/// keeps its error within [`F32_TOLERANCE`] of this scale.
+pub fn second_derivative_scale(curves: &Curves, s: usize, k: usize) -> f64 {
+    let (scale, _) = segment_scale(curves, s, k);
+    let x = curves.knots(s);
+    let h = x[k + 1] - x[k];
+    6.0 * scale / (h * h)
+}
+
 /// Compares `samples` with the f64 reference of `curves` under the same layout; samples
 /// laid out for other curves, or with another sampling, are refused with an error.
 pub fn compare(curves: &Curves, samples: &Samples) -> Result<Comparison> {
     let layout = &samples.layout;
     layout.check_matches(curves)?;
     let floats = layout.floats();
-    let given = samples.derivatives.as_ref().map(Vec::len);
-    if samples.points.len() != floats || given != layout.derivatives.first().then_some(floats) {
+    let given = (
+        samples.points.len(),
+        samples.derivatives.as_ref().map(Vec::len),
+        samples.second_derivatives.as_ref().map(Vec::len),
+    );
+    let d = layout.derivatives;
+    if given
+        != (
+            floats,
+            d.first().then_some(floats),
+            d.second().then_some(floats),
+        )
+    {
         return Err(Error::Invalid(format!(
-            "the samples hold {} positions (derivatives {given:?}) for a layout of {floats}",
-            samples.points.len()
+            "the samples hold {given:?} values for a layout of {floats} each"
         )));
     }
     let reference = crate::cpu::reference(curves, &layout.sampling, layout.derivatives)?;
@@ -84,6 +105,7 @@ pub fn compare(curves: &Curves, samples: &Samples) -> Result<Comparison> {
     for s in 0..curves.len() {
         for (i, (k, _)) in layout.parameters(curves, s).enumerate() {
             let (scale, derivative_scale) = segment_scale(curves, s, k);
+            let second_scale = second_derivative_scale(curves, s, k);
             let at = (layout.offsets[s] + i) * dim;
             let mut pairs: Vec<(f64, f64, f64)> = (0..dim)
                 .map(|j| {
@@ -95,6 +117,11 @@ pub fn compare(curves: &Curves, samples: &Samples) -> Result<Comparison> {
                 pairs.extend(
                     (0..dim).map(|j| (f64::from(got[at + j]), want[at + j], derivative_scale)),
                 );
+            }
+            let second = (&samples.second_derivatives, &reference.second_derivatives);
+            if let (Some(got), Some(want)) = second {
+                pairs
+                    .extend((0..dim).map(|j| (f64::from(got[at + j]), want[at + j], second_scale)));
             }
             c.samples += 1;
             let mut bad = false;

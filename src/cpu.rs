@@ -4,11 +4,11 @@
 use rayon::prelude::*;
 use wide::f32x4;
 
-use crate::basis::{bases, bases_d1, combine, table};
+use crate::basis::{bases, bases_d1, bases_d2, combine, table};
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::samples::{ChunkOut, Samples, Sink, ensure_fits};
-use crate::sampling::{Derivatives, Layout, Sampling};
+use crate::sampling::{Derivatives, Extrapolate, Layout, Parameters, Sampling, segment_of};
 use crate::solve::split_runs;
 
 /// Samples in one piece of [`stream`]: about 16 MB of 2-D positions.
@@ -22,14 +22,16 @@ pub fn evaluate(curves: &Curves, sampling: &Sampling, derivatives: Derivatives) 
         layout,
         points,
         derivatives,
+        second_derivatives,
     } = &mut out;
-    evaluate_into(curves, layout, points, derivatives.as_deref_mut())?;
+    let d2 = second_derivatives.as_deref_mut();
+    evaluate_into(curves, layout, points, derivatives.as_deref_mut(), d2)?;
     Ok(out)
 }
 
 /// The fast f32 path into memory the caller owns, laid out by `layout` (made for these
-/// `curves`): `points` (and `derivatives`, when the layout has them) hold exactly
-/// `layout.floats()` values. For each segment, per coordinate:
+/// `curves`): `points`, and the derivatives the layout has, hold exactly
+/// `layout.floats()` values each. For each segment, per coordinate:
 /// `p = p0 + H3 (p1 - p0) + H1 d0 + H2 d1` with `d0 = h m_k`, `d1 = h m_{k+1}` rounded to
 /// f32 exactly as the GPU's packing does, and the bases from [`table`].
 pub fn evaluate_into(
@@ -37,45 +39,77 @@ pub fn evaluate_into(
     layout: &Layout,
     points: &mut [f32],
     derivatives: Option<&mut [f32]>,
+    second_derivatives: Option<&mut [f32]>,
 ) -> Result<()> {
     curves.check_f32()?;
     layout.check_matches(curves)?;
     let floats = layout.floats();
-    let given = derivatives.as_ref().map(|d| d.len());
-    if points.len() != floats || given != layout.derivatives.first().then_some(floats) {
+    let given = (
+        points.len(),
+        derivatives.as_ref().map(|d| d.len()),
+        second_derivatives.as_ref().map(|d| d.len()),
+    );
+    let d = layout.derivatives;
+    if given
+        != (
+            floats,
+            d.first().then_some(floats),
+            d.second().then_some(floats),
+        )
+    {
         return Err(Error::Invalid(format!(
-            "evaluate_into: the output holds {} floats (derivatives {given:?}), the layout {floats}",
-            points.len()
+            "evaluate_into: the outputs hold {given:?} floats, the layout {floats} each"
         )));
     }
-    let Sampling::PerSegment(per) = layout.sampling;
-    evaluate_window(curves, per, 0, &layout.offsets, points, derivatives);
+    let out = Out {
+        points,
+        derivatives,
+        second_derivatives,
+    };
+    evaluate_window(curves, &layout.sampling, 0, &layout.offsets, out);
     Ok(())
 }
 
+/// Where a window of samples goes: positions, and the derivatives asked for.
+struct Out<'a, T> {
+    points: &'a mut [T],
+    derivatives: Option<&'a mut [T]>,
+    second_derivatives: Option<&'a mut [T]>,
+}
+
 /// The fast f32 path over splines `first..first + offsets.len() - 1`, laid out by
-/// `offsets` (a window of the layout's; `points` holds exactly those samples).
+/// `offsets` (a window of the layout's; `out` holds exactly those samples). At given
+/// parameters each sample is computed in f64 and rounded.
 fn evaluate_window(
     curves: &Curves,
-    samples_per_segment: u32,
+    sampling: &Sampling,
     first: usize,
     offsets: &[usize],
-    points: &mut [f32],
-    derivatives: Option<&mut [f32]>,
+    out: Out<'_, f32>,
 ) {
+    let samples_per_segment = match sampling {
+        Sampling::PerSegment(per) => *per,
+        Sampling::At {
+            parameters,
+            extrapolate,
+        } => {
+            let round = |v: f64| v as f32;
+            return crate::with_dim!(curves.dim(), D => at::<D, f32>(curves, parameters, *extrapolate, first, offsets, out, round));
+        }
+    };
     let table = table(samples_per_segment);
     let per = samples_per_segment as usize;
     crate::with_dim!(curves.dim(), D => {
         // A block is one SSE register (4 floats) where D divides 4, three for dim 3.
         if D == 3 {
             let blocks = blocked::<D, 3>(&table);
-            drive::<D, f32>(curves, first, per, offsets, points, derivatives, |c, o, d| {
-                fast::<D, 3>(&table, &blocks, c, o, d)
+            drive::<D, f32>(curves, first, per, offsets, out, |c, o| {
+                fast::<D, 3>(&table, &blocks, c, o)
             })
         } else {
             let blocks = blocked::<D, 1>(&table);
-            drive::<D, f32>(curves, first, per, offsets, points, derivatives, |c, o, d| {
-                fast::<D, 1>(&table, &blocks, c, o, d)
+            drive::<D, f32>(curves, first, per, offsets, out, |c, o| {
+                fast::<D, 1>(&table, &blocks, c, o)
             })
         }
     })
@@ -88,7 +122,7 @@ type Block<const R: usize> = [[f32x4; R]; 6];
 /// The basis table regrouped in blocks of `4 R / D` samples, each basis repeated for the
 /// D coordinates of its sample, so that the fast path runs a register at a time with no
 /// shuffles. A last, partial block is left to the table.
-fn blocked<const D: usize, const R: usize>(table: &[[f32; 8]]) -> Vec<Block<R>> {
+fn blocked<const D: usize, const R: usize>(table: &[[f32; 12]]) -> Vec<Block<R>> {
     assert_eq!(4 * R % D, 0, "a block holds whole samples");
     table[..table.len() - 1]
         .chunks_exact(4 * R / D)
@@ -114,9 +148,9 @@ pub fn stream(
     curves.check_f32()?;
     let layout = Layout::new(curves, sampling, derivatives)?;
     sink.begin(&layout)?;
-    let Sampling::PerSegment(per) = *sampling;
-    let (offsets, dim, derivatives) = (&layout.offsets, layout.dim, derivatives.first());
-    let (mut points, mut derivs) = (Vec::new(), Vec::new());
+    let (offsets, dim) = (&layout.offsets, layout.dim);
+    let (first_order, second_order) = (derivatives.first(), derivatives.second());
+    let (mut points, mut d1, mut d2) = (Vec::new(), Vec::new(), Vec::new());
     let mut first = 0;
     while first < curves.len() {
         let end = offsets[first + 1..]
@@ -126,16 +160,22 @@ pub fn stream(
         let len = (offsets[end] - offsets[first]) * dim;
         ensure_fits(
             "a chunk of samples",
-            len as u128 * 4 * (1 + u128::from(derivatives)),
+            len as u128 * 4 * derivatives.arrays() as u128,
         )?;
         points.resize(len, 0.0);
-        derivs.resize(if derivatives { len } else { 0 }, 0.0);
-        let d = derivatives.then_some(&mut derivs[..]);
-        evaluate_window(curves, per, first, &offsets[first..=end], &mut points, d);
+        d1.resize(if first_order { len } else { 0 }, 0.0);
+        d2.resize(if second_order { len } else { 0 }, 0.0);
+        let out = Out {
+            points: &mut points,
+            derivatives: first_order.then_some(&mut d1[..]),
+            second_derivatives: second_order.then_some(&mut d2[..]),
+        };
+        evaluate_window(curves, sampling, first, &offsets[first..=end], out);
         sink.chunk(&ChunkOut {
             samples: offsets[first]..offsets[end],
             points: &points,
-            derivatives: derivatives.then_some(&derivs[..]),
+            derivatives: first_order.then_some(&d1[..]),
+            second_derivatives: second_order.then_some(&d2[..]),
         })?;
         first = end;
     }
@@ -150,12 +190,32 @@ pub fn reference(
     derivatives: Derivatives,
 ) -> Result<Samples<f64>> {
     let mut out = Samples::<f64>::zeroed(Layout::new(curves, sampling, derivatives)?)?;
-    let Sampling::PerSegment(per) = *sampling;
-    let per = per as usize;
-    let d = out.derivatives.as_deref_mut();
-    crate::with_dim!(curves.dim(), D => drive::<D, f64>(curves, 0, per, &out.layout.offsets, &mut out.points, d, |c, o, d| {
-        exact(per, c, o, d)
-    }));
+    let Samples {
+        layout,
+        points,
+        derivatives,
+        second_derivatives,
+    } = &mut out;
+    let o = Out {
+        points,
+        derivatives: derivatives.as_deref_mut(),
+        second_derivatives: second_derivatives.as_deref_mut(),
+    };
+    match sampling {
+        Sampling::PerSegment(per) => {
+            let per = *per as usize;
+            crate::with_dim!(curves.dim(), D => drive::<D, f64>(curves, 0, per, &layout.offsets, o, |c, o| {
+                exact(per, c, o)
+            }));
+        }
+        Sampling::At {
+            parameters,
+            extrapolate,
+        } => {
+            let offsets = &layout.offsets;
+            crate::with_dim!(curves.dim(), D => at::<D, f64>(curves, parameters, *extrapolate, 0, offsets, o, |v| v));
+        }
+    }
     Ok(out)
 }
 
@@ -169,34 +229,38 @@ struct Control<const D: usize> {
     h: f64,
 }
 
+/// One segment's share of the outputs: its samples (`S`, or `S + 1` for a spline's last
+/// segment), `D` values each.
+struct SegmentOut<'a, T, const D: usize> {
+    points: &'a mut [[T; D]],
+    derivatives: Option<&'a mut [[T; D]]>,
+    second_derivatives: Option<&'a mut [[T; D]]>,
+}
+
 /// Runs `segment` over every segment of every spline in parallel, handing it the
-/// segment's samples (`S`, or `S + 1` for a spline's last segment).
+/// segment's share of `out`.
 fn drive<const D: usize, T>(
     curves: &Curves,
     first: usize,
     per: usize,
     offsets: &[usize],
-    points: &mut [T],
-    derivatives: Option<&mut [T]>,
-    segment: impl Fn(&Control<D>, &mut [[T; D]], Option<&mut [[T; D]]>) + Sync,
+    out: Out<'_, T>,
+    segment: impl Fn(&Control<D>, SegmentOut<'_, T, D>) + Sync,
 ) where
     [T; D]: bytemuck::Pod,
     T: bytemuck::Pod + Send,
 {
-    let tasks = split_runs(points, offsets, D);
-    let dtasks = match derivatives {
-        Some(d) => split_runs(d, offsets, D)
-            .into_iter()
-            .map(|(_, d)| Some(d))
-            .collect(),
-        None => (0..tasks.len()).map(|_| None).collect::<Vec<_>>(),
-    };
+    let tasks = split_runs(out.points, offsets, D);
+    let d1 = split_optional(out.derivatives, offsets, D, tasks.len());
+    let d2 = split_optional(out.second_derivatives, offsets, D, tasks.len());
     tasks
         .into_par_iter()
-        .zip(dtasks)
-        .for_each(|((splines, out), dout)| {
-            let out: &mut [[T; D]] = bytemuck::cast_slice_mut(out);
-            let mut dout: Option<&mut [[T; D]]> = dout.map(bytemuck::cast_slice_mut);
+        .zip(d1)
+        .zip(d2)
+        .for_each(|(((splines, points), d1), d2)| {
+            let points: &mut [[T; D]] = bytemuck::cast_slice_mut(points);
+            let mut d1: Option<&mut [[T; D]]> = d1.map(bytemuck::cast_slice_mut);
+            let mut d2: Option<&mut [[T; D]]> = d2.map(bytemuck::cast_slice_mut);
             let mut at = 0;
             for s in splines.start + first..splines.end + first {
                 let (x, p, m) = (curves.knots(s), curves.points(s), curves.slopes(s));
@@ -211,45 +275,117 @@ fn drive<const D: usize, T>(
                         h,
                     };
                     let n = per + usize::from(k + 1 == segments);
-                    let d = dout.as_deref_mut().map(|d| &mut d[at..at + n]);
-                    segment(&c, &mut out[at..at + n], d);
+                    let range = at..at + n;
+                    segment(
+                        &c,
+                        SegmentOut {
+                            points: &mut points[range.clone()],
+                            derivatives: d1.as_deref_mut().map(|d| &mut d[range.clone()]),
+                            second_derivatives: d2.as_deref_mut().map(|d| &mut d[range]),
+                        },
+                    );
                     at += n;
                 }
             }
         });
 }
 
+/// Splines `first..` at their given parameters (`offsets` a window of the layout's), in
+/// f64, each value converted by `convert`: the segment found by [`segment_of`] after
+/// [`Extrapolate::place`], `u = (t - x_k) / h_k`, and the Hermite form and its
+/// derivatives there; NaN where the parameter is outside the knots and `Nan` is asked for.
+fn at<const D: usize, T>(
+    curves: &Curves,
+    parameters: &Parameters,
+    extrapolate: Extrapolate,
+    first: usize,
+    offsets: &[usize],
+    out: Out<'_, T>,
+    convert: impl Fn(f64) -> T + Sync,
+) where
+    T: bytemuck::Pod + Send,
+{
+    let tasks = split_runs(out.points, offsets, D);
+    let d1 = split_optional(out.derivatives, offsets, D, tasks.len());
+    let d2 = split_optional(out.second_derivatives, offsets, D, tasks.len());
+    tasks
+        .into_par_iter()
+        .zip(d1)
+        .zip(d2)
+        .for_each(|(((splines, points), mut d1), mut d2)| {
+            let mut at = 0;
+            for s in splines.start + first..splines.end + first {
+                let (x, p, m) = (curves.knots(s), curves.points(s), curves.slopes(s));
+                for &t in parameters.spline(s) {
+                    let placed = extrapolate.place(x, curves.is_closed(s), t);
+                    let (k, u) = placed.map_or((0, f64::NAN), |t| {
+                        let k = segment_of(x, t);
+                        (k, (t - x[k]) / (x[k + 1] - x[k]))
+                    });
+                    let h = x[k + 1] - x[k];
+                    let arrays = [Some(&mut *points), d1.as_deref_mut(), d2.as_deref_mut()];
+                    let orders = [(bases(u), 1.0), (bases_d1(u), h), (bases_d2(u), h * h)];
+                    for (array, (w, scale)) in arrays.into_iter().zip(orders) {
+                        let Some(array) = array else { continue };
+                        for c in 0..D {
+                            let (p0, p1) = (p[k * D + c], p[(k + 1) * D + c]);
+                            let (m0, m1) = (h * m[k * D + c], h * m[(k + 1) * D + c]);
+                            let v = combine(w, p0, m0, m1, p1) / scale;
+                            array[at * D + c] =
+                                convert(if placed.is_some() { v } else { f64::NAN });
+                        }
+                    }
+                    at += 1;
+                }
+            }
+        });
+}
+
+/// [`split_runs`] of an output that may be absent: `tasks` pieces either way.
+fn split_optional<'a, T: Send>(
+    out: Option<&'a mut [T]>,
+    offsets: &[usize],
+    dim: usize,
+    tasks: usize,
+) -> Vec<Option<&'a mut [T]>> {
+    match out {
+        Some(d) => split_runs(d, offsets, dim)
+            .into_iter()
+            .map(|(_, d)| Some(d))
+            .collect(),
+        None => (0..tasks).map(|_| None).collect(),
+    }
+}
+
 /// f64 reference for one segment: the bases at `u = j / S`, `j = 0..out.len()`.
-fn exact<const D: usize>(
-    per: usize,
-    c: &Control<D>,
-    out: &mut [[f64; D]],
-    derivs: Option<&mut [[f64; D]]>,
-) {
+fn exact<const D: usize>(per: usize, c: &Control<D>, out: SegmentOut<'_, f64, D>) {
     let d0: [f64; D] = std::array::from_fn(|i| c.h * c.m0[i]);
     let d1: [f64; D] = std::array::from_fn(|i| c.h * c.m1[i]);
-    for (j, o) in out.iter_mut().enumerate() {
-        let w = bases(j as f64 / per as f64);
-        *o = std::array::from_fn(|i| combine(w, c.p0[i], d0[i], d1[i], c.p1[i]));
-    }
-    if let Some(derivs) = derivs {
-        for (j, o) in derivs.iter_mut().enumerate() {
-            let w = bases_d1(j as f64 / per as f64);
-            *o = std::array::from_fn(|i| combine(w, c.p0[i], d0[i], d1[i], c.p1[i]) / c.h);
+    let at = |o: &mut [[f64; D]], bases: fn(f64) -> [f64; 4], scale: f64| {
+        for (j, o) in o.iter_mut().enumerate() {
+            let w = bases(j as f64 / per as f64);
+            *o = std::array::from_fn(|i| combine(w, c.p0[i], d0[i], d1[i], c.p1[i]) / scale);
         }
+    };
+    at(out.points, bases, 1.0);
+    if let Some(o) = out.derivatives {
+        at(o, bases_d1, c.h);
+    }
+    if let Some(o) = out.second_derivatives {
+        at(o, bases_d2, c.h * c.h);
     }
 }
 
 /// Fast f32 path for one segment, the twin of `eval` in `shaders/eval.wgsl`: control
 /// data rounded to f32, `d = h m` and `1 / h` formed in f32, bases from the table. Whole
 /// blocks run from `blocks` four floats at a time, the rest (the final knot, or S not a
-/// multiple of the block) from `table`, with the same arithmetic in the same order.
+/// multiple of the block) from `table`, with the same arithmetic in the same order. Second
+/// derivatives, `(H3'' (p1 - p0) + H1'' d0 + H2'' d1) / h / h`, run a sample at a time.
 fn fast<const D: usize, const R: usize>(
-    table: &[[f32; 8]],
+    table: &[[f32; 12]],
     blocks: &[Block<R>],
     c: &Control<D>,
-    out: &mut [[f32; D]],
-    derivs: Option<&mut [[f32; D]]>,
+    out: SegmentOut<'_, f32, D>,
 ) {
     let h = c.h as f32;
     let p0 = c.p0.map(|v| v as f32);
@@ -263,9 +399,9 @@ fn fast<const D: usize, const R: usize>(
         std::array::from_fn(|r| f32x4::new(std::array::from_fn(|l| v[(4 * r + l) % D])))
     };
     let (p0s, dps, d0s, d1s) = (spread(p0), spread(dp), spread(d0), spread(d1));
-    let whole = blocks.len().min(out.len() * D / (4 * R));
+    let whole = blocks.len().min(out.points.len() * D / (4 * R));
     // p0 + H3 (p1 - p0) + H1 d0 + H2 d1, as `hermite` in the shader (H0 = 1 - H3).
-    let (head, rest) = split_blocks::<D, R>(out, whole);
+    let (head, rest) = split_blocks::<D, R>(out.points, whole);
     for (o, w) in head.iter_mut().zip(blocks) {
         for r in 0..R {
             let v = p0s[r] + w[0][r] * dps[r] + w[1][r] * d0s[r] + w[2][r] * d1s[r];
@@ -277,7 +413,7 @@ fn fast<const D: usize, const R: usize>(
             o[i] = p0[i] + w[3] * dp[i] + w[1] * d0[i] + w[2] * d1[i];
         }
     }
-    if let Some(derivs) = derivs {
+    if let Some(derivs) = out.derivatives {
         let inv = f32x4::splat(inv_h);
         let (head, rest) = split_blocks::<D, R>(derivs, whole);
         for (o, w) in head.iter_mut().zip(blocks) {
@@ -289,6 +425,13 @@ fn fast<const D: usize, const R: usize>(
         for (o, w) in rest.iter_mut().zip(&table[whole * 4 * R / D..]) {
             for i in 0..D {
                 o[i] = (w[7] * dp[i] + w[5] * d0[i] + w[6] * d1[i]) * inv_h;
+            }
+        }
+    }
+    if let Some(second) = out.second_derivatives {
+        for (o, w) in second.iter_mut().zip(table) {
+            for i in 0..D {
+                o[i] = (w[11] * dp[i] + w[9] * d0[i] + w[10] * d1[i]) * inv_h * inv_h;
             }
         }
     }

@@ -15,20 +15,23 @@ pub struct Samples<T = f32> {
     pub points: Vec<T>,
     /// First derivatives with respect to the knot parameter, when the layout has them.
     pub derivatives: Option<Vec<T>>,
+    /// Second derivatives with respect to the knot parameter, when the layout has them.
+    pub second_derivatives: Option<Vec<T>>,
 }
 
 impl<T: Copy + Default> Samples<T> {
     /// Zero-filled samples for `layout`, refused when they would not fit in memory.
     pub fn zeroed(layout: Layout) -> Result<Self> {
         let floats = layout.floats();
-        let derivatives = layout.derivatives.first();
+        let d = layout.derivatives;
         ensure_fits(
             "the samples",
-            floats as u128 * size_of::<T>() as u128 * (1 + u128::from(derivatives)),
+            floats as u128 * size_of::<T>() as u128 * d.arrays() as u128,
         )?;
         Ok(Samples {
             points: vec![T::default(); floats],
-            derivatives: derivatives.then(|| vec![T::default(); floats]),
+            derivatives: d.first().then(|| vec![T::default(); floats]),
+            second_derivatives: d.second().then(|| vec![T::default(); floats]),
             layout,
         })
     }
@@ -64,6 +67,9 @@ impl Samples {
         let range = chunk.samples.start * dim..chunk.samples.end * dim;
         parallel_copy(&mut self.points[range.clone()], chunk.points);
         if let (Some(d), Some(src)) = (self.derivatives.as_mut(), chunk.derivatives) {
+            parallel_copy(&mut d[range.clone()], src);
+        }
+        if let (Some(d), Some(src)) = (self.second_derivatives.as_mut(), chunk.second_derivatives) {
             parallel_copy(&mut d[range], src);
         }
     }
@@ -74,6 +80,7 @@ impl Samples {
             samples: 0..self.len(),
             points: &self.points,
             derivatives: self.derivatives.as_deref(),
+            second_derivatives: self.second_derivatives.as_deref(),
         }
     }
 }
@@ -87,6 +94,8 @@ pub struct ChunkOut<'a> {
     pub points: &'a [f32],
     /// First derivatives, when the layout has them.
     pub derivatives: Option<&'a [f32]>,
+    /// Second derivatives, when the layout has them.
+    pub second_derivatives: Option<&'a [f32]>,
 }
 
 /// Where an evaluator's results go: told the layout once, then given every chunk in

@@ -2,20 +2,130 @@
 //! ([`Layout`]): the description every evaluator produces and every consumer checks.
 
 use std::ops::Range;
+use std::sync::Arc;
 
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 
-/// Where along each spline the samples are taken (DESIGN.md §3, "Sampling").
-///
-/// Today one rule; sampling by tolerance and at the caller's parameters are planned as
-/// further variants, each giving a [`Layout`] that records what it chose.
+/// Where along each spline the samples are taken (DESIGN.md §3, "Sampling"). Each rule
+/// gives a [`Layout`] that records what it chose; sampling by tolerance is planned as a
+/// further variant.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum Sampling {
     /// `S` samples per segment at `u = j / S` (`j = 0..S`), then each spline's final knot:
     /// a spline of `m` segments gives `m·S + 1` samples.
     PerSegment(u32),
+    /// The caller's knot parameters, per spline, in their order; outside a spline's knot
+    /// range `extrapolate` decides (periodic splines always wrap).
+    At {
+        /// The parameters of every spline.
+        parameters: Arc<Parameters>,
+        /// What happens outside the knots.
+        extrapolate: Extrapolate,
+    },
+}
+
+/// What a parameter outside an open spline's knot range gives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Extrapolate {
+    /// The end cubic continues (SciPy's `extrapolate=True`).
+    #[default]
+    Extend,
+    /// The spline at its nearest end (value and derivatives there).
+    Clamp,
+    /// NaN, for values and derivatives alike.
+    Nan,
+}
+
+impl Extrapolate {
+    /// `extend`, `clamp` or `nan`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "extend" => Some(Extrapolate::Extend),
+            "clamp" => Some(Extrapolate::Clamp),
+            "nan" => Some(Extrapolate::Nan),
+            _ => None,
+        }
+    }
+
+    /// Where parameter `t` of a spline with knots `x` is evaluated: wrapped into the
+    /// knot range for a closed spline, clamped to it for `Clamp`, `None` outside it for
+    /// `Nan`, and `t` itself otherwise.
+    pub fn place(self, x: &[f64], closed: bool, t: f64) -> Option<f64> {
+        let (first, last) = (x[0], x[x.len() - 1]);
+        if closed {
+            return Some(first + (t - first).rem_euclid(last - first));
+        }
+        match self {
+            Extrapolate::Extend => Some(t),
+            Extrapolate::Clamp => Some(t.clamp(first, last)),
+            Extrapolate::Nan => (first..=last).contains(&t).then_some(t),
+        }
+    }
+}
+
+/// Parameters per spline: spline `s` has `values[offsets[s]..offsets[s + 1]]`, any order,
+/// any count (none included).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parameters {
+    values: Vec<f64>,
+    offsets: Vec<usize>,
+}
+
+impl Parameters {
+    /// Parameters from flat `values` and `offsets` (the first of each spline, then the
+    /// total), refusing offsets that do not start at 0, decrease or pass the end, and
+    /// NaN or infinite values.
+    pub fn new(values: Vec<f64>, offsets: Vec<usize>) -> Result<Self> {
+        let bad = offsets.first() != Some(&0)
+            || offsets.last() != Some(&values.len())
+            || offsets.windows(2).any(|w| w[1] < w[0]);
+        if bad {
+            return Err(Error::Invalid(format!(
+                "parameter offsets must rise from 0 to the {} parameters",
+                values.len()
+            )));
+        }
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            let s = offsets.partition_point(|&o| o <= i) - 1;
+            return Err(Error::Invalid(format!(
+                "spline {s}: parameter {} is not finite ({})",
+                i - offsets[s],
+                values[i]
+            )));
+        }
+        Ok(Parameters { values, offsets })
+    }
+
+    /// Parameters from one list per spline.
+    pub fn from_lists(lists: &[Vec<f64>]) -> Result<Self> {
+        let mut offsets = vec![0];
+        for l in lists {
+            offsets.push(offsets[offsets.len() - 1] + l.len());
+        }
+        Parameters::new(lists.concat(), offsets)
+    }
+
+    /// Number of splines.
+    pub fn splines(&self) -> usize {
+        self.offsets.len() - 1
+    }
+
+    /// The parameters of spline `s`.
+    pub fn spline(&self, s: usize) -> &[f64] {
+        &self.values[self.offsets[s]..self.offsets[s + 1]]
+    }
+
+    /// All parameters, spline after spline.
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// The first parameter of each spline, then the total.
+    pub fn offsets(&self) -> &[usize] {
+        &self.offsets
+    }
 }
 
 impl Sampling {
@@ -24,13 +134,21 @@ impl Sampling {
         Sampling::PerSegment(samples)
     }
 
+    /// At the caller's parameters.
+    pub fn at(parameters: Parameters, extrapolate: Extrapolate) -> Self {
+        Sampling::At {
+            parameters: Arc::new(parameters),
+            extrapolate,
+        }
+    }
+
     /// Refuses a sampling that cannot produce samples (`S = 0`).
     pub fn validate(&self) -> Result<()> {
         match *self {
             Sampling::PerSegment(0) => Err(Error::Invalid(
                 "samples per segment must be at least 1".into(),
             )),
-            Sampling::PerSegment(_) => Ok(()),
+            Sampling::PerSegment(_) | Sampling::At { .. } => Ok(()),
         }
     }
 }
@@ -39,6 +157,9 @@ impl std::fmt::Display for Sampling {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Sampling::PerSegment(s) => write!(f, "{s} samples per segment"),
+            Sampling::At { parameters, .. } => {
+                write!(f, "{} given parameters", parameters.values.len())
+            }
         }
     }
 }
@@ -52,12 +173,43 @@ pub enum Derivatives {
     None,
     /// Positions and first derivatives with respect to the knot parameter.
     First,
+    /// Positions, first and second derivatives.
+    Second,
 }
 
 impl Derivatives {
     /// Whether first derivatives are included.
     pub fn first(self) -> bool {
-        self == Derivatives::First
+        matches!(self, Derivatives::First | Derivatives::Second)
+    }
+
+    /// Whether second derivatives are included.
+    pub fn second(self) -> bool {
+        self == Derivatives::Second
+    }
+
+    /// The highest order included: 0, 1 or 2.
+    pub fn order(self) -> u32 {
+        match self {
+            Derivatives::None => 0,
+            Derivatives::First => 1,
+            Derivatives::Second => 2,
+        }
+    }
+
+    /// Arrays per evaluation: positions and one per order of derivatives.
+    pub fn arrays(self) -> usize {
+        1 + self.order() as usize
+    }
+
+    /// The derivatives up to `order` (0, 1 or 2).
+    pub fn from_order(order: u32) -> Option<Self> {
+        match order {
+            0 => Some(Derivatives::None),
+            1 => Some(Derivatives::First),
+            2 => Some(Derivatives::Second),
+            _ => None,
+        }
     }
 
     /// `First` when `yes`, else `None`.
@@ -91,7 +243,24 @@ impl Layout {
     /// that overflow or could never be addressed.
     pub fn new(curves: &Curves, sampling: &Sampling, derivatives: Derivatives) -> Result<Self> {
         sampling.validate()?;
-        let Sampling::PerSegment(per) = *sampling;
+        let per = match sampling {
+            Sampling::PerSegment(per) => *per,
+            Sampling::At { parameters, .. } => {
+                if parameters.splines() != curves.len() {
+                    return Err(Error::Invalid(format!(
+                        "parameters are given for {} splines, the batch has {}",
+                        parameters.splines(),
+                        curves.len()
+                    )));
+                }
+                return Ok(Layout {
+                    sampling: sampling.clone(),
+                    derivatives,
+                    dim: curves.dim(),
+                    offsets: parameters.offsets.clone(),
+                });
+            }
+        };
         let s = u128::from(per);
         let mut total: u128 = 0;
         let mut offsets = Vec::with_capacity(curves.len() + 1);
@@ -160,10 +329,21 @@ impl Layout {
         Ok(())
     }
 
-    /// Sample `i` of spline `s`: the segment it lies in and its knot parameter `t`.
+    /// Sample `i` of spline `s`: the segment it is evaluated in and its knot parameter `t`
+    /// (for given parameters, the caller's own).
     pub fn parameter(&self, curves: &Curves, s: usize, i: usize) -> (usize, f64) {
-        let Sampling::PerSegment(per) = self.sampling;
-        parameter(curves.knots(s), i, per as usize)
+        match &self.sampling {
+            Sampling::PerSegment(per) => parameter(curves.knots(s), i, *per as usize),
+            Sampling::At {
+                parameters,
+                extrapolate,
+            } => {
+                let t = parameters.spline(s)[i];
+                let x = curves.knots(s);
+                let placed = extrapolate.place(x, curves.is_closed(s), t).unwrap_or(t);
+                (segment_of(x, placed), t)
+            }
+        }
     }
 
     /// Every sample of spline `s`: (its segment, its knot parameter), in order.
@@ -174,6 +354,14 @@ impl Layout {
     ) -> impl Iterator<Item = (usize, f64)> + 'a {
         (0..self.offsets[s + 1] - self.offsets[s]).map(move |i| self.parameter(curves, s, i))
     }
+}
+
+/// The segment of a spline with knots `x` that parameter `t` is evaluated in: the last
+/// whose first knot is at most `t`, the end segments continuing beyond the knots.
+pub fn segment_of(x: &[f64], t: f64) -> usize {
+    x.partition_point(|&v| v <= t)
+        .saturating_sub(1)
+        .min(x.len() - 2)
 }
 
 /// Sample `i` of a spline with knots `x` at `per` samples per segment: `x_k + j·h_k/S` for

@@ -22,9 +22,14 @@ const SAMPLE_COUNTS: [u32; 4] = [1, 2, 7, 64];
 /// Evaluates on the GPU in every configuration (both kernel shapes, each over both memory
 /// paths) and checks each result against the reference and the CPU path; returns the
 /// result of the adapter's own configuration.
-fn check(gpu: &mut Gpu, curves: &Curves, per: u32, derivatives: bool, what: &str) -> Samples {
+fn check(
+    gpu: &mut Gpu,
+    curves: &Curves,
+    per: u32,
+    derivatives: Derivatives,
+    what: &str,
+) -> Samples {
     let sampling = Sampling::PerSegment(per);
-    let derivatives = Derivatives::from_flag(derivatives);
     let fast = cpu::evaluate(curves, &sampling, derivatives).unwrap();
     let own = (gpu.shape(), gpu.transfer());
     let mut result = None;
@@ -75,7 +80,7 @@ fn seed_example_known_answer() {
         )
         .unwrap();
     let curves = solve(batch);
-    let samples = check(&mut gpu, &curves, 2, true, "seed example");
+    let samples = check(&mut gpu, &curves, 2, Derivatives::Second, "seed example");
     assert_eq!(samples.layout.offsets, [0, 9]);
     let p = &samples.points[2..4];
     assert!((f64::from(p[0]) - 0.433036).abs() < 1e-5, "p(0.5) = {p:?}");
@@ -111,7 +116,7 @@ fn every_end_condition_knot_spacing_and_dimension() {
                 &mut gpu,
                 &curves,
                 per,
-                true,
+                Derivatives::Second,
                 &format!("mixed, dim {dim}, S = {per}"),
             );
         }
@@ -119,7 +124,7 @@ fn every_end_condition_knot_spacing_and_dimension() {
             &mut gpu,
             &curves,
             5,
-            false,
+            Derivatives::None,
             &format!("mixed, dim {dim}, S = 5, no derivatives"),
         );
     }
@@ -182,14 +187,14 @@ fn sizes_around_the_workgroup_tile() {
             let curves = with_segments(dim, total, shape, 1000 + case as u64);
             for per in SAMPLE_COUNTS {
                 let what = format!("{total} segments, shape {shape}, dim {dim}, S = {per}");
-                let samples = check(&mut gpu, &curves, per, true, &what);
+                let samples = check(&mut gpu, &curves, per, Derivatives::Second, &what);
                 assert_eq!(samples.len(), total * per as usize + curves.len(), "{what}");
             }
             check(
                 &mut gpu,
                 &curves,
                 3,
-                false,
+                Derivatives::None,
                 &format!("{total} segments, shape {shape}, no derivatives"),
             );
             case += 1;
@@ -228,7 +233,7 @@ fn chunk_boundaries_inside_splines() {
             ] {
                 let what = format!("dim {dim}, S = {per}, chunks of at most {bytes} bytes");
                 gpu.set_max_chunk_bytes(Some(bytes));
-                let samples = check(&mut gpu, &curves, per, true, &what);
+                let samples = check(&mut gpu, &curves, per, Derivatives::Second, &what);
                 // The chunks as evaluate_chunks hands them over: contiguous, in order,
                 // within the limit, and (for small limits) starting inside splines.
                 let (mut next, mut inside) = (0, 0);
@@ -433,6 +438,7 @@ fn command_line_gpu_matches_cpu_in_every_format() {
                     "--samples",
                     "7",
                     "--derivatives",
+                    "2",
                     "--backend",
                     backend,
                 ],

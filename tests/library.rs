@@ -86,3 +86,34 @@ fn compare_refuses_a_mismatched_layout() {
     missing.derivatives = None;
     assert!(hermite::check::compare(&curves, &missing).is_err());
 }
+
+/// Second derivatives, from the reference and from the f32 path, are those of
+/// `Curves::eval` at each sample's parameter, for every end condition and knot spacing.
+#[test]
+fn second_derivatives_are_the_curves_own() {
+    #[path = "../src/cli/random.rs"]
+    #[allow(dead_code, reason = "part of it")]
+    mod random;
+    for dim in 1..=4 {
+        let curves = hermite::solve(random::mixed(dim, 48, 9 + dim as u64));
+        let sampling = Sampling::per_segment(5);
+        let reference = hermite::cpu::reference(&curves, &sampling, Derivatives::Second).unwrap();
+        let fast = hermite::cpu::evaluate(&curves, &sampling, Derivatives::Second).unwrap();
+        assert!(
+            hermite::check::compare(&curves, &fast).unwrap().passed(),
+            "dim {dim}"
+        );
+        let d2 = reference.second_derivatives.as_ref().unwrap();
+        for s in 0..curves.len() {
+            for (i, (k, t)) in reference.layout.parameters(&curves, s).enumerate() {
+                let want = curves.eval(s, t).d2;
+                let at = (reference.layout.offsets[s] + i) * dim;
+                let scale = hermite::check::second_derivative_scale(&curves, s, k);
+                for c in 0..dim {
+                    let err = (d2[at + c] - want[c]).abs() / scale;
+                    assert!(err < 1e-12, "dim {dim}, spline {s}, sample {i}: {err:e}");
+                }
+            }
+        }
+    }
+}

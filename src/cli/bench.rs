@@ -310,13 +310,19 @@ fn cpu_figures(o: &Options, setup: &mut Setup) -> Result<(Duration, Option<Figur
             0 => time(|| store_loop(&mut setup.out)),
             1 => {
                 let t = Instant::now();
-                hermite::cpu::evaluate_into(&setup.curves, &setup.layout, &mut setup.out, None)?;
+                hermite::cpu::evaluate_into(
+                    &setup.curves,
+                    &setup.layout,
+                    &mut setup.out,
+                    None,
+                    None,
+                )?;
                 t.elapsed()
             }
             _ => {
                 let (c, solved) = setup.solve_again();
                 let t = Instant::now();
-                hermite::cpu::evaluate_into(&c, &setup.layout, &mut setup.out, None)?;
+                hermite::cpu::evaluate_into(&c, &setup.layout, &mut setup.out, None, None)?;
                 let d = solved + t.elapsed();
                 setup.give_back(c);
                 d

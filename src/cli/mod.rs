@@ -64,9 +64,11 @@ struct EvalArgs {
     /// Output format (default: from the output's extension, else csv).
     #[arg(long, value_enum)]
     format: Option<FormatArg>,
-    /// Also write first derivatives.
-    #[arg(long)]
-    derivatives: bool,
+    /// Also write derivatives: first (`--derivatives` or `--derivatives 1`), or first and
+    /// second (`--derivatives 2`).
+    #[arg(long, value_name = "ORDER", num_args = 0..=1, default_missing_value = "1",
+          value_parser = clap::value_parser!(u32).range(1..=2))]
+    derivatives: Option<u32>,
     /// End condition for splines that give none (all CSV splines).
     #[arg(long, default_value = "natural")]
     end: String,
@@ -248,7 +250,8 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
     };
     let sampling = Sampling::per_segment(args.samples);
     sampling.validate()?;
-    let derivatives = Derivatives::from_flag(args.derivatives);
+    let derivatives = Derivatives::from_order(args.derivatives.unwrap_or(0))
+        .expect("clap keeps the order to 1 or 2");
     let started = Instant::now();
     let batch = hermite::io::read_input(&args.input, &defaults)?;
     let curves = hermite::solve(batch);

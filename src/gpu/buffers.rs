@@ -3,12 +3,15 @@
 //! ways data crosses to the device and back ([`Transfer`]).
 
 use std::sync::{Mutex, mpsc};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use super::device::Device;
-use super::layout::{Chunk, Params, SegmentEntry, node_floats, pack};
+use super::layout::{
+    AtChunk, Chunk, Knot, Params, Query, SegmentEntry, node_floats, pack, pack_at,
+};
 use crate::curves::Curves;
 use crate::error::{Error, Result};
+use crate::sampling::{Derivatives, Extrapolate, Parameters};
 
 /// How control data reaches the device and results come back.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -58,22 +61,23 @@ impl Buffer {
 /// One chunk's buffers on the device, and the host vectors its tables are packed into.
 pub(crate) struct Slot {
     params: wgpu::Buffer,
-    nodes: Buffer,
-    segments: Buffer,
-    pub(crate) points: Buffer,
-    pub(crate) derivatives: Buffer,
-    /// Readback copies, for [`Transfer::Staging`].
-    pub(crate) staging: Option<(Buffer, Buffer)>,
-    packed_nodes: Vec<f32>,
-    packed_segments: Vec<SegmentEntry>,
+    /// The kernel's three read-only tables (bindings 1 to 3): nodes, segments and bases
+    /// for `eval`; nodes, knots and queries for `at`.
+    inputs: [Buffer; 3],
+    /// Positions, first and second derivatives (unused ones stay 16 bytes).
+    pub(crate) outputs: [Buffer; 3],
+    /// Readback copies of the outputs, for [`Transfer::Staging`].
+    pub(crate) staging: Option<[Buffer; 3]>,
+    /// The tables as packed on the host, 32-bit words, before [`upload`].
+    pub(crate) packed: [Vec<u32>; 3],
 }
 
 impl Slot {
-    /// The buffers results are mapped from: the staging copies, or the output itself.
-    pub(crate) fn readback(&self) -> (&wgpu::Buffer, &wgpu::Buffer) {
+    /// The buffer output `i` is mapped from: its staging copy, or the output itself.
+    pub(crate) fn readback(&self, i: usize) -> &wgpu::Buffer {
         match &self.staging {
-            Some((a, b)) => (a.get(), b.get()),
-            None => (self.points.get(), self.derivatives.get()),
+            Some(copies) => copies[i].get(),
+            None => self.outputs[i].get(),
         }
     }
 }
@@ -95,13 +99,10 @@ impl SlotPool {
                     usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                     mapped_at_creation: false,
                 }),
-                nodes: Buffer::default(),
-                segments: Buffer::default(),
-                points: Buffer::default(),
-                derivatives: Buffer::default(),
+                inputs: Default::default(),
+                outputs: Default::default(),
                 staging: None,
-                packed_nodes: Vec::new(),
-                packed_segments: Vec::new(),
+                packed: Default::default(),
             });
         }
         slots
@@ -119,56 +120,68 @@ impl SlotPool {
     }
 }
 
-/// Bytes of the largest chunk's positions (a slot's output buffers are sized for it).
-pub(crate) fn output_bytes(chunks: &[Chunk], dim: usize) -> u64 {
-    chunks.iter().map(|c| c.samples.len()).max().unwrap_or(0) as u64 * 4 * dim as u64
-}
-
-/// The basis table for S samples per segment (read by the tiles kernel).
-pub(crate) fn table_buffer(device: &Device, samples_per_segment: u32) -> wgpu::Buffer {
-    let table = crate::basis::table(samples_per_segment);
-    let buffer = device.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("bases"),
-        size: super::plan::table_bytes(samples_per_segment),
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    device
-        .queue
-        .write_buffer(&buffer, 0, bytemuck::cast_slice(&table));
-    buffer
-}
-
 /// The bytes a slot's buffers need for the largest of a call's chunks.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SlotSizes {
-    nodes: u64,
-    segments: u64,
-    output: u64,
-    derivatives: u64,
+    /// The three tables.
+    inputs: [u64; 3],
+    /// Positions, first and second derivatives (16 bytes for an order not asked for).
+    outputs: [u64; 3],
 }
 
 impl SlotSizes {
-    pub(crate) fn for_chunks(chunks: &[Chunk], dim: usize, derivatives: bool) -> Self {
+    /// For `eval` chunks at `per` samples per segment.
+    pub(crate) fn for_chunks(
+        chunks: &[Chunk],
+        dim: usize,
+        per: u32,
+        derivatives: Derivatives,
+    ) -> Self {
         let largest = |f: fn(&Chunk) -> usize| chunks.iter().map(f).max().unwrap_or(0) as u64;
-        let output = output_bytes(chunks, dim);
         SlotSizes {
-            nodes: largest(|c| c.nodes.len()) * 4 * node_floats(dim) as u64,
-            segments: largest(|c| c.segments) * size_of::<SegmentEntry>() as u64,
-            output,
-            derivatives: if derivatives { output } else { 16 },
+            inputs: [
+                largest(|c| c.nodes.len()) * 4 * node_floats(dim) as u64,
+                largest(|c| c.segments) * size_of::<SegmentEntry>() as u64,
+                super::plan::table_bytes(per),
+            ],
+            outputs: outputs(largest(|c| c.samples.len()), dim, derivatives),
+        }
+    }
+
+    /// For `at` chunks.
+    pub(crate) fn for_at(chunks: &[AtChunk], dim: usize, derivatives: Derivatives) -> Self {
+        let largest = |f: fn(&AtChunk) -> usize| chunks.iter().map(f).max().unwrap_or(0) as u64;
+        let nodes = largest(|c| c.nodes.len());
+        SlotSizes {
+            inputs: [
+                nodes * 4 * node_floats(dim) as u64,
+                nodes * size_of::<Knot>() as u64,
+                largest(|c| c.samples.len()) * size_of::<Query>() as u64,
+            ],
+            outputs: outputs(largest(|c| c.samples.len()), dim, derivatives),
         }
     }
 }
 
-/// Sizes a slot's buffers (`sizes`) for `transfer` and binds them with `table` by the
-/// kernels' bind group `layout`.
+/// Output bytes for `samples` samples: positions and the orders asked for, 16 bytes else.
+fn outputs(samples: u64, dim: usize, derivatives: Derivatives) -> [u64; 3] {
+    let bytes = samples * 4 * dim as u64;
+    std::array::from_fn(|i| {
+        if i <= derivatives.order() as usize {
+            bytes
+        } else {
+            16
+        }
+    })
+}
+
+/// Sizes a slot's buffers (`sizes`) for `transfer` and binds them by the kernels' bind
+/// group `layout`.
 pub(crate) fn prepare(
     device: &Device,
     layout: &wgpu::BindGroupLayout,
     transfer: Transfer,
     slot: &mut Slot,
-    table: &wgpu::Buffer,
     sizes: SlotSizes,
 ) -> wgpu::BindGroup {
     use wgpu::BufferUsages as U;
@@ -176,26 +189,36 @@ pub(crate) fn prepare(
     let read = U::STORAGE | if mapped { U::MAP_WRITE } else { U::COPY_DST };
     let out = U::STORAGE | if mapped { U::MAP_READ } else { U::COPY_SRC };
     let d = &device.device;
-    slot.nodes.at_least(d, sizes.nodes, read, "nodes");
-    slot.segments.at_least(d, sizes.segments, read, "segments");
-    slot.points.at_least(d, sizes.output, out, "points");
-    slot.derivatives
-        .at_least(d, sizes.derivatives, out, "derivatives");
+    for ((buffer, bytes), name) in slot
+        .inputs
+        .iter_mut()
+        .zip(sizes.inputs)
+        .zip(["table 1", "table 2", "table 3"])
+    {
+        buffer.at_least(d, bytes, read, name);
+    }
+    const NAMES: [&str; 3] = ["points", "derivatives", "second derivatives"];
+    for ((buffer, bytes), name) in slot.outputs.iter_mut().zip(sizes.outputs).zip(NAMES) {
+        buffer.at_least(d, bytes, out, name);
+    }
     if mapped {
         slot.staging = None;
     } else {
-        let (a, b) = slot.staging.get_or_insert_with(Default::default);
-        let staging = U::MAP_READ | U::COPY_DST;
-        a.at_least(d, sizes.output, staging, "points readback");
-        b.at_least(d, sizes.derivatives, staging, "derivatives readback");
+        let copies = slot.staging.get_or_insert_with(Default::default);
+        for ((buffer, bytes), name) in copies.iter_mut().zip(sizes.outputs).zip(NAMES) {
+            buffer.at_least(d, bytes, U::MAP_READ | U::COPY_DST, name);
+        }
     }
+    let [a, b, c] = &slot.inputs;
+    let [points, first, second] = &slot.outputs;
     let entries = [
         bind(0, &slot.params),
-        bind(1, slot.nodes.get()),
-        bind(2, slot.segments.get()),
-        bind(3, table),
-        bind(4, slot.points.get()),
-        bind(5, slot.derivatives.get()),
+        bind(1, a.get()),
+        bind(2, b.get()),
+        bind(3, c.get()),
+        bind(4, points.get()),
+        bind(5, first.get()),
+        bind(6, second.get()),
     ];
     d.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("eval"),
@@ -204,52 +227,72 @@ pub(crate) fn prepare(
     })
 }
 
-/// Time spent handing a chunk's tables over: packing them, then copying them in.
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct UploadTime {
-    pub(crate) pack: Duration,
-    pub(crate) copy: Duration,
+/// Packs an `eval` chunk's tables into the slot's host vectors: nodes, segments, and the
+/// basis table for S samples per segment.
+pub(crate) fn pack_eval(slot: &mut Slot, curves: &Curves, chunk: &Chunk, table: &[[f32; 12]]) {
+    let [nodes, segments, bases] = &mut slot.packed;
+    nodes.resize(chunk.nodes.len() * node_floats(curves.dim()), 0);
+    segments.resize(chunk.segments * 2, 0);
+    pack(
+        curves,
+        chunk,
+        bytemuck::cast_slice_mut(nodes),
+        bytemuck::cast_slice_mut(segments),
+    );
+    bases.clear();
+    bases.extend_from_slice(bytemuck::cast_slice(table));
 }
 
-/// Packs a chunk's control data into the slot's vectors and hands it to its node and
-/// segment tables: copied into the mapped buffers ([`Transfer::Mapped`]), else through the
-/// queue (which copies twice: into its staging memory, then into the buffer).
+/// Packs an `at` chunk's tables into the slot's host vectors: nodes, knots and queries.
+pub(crate) fn pack_queries(
+    slot: &mut Slot,
+    curves: &Curves,
+    parameters: &Parameters,
+    extrapolate: Extrapolate,
+    chunk: &AtChunk,
+) {
+    let [nodes, knots, queries] = &mut slot.packed;
+    nodes.resize(chunk.nodes.len() * node_floats(curves.dim()), 0);
+    knots.resize(chunk.nodes.len() * 2, 0);
+    queries.resize(chunk.samples.len() * 4, 0);
+    pack_at(
+        curves,
+        parameters,
+        extrapolate,
+        chunk,
+        bytemuck::cast_slice_mut(nodes),
+        bytemuck::cast_slice_mut(knots),
+        bytemuck::cast_slice_mut(queries),
+    );
+}
+
+/// Hands the slot's packed tables to its input buffers, and `count` (segments or queries)
+/// to its parameters: copied into the mapped buffers ([`Transfer::Mapped`]), else through
+/// the queue (which copies twice: into its staging memory, then into the buffer).
 pub(crate) fn upload(
     device: &Device,
     transfer: Transfer,
     slot: &mut Slot,
-    curves: &Curves,
-    chunk: &Chunk,
-) -> Result<UploadTime> {
+    count: usize,
+) -> Result<()> {
     let params = Params {
-        segments: chunk.segments as u32,
+        segments: count as u32,
         _pad: [0; 3],
     };
     device
         .queue
         .write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
-    let node_len = chunk.nodes.len() * node_floats(curves.dim());
-    let t = Instant::now();
-    slot.packed_nodes.resize(node_len, 0.0);
-    slot.packed_segments.resize(chunk.segments, [0; 2]);
-    pack(
-        curves,
-        chunk,
-        &mut slot.packed_nodes,
-        &mut slot.packed_segments,
-    );
-    let pack_time = t.elapsed();
-    let t = Instant::now();
-    let tables: [(&wgpu::Buffer, &[u8]); 2] = [
-        (slot.nodes.get(), bytemuck::cast_slice(&slot.packed_nodes)),
-        (
-            slot.segments.get(),
-            bytemuck::cast_slice(&slot.packed_segments),
-        ),
-    ];
+    // A table's data is at least 4 bytes (buffers are at least 16): pad empty ones.
+    let tables: Vec<(&wgpu::Buffer, &[u8])> = slot
+        .inputs
+        .iter()
+        .zip(&slot.packed)
+        .filter(|(_, data)| !data.is_empty())
+        .map(|(b, data)| (b.get(), bytemuck::cast_slice::<u32, u8>(data)))
+        .collect();
     match transfer {
         Transfer::Mapped => {
-            map_for_upload(device, tables.map(|(b, d)| (b, d.len() as u64)))?;
+            map_for_upload(device, &tables)?;
             // wgpu's mapped views are write-only (they may be write-combined memory).
             for (buffer, data) in tables {
                 let mut view = buffer
@@ -266,19 +309,16 @@ pub(crate) fn upload(
             }
         }
     }
-    Ok(UploadTime {
-        pack: pack_time,
-        copy: t.elapsed(),
-    })
+    Ok(())
 }
 
 /// Maps idle buffers (their slot's last chunk was read back) for writing: the maps
 /// complete on the next poll.
-fn map_for_upload(device: &Device, buffers: [(&wgpu::Buffer, u64); 2]) -> Result<()> {
+fn map_for_upload(device: &Device, buffers: &[(&wgpu::Buffer, &[u8])]) -> Result<()> {
     let (tx, rx) = mpsc::channel();
-    for (buffer, bytes) in buffers {
+    for (buffer, data) in buffers {
         let tx = tx.clone();
-        buffer.map_async(wgpu::MapMode::Write, ..bytes, move |r| {
+        buffer.map_async(wgpu::MapMode::Write, ..data.len() as u64, move |r| {
             let _ = tx.send(r);
         });
     }

@@ -5,6 +5,7 @@
 use bytemuck::{Pod, Zeroable};
 
 use crate::curves::Curves;
+use crate::sampling::{Extrapolate, Parameters};
 
 /// Per-dispatch parameters. Twin of `Params` in `shaders/eval.wgsl`.
 #[repr(C)]
@@ -74,6 +75,88 @@ pub fn pack(curves: &Curves, chunk: &Chunk, nodes: &mut [f32], segments: &mut [S
         || crate::with_dim!(dim, D => pack_nodes::<D>(curves, chunk.nodes.start, nodes)),
         || pack_segments(curves, chunk, segments),
     );
+}
+
+/// One query of the `at` kernel: the bits of its parameter as an f32 pair (`hi`, the
+/// rounded value, and `lo`, the rest), the spline's first node (local to the chunk), and
+/// its node count (`| OUTSIDE` where the answer is NaN). Twin of `Query` in
+/// `shaders/at.wgsl`.
+pub type Query = [u32; 4];
+
+/// Marks a query outside its spline's knots under `Extrapolate::Nan`.
+pub const OUTSIDE: u32 = 0x8000_0000;
+
+/// A knot as an f32 pair, `hi + lo` its f64 value to about 2^-48 relative: the `at` kernel
+/// compares and subtracts knots and parameters in this form, so that a parameter far from
+/// zero still finds its segment and its `u` accurately.
+pub type Knot = [f32; 2];
+
+/// `v` as a [`Knot`] pair.
+pub fn split(v: f64) -> Knot {
+    let hi = v as f32;
+    [hi, (v - f64::from(hi)) as f32]
+}
+
+/// Whole splines (or a run of one spline's parameters) evaluated at their given
+/// parameters by one dispatch of the `at` kernel.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct AtChunk {
+    /// Splines touched.
+    pub splines: std::ops::Range<usize>,
+    /// Global range of the queries (the parameters, and so the samples).
+    pub samples: std::ops::Range<usize>,
+    /// Global node range of those splines.
+    pub nodes: std::ops::Range<usize>,
+}
+
+/// Packs an `at` chunk: the node table as for [`pack`], one [`Knot`] per node, and one
+/// [`Query`] per parameter, placed in the knot range (wrapped, clamped) in f64 first.
+pub fn pack_at(
+    curves: &Curves,
+    parameters: &Parameters,
+    extrapolate: Extrapolate,
+    chunk: &AtChunk,
+    nodes: &mut [f32],
+    knots: &mut [Knot],
+    queries: &mut [Query],
+) {
+    use rayon::prelude::*;
+    let dim = curves.dim;
+    assert_eq!(
+        nodes.len(),
+        chunk.nodes.len() * node_floats(dim),
+        "node table"
+    );
+    assert_eq!(knots.len(), chunk.nodes.len(), "knot table");
+    assert_eq!(queries.len(), chunk.samples.len(), "query table");
+    crate::with_dim!(dim, D => pack_nodes::<D>(curves, chunk.nodes.start, nodes));
+    for (k, x) in knots.iter_mut().zip(&curves.knots[chunk.nodes.clone()]) {
+        *k = split(*x);
+    }
+    let offsets = parameters.offsets();
+    queries
+        .par_chunks_mut(NODES_PER_TASK)
+        .enumerate()
+        .for_each(|(task, out)| {
+            let start = chunk.samples.start + task * NODES_PER_TASK;
+            let mut s = offsets.partition_point(|&o| o <= start) - 1;
+            for (i, q) in (start..).zip(out) {
+                while i >= offsets[s + 1] {
+                    s += 1;
+                }
+                let x = curves.knots(s);
+                let placed = extrapolate.place(x, curves.is_closed(s), parameters.values()[i]);
+                let [hi, lo] = split(placed.unwrap_or(x[0]));
+                let first = curves.node_offsets[s] - chunk.nodes.start;
+                let flag = if placed.is_some() { 0 } else { OUTSIDE };
+                *q = [
+                    hi.to_bits(),
+                    lo.to_bits(),
+                    first as u32,
+                    x.len() as u32 | flag,
+                ];
+            }
+        });
 }
 
 /// Nodes packed by one parallel task.

@@ -7,9 +7,12 @@ use std::sync::Mutex;
 use super::device::Device;
 use super::layout::{TILE, node_vec4s};
 use crate::error::Result;
+use crate::sampling::Derivatives;
 
-/// The kernel source (`shaders/eval.wgsl`), without its prelude.
-const SHADER: &str = include_str!("../../shaders/eval.wgsl");
+/// The kernels' sources, without their prelude: sampling per segment, and at given
+/// parameters.
+const EVAL: &str = include_str!("../../shaders/eval.wgsl");
+const AT: &str = include_str!("../../shaders/at.wgsl");
 
 /// The kernel for points of `dim` coordinates: `shaders/eval.wgsl` after a prelude that
 /// fixes what WGSL cannot choose by override constant. `Vec`, a point's type, keeps the
@@ -20,6 +23,16 @@ const SHADER: &str = include_str!("../../shaders/eval.wgsl");
 /// of its vec4s. `TILE` (the workgroup size) comes from [`TILE`] here, so the two cannot
 /// disagree.
 pub fn shader(dim: usize) -> String {
+    prelude(dim) + EVAL
+}
+
+/// The `at` kernel for points of `dim` coordinates: `shaders/at.wgsl` after the same
+/// prelude as [`shader`].
+pub fn at_shader(dim: usize) -> String {
+    prelude(dim) + AT
+}
+
+fn prelude(dim: usize) -> String {
     let (vec, head, tail, element, elements, pick) = match dim {
         1 => ("f32", "v.x", "v.z", "f32", 1, "v"),
         2 => ("vec2<f32>", "v.xy", "v.zw", "vec2<f32>", 1, "v"),
@@ -36,18 +49,20 @@ pub fn shader(dim: usize) -> String {
          fn tail(v: vec4<f32>) -> Vec {{ return {tail}; }}\n\
          alias Element = {element};\n\
          const ELEMENTS: u32 = {elements}u;\n\
-         fn element(v: Vec, c: u32) -> Element {{ return {pick}; }}\n\n{SHADER}",
+         fn element(v: Vec, c: u32) -> Element {{ return {pick}; }}\n\n",
         vec4s = node_vec4s(dim),
     )
 }
 
-/// Which kernel of `shaders/eval.wgsl` to run.
+/// Which kernel to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Kernel {
-    /// The Hermite evaluation.
+    /// The Hermite evaluation, S samples per segment (`shaders/eval.wgsl`).
     Eval,
     /// The same stores with no loads or arithmetic (a benchmark's ceiling).
     StoreOnly,
+    /// The Hermite evaluation at given parameters (`shaders/at.wgsl`; one shape).
+    At,
 }
 
 /// How the kernel's invocations map onto samples (both shapes give the same results
@@ -87,19 +102,21 @@ impl Shape {
             (Shape::Tiles, Kernel::StoreOnly) => "store_only",
             (Shape::Lanes, Kernel::Eval) => "eval_lanes",
             (Shape::Lanes, Kernel::StoreOnly) => "store_only_lanes",
+            (_, Kernel::At) => "at",
         }
     }
 }
 
-/// A pipeline's entry point, dim (its shader module) and override constants (S,
-/// derivatives).
-type PipelineKey = (&'static str, usize, u32, bool);
+/// A pipeline's entry point, dim (its shader module) and override constants (S, the
+/// order of derivatives).
+type PipelineKey = (&'static str, usize, u32, u32);
 
-/// The bind group layout, one shader module per dim and one pipeline per key.
+/// The bind group layout (both kernels bind a uniform, three read-only tables and three
+/// outputs), one shader module per (source, dim) and one pipeline per key.
 pub(crate) struct Pipelines {
     pub(crate) layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    modules: Mutex<HashMap<usize, wgpu::ShaderModule>>,
+    modules: Mutex<HashMap<(bool, usize), wgpu::ShaderModule>>,
     pipelines: Mutex<HashMap<PipelineKey, wgpu::ComputePipeline>>,
 }
 
@@ -129,6 +146,7 @@ impl Pipelines {
                     entry(3, storage(true)),
                     entry(4, storage(false)),
                     entry(5, storage(false)),
+                    entry(6, storage(false)),
                 ],
             });
             let pipeline_layout = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -153,25 +171,31 @@ impl Pipelines {
         kernel: Kernel,
         dim: usize,
         per: u32,
-        derivatives: bool,
+        derivatives: Derivatives,
     ) -> Result<wgpu::ComputePipeline> {
-        let key = (shape.entry_point(kernel), dim, per, derivatives);
+        let key = (shape.entry_point(kernel), dim, per, derivatives.order());
         let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
         if let Some(p) = cache.get(&key) {
             return Ok(p.clone());
         }
         let constants = [
             ("SAMPLES", f64::from(per)),
-            ("DERIVATIVES", f64::from(u8::from(derivatives))),
+            ("DERIVATIVES", f64::from(derivatives.order())),
         ];
         let pipeline = device.scoped("creating the pipeline", || {
             let mut modules = self.modules.lock().unwrap_or_else(|p| p.into_inner());
-            let module = modules.entry(dim).or_insert_with(|| {
+            let at = kernel == Kernel::At;
+            let module = modules.entry((at, dim)).or_insert_with(|| {
+                let (label, source) = if at {
+                    ("at.wgsl", at_shader(dim))
+                } else {
+                    ("eval.wgsl", shader(dim))
+                };
                 device
                     .device
                     .create_shader_module(wgpu::ShaderModuleDescriptor {
-                        label: Some("eval.wgsl"),
-                        source: wgpu::ShaderSource::Wgsl(shader(dim).into()),
+                        label: Some(label),
+                        source: wgpu::ShaderSource::Wgsl(source.into()),
                     })
             });
             Ok(device
@@ -203,14 +227,20 @@ mod tests {
     #[test]
     fn shader_validates_and_layouts_match() {
         for dim in 1..=4 {
-            let module = naga::front::wgsl::parse_str(&shader(dim))
-                .unwrap_or_else(|e| panic!("eval.wgsl for dim {dim}: {e}"));
-            naga::valid::Validator::new(
-                naga::valid::ValidationFlags::all(),
-                naga::valid::Capabilities::default(),
-            )
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("eval.wgsl for dim {dim}: {e:?}"));
+            let validate = |source: &str, name: &str| {
+                let module = naga::front::wgsl::parse_str(source)
+                    .unwrap_or_else(|e| panic!("{name} for dim {dim}: {e}"));
+                naga::valid::Validator::new(
+                    naga::valid::ValidationFlags::all(),
+                    naga::valid::Capabilities::default(),
+                )
+                .validate(&module)
+                .unwrap_or_else(|e| panic!("{name} for dim {dim}: {e:?}"));
+                module
+            };
+            let at = validate(&at_shader(dim), "at.wgsl");
+            assert_eq!(at.entry_points[0].workgroup_size, [TILE, 1, 1], "at");
+            let module = validate(&shader(dim), "eval.wgsl");
             for entry in ["eval", "store_only", "eval_lanes", "store_only_lanes"] {
                 let e = module
                     .entry_points

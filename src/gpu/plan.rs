@@ -2,7 +2,7 @@
 //! one dispatch may hold on a device ([`Budget`]), and the batch cut into [`Chunk`]s that
 //! respect it ([`plan`]).
 
-use super::layout::{Chunk, SegmentEntry, TILE, node_floats};
+use super::layout::{AtChunk, Chunk, Query, SegmentEntry, TILE, node_floats};
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 
@@ -16,6 +16,8 @@ pub struct Budget {
     pub nodes: usize,
     /// Segments in the segment table (and so `TILE` times the workgroups).
     pub segments: usize,
+    /// Queries of the `at` kernel (one invocation each, 16 bytes each in their table).
+    pub queries: usize,
 }
 
 impl Budget {
@@ -43,18 +45,22 @@ impl Budget {
                 "{per} samples per segment do not fit one GPU chunk of {binding} bytes"
             )));
         }
+        let queries = samples
+            .min(segments)
+            .min((binding / size_of::<Query>() as u64) as usize);
         Ok(Budget {
             samples,
             nodes,
             segments,
+            queries,
         })
     }
 }
 
-/// Bytes of the basis table for S samples per segment: two vec4 per parameter `j / S`,
-/// `j = 0..=S`.
+/// Bytes of the basis table for S samples per segment: three vec4 per parameter `j / S`,
+/// `j = 0..=S` (the bases, their first and second derivatives).
 pub fn table_bytes(samples_per_segment: u32) -> u64 {
-    (u64::from(samples_per_segment) + 1) * 32
+    (u64::from(samples_per_segment) + 1) * 48
 }
 
 /// Splits the batch (sampled at `per` samples per segment, spline `s`'s samples starting
@@ -106,6 +112,46 @@ pub fn plan(curves: &Curves, per: usize, offsets: &[usize], budget: Budget) -> V
     chunks
 }
 
+/// Cuts evaluation at given parameters (spline `s`'s starting at `offsets[s]`) into chunks
+/// within `budget`: whole splines' nodes with their queries, a spline with more queries
+/// than one chunk holds split over several (each with all its nodes), splines without
+/// parameters skipped. Refused when one spline's nodes exceed a chunk's.
+pub fn plan_at(curves: &Curves, offsets: &[usize], budget: Budget) -> Result<Vec<AtChunk>> {
+    let mut chunks = Vec::new();
+    let mut current: Option<AtChunk> = None;
+    for s in 0..curves.len() {
+        let nodes = curves.node_offsets[s]..curves.node_offsets[s + 1];
+        if nodes.len() > budget.nodes {
+            return Err(Error::Invalid(format!(
+                "spline {s}: its {} points do not fit one GPU chunk ({} nodes)",
+                nodes.len(),
+                budget.nodes
+            )));
+        }
+        let mut next = offsets[s];
+        while next < offsets[s + 1] {
+            if let Some(c) = &current {
+                let more_nodes = nodes.end - c.nodes.end;
+                if c.samples.len() >= budget.queries || c.nodes.len() + more_nodes > budget.nodes {
+                    chunks.extend(current.take());
+                }
+            }
+            let c = current.get_or_insert(AtChunk {
+                splines: s..s,
+                samples: next..next,
+                nodes: nodes.start..nodes.start,
+            });
+            c.splines.end = s + 1;
+            c.nodes.end = nodes.end;
+            let take = (offsets[s + 1] - next).min(budget.queries - c.samples.len());
+            c.samples.end += take;
+            next += take;
+        }
+    }
+    chunks.extend(current);
+    Ok(chunks)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -131,6 +177,7 @@ mod tests {
                 samples: b,
                 nodes: b,
                 segments: b,
+                queries: b,
             };
             let chunks = plan(&curves, per as usize, offsets, budget);
             let (mut segments, mut sample) = (0, 0);
@@ -154,6 +201,56 @@ mod tests {
         let ends = segments.iter().filter(|s| s[0] & LAST_SEGMENT != 0).count();
         let open_tail = usize::from(segments.last().is_some_and(|s| s[0] & LAST_SEGMENT == 0));
         ends + open_tail
+    }
+
+    /// `at` chunks cover every query once, in order, within the budget, with the nodes of
+    /// every spline whose queries they hold.
+    #[test]
+    fn at_chunks_cover_every_query() {
+        let curves = crate::solve(crate::random::mixed(2, 40, 8));
+        let counts: Vec<usize> = (0..curves.len()).map(|s| (s * 7) % 23).collect();
+        let mut offsets = vec![0];
+        for c in &counts {
+            offsets.push(offsets[offsets.len() - 1] + c);
+        }
+        let most_nodes = (0..curves.len())
+            .map(|s| curves.segments(s) + 1)
+            .max()
+            .unwrap();
+        for (q, n) in [
+            (1, most_nodes),
+            (5, most_nodes + 3),
+            (64, 200),
+            (usize::MAX, usize::MAX),
+        ] {
+            let budget = Budget {
+                samples: q,
+                nodes: n,
+                segments: q,
+                queries: q,
+            };
+            let chunks = plan_at(&curves, &offsets, budget).unwrap();
+            let mut next = 0;
+            for c in &chunks {
+                assert_eq!(c.samples.start, next);
+                assert!(!c.samples.is_empty() && c.samples.len() <= q && c.nodes.len() <= n);
+                for i in c.samples.clone() {
+                    let s = offsets.partition_point(|&o| o <= i) - 1;
+                    assert!(c.splines.contains(&s));
+                    let own = curves.node_offsets()[s]..curves.node_offsets()[s + 1];
+                    assert!(c.nodes.start <= own.start && own.end <= c.nodes.end);
+                }
+                next = c.samples.end;
+            }
+            assert_eq!(next, *offsets.last().unwrap());
+        }
+        let tight = Budget {
+            samples: 9,
+            nodes: most_nodes - 1,
+            segments: 9,
+            queries: 9,
+        };
+        assert!(plan_at(&curves, &offsets, tight).is_err());
     }
 
     /// lavapipe's limits give its 128 MiB binding and 65 535 workgroups; a cap below one

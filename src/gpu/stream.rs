@@ -2,20 +2,21 @@
 //! previous one runs, then read back into the caller's [`Sink`] in order (two slots, two
 //! chunks in flight); and the kernel alone, timed for benchmarks.
 
-use std::sync::mpsc;
+use std::ops::Range;
+use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};
 
 use super::buffers::{
-    Slot, SlotPool, SlotSizes, Transfer, output_bytes, prepare, table_buffer, upload,
+    Slot, SlotPool, SlotSizes, Transfer, pack_eval, pack_queries, prepare, upload,
 };
 use super::device::Device;
-use super::layout::{Chunk, TILE};
+use super::layout::{AtChunk, Chunk, TILE};
 use super::pipelines::{Kernel, Pipelines, Shape};
-use super::plan::{Budget, plan};
+use super::plan::{Budget, plan, plan_at};
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::samples::{ChunkOut, Sink};
-use crate::sampling::{Derivatives, Layout, Sampling};
+use crate::sampling::{Derivatives, Extrapolate, Layout, Parameters, Sampling};
 
 /// How a [`super::Gpu`] evaluates: its kernel shape, memory path and chunk cap.
 #[derive(Debug, Clone, Copy)]
@@ -54,17 +55,77 @@ pub struct Timings {
 
 /// A chunk submitted and not yet read back.
 struct InFlight {
-    chunk: Chunk,
+    samples: Range<usize>,
     submission: wgpu::SubmissionIndex,
     mapped: mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
     bytes: u64,
 }
 
-/// What one call evaluates: the layout, the per-segment count, and the chunks.
+/// What one call evaluates: the layout and the chunks, by kernel.
 struct Job {
     layout: Layout,
-    per: u32,
-    chunks: Vec<Chunk>,
+    work: Work,
+}
+
+enum Work {
+    /// S samples per segment: the basis table and the segment chunks.
+    Segments {
+        per: u32,
+        table: Vec<[f32; 12]>,
+        chunks: Vec<Chunk>,
+    },
+    /// Given parameters.
+    At {
+        parameters: Arc<Parameters>,
+        extrapolate: Extrapolate,
+        chunks: Vec<AtChunk>,
+    },
+}
+
+impl Work {
+    fn chunks(&self) -> usize {
+        match self {
+            Work::Segments { chunks, .. } => chunks.len(),
+            Work::At { chunks, .. } => chunks.len(),
+        }
+    }
+
+    /// Chunk `i`'s samples and the invocations' count (segments or queries).
+    fn chunk(&self, i: usize) -> (Range<usize>, usize) {
+        match self {
+            Work::Segments { chunks, .. } => (chunks[i].samples.clone(), chunks[i].segments),
+            Work::At { chunks, .. } => (chunks[i].samples.clone(), chunks[i].samples.len()),
+        }
+    }
+
+    /// The pipeline's kernel and S for `kernel` (eval or its ceiling) on this work.
+    fn kernel(&self, kernel: Kernel) -> (Kernel, u32) {
+        match self {
+            Work::Segments { per, .. } => (kernel, *per),
+            Work::At { .. } => (Kernel::At, 1),
+        }
+    }
+
+    fn sizes(&self, dim: usize, derivatives: Derivatives) -> SlotSizes {
+        match self {
+            Work::Segments { chunks, per, .. } => {
+                SlotSizes::for_chunks(chunks, dim, *per, derivatives)
+            }
+            Work::At { chunks, .. } => SlotSizes::for_at(chunks, dim, derivatives),
+        }
+    }
+
+    /// Packs chunk `i` into the slot's host tables.
+    fn pack(&self, slot: &mut Slot, curves: &Curves, i: usize) {
+        match self {
+            Work::Segments { table, chunks, .. } => pack_eval(slot, curves, &chunks[i], table),
+            Work::At {
+                parameters,
+                extrapolate,
+                chunks,
+            } => pack_queries(slot, curves, parameters, *extrapolate, &chunks[i]),
+        }
+    }
 }
 
 impl Context<'_> {
@@ -72,31 +133,51 @@ impl Context<'_> {
     fn job(&self, curves: &Curves, sampling: &Sampling, derivatives: Derivatives) -> Result<Job> {
         curves.check_f32()?;
         let layout = Layout::new(curves, sampling, derivatives)?;
-        let Sampling::PerSegment(per) = *sampling;
-        let budget = Budget::for_limits(
+        let (limits, cap, dim) = (
             &self.device.limits,
             self.settings.max_chunk_bytes,
             curves.dim(),
-            per,
-        )?;
-        let chunks = plan(curves, per as usize, &layout.offsets, budget);
-        Ok(Job {
-            layout,
-            per,
-            chunks,
-        })
+        );
+        let work = match sampling {
+            Sampling::PerSegment(per) => {
+                let budget = Budget::for_limits(limits, cap, dim, *per)?;
+                Work::Segments {
+                    per: *per,
+                    table: crate::basis::table(*per),
+                    chunks: plan(curves, *per as usize, &layout.offsets, budget),
+                }
+            }
+            Sampling::At {
+                parameters,
+                extrapolate,
+            } => {
+                let budget = Budget::for_limits(limits, cap, dim, 1)?;
+                Work::At {
+                    parameters: Arc::clone(parameters),
+                    extrapolate: *extrapolate,
+                    chunks: plan_at(curves, &layout.offsets, budget)?,
+                }
+            }
+        };
+        Ok(Job { layout, work })
     }
 
     fn pipeline(
         &self,
+        work: &Work,
         kernel: Kernel,
         dim: usize,
-        per: u32,
-        derivatives: bool,
+        derivatives: Derivatives,
     ) -> Result<wgpu::ComputePipeline> {
+        let (kernel, per) = work.kernel(kernel);
         let shape = self.settings.shape;
         self.pipelines
             .get(self.device, shape, kernel, dim, per, derivatives)
+    }
+
+    fn prepare(&self, slot: &mut Slot, sizes: SlotSizes) -> wgpu::BindGroup {
+        let (layout, transfer) = (&self.pipelines.layout, self.settings.transfer);
+        prepare(self.device, layout, transfer, slot, sizes)
     }
 
     /// Samples `curves`, telling `sink` the layout and then handing it each chunk's
@@ -109,48 +190,61 @@ impl Context<'_> {
         sink: &mut (impl Sink + ?Sized),
     ) -> Result<Timings> {
         let job = self.job(curves, sampling, derivatives)?;
-        let dim = curves.dim();
-        let first = derivatives.first();
+        let (dim, work) = (curves.dim(), &job.work);
         sink.begin(&job.layout)?;
+        let sizes = work.sizes(dim, derivatives);
+        let count = work.chunks();
         let mut timings = Timings {
-            chunks: job.chunks.len(),
-            chunk_bytes: output_bytes(&job.chunks, dim),
+            chunks: count,
+            chunk_bytes: (0..count)
+                .map(|i| (work.chunk(i).0.len() * dim * 4) as u64)
+                .max()
+                .unwrap_or(0),
             ..Timings::default()
         };
-        if job.chunks.is_empty() {
+        if count == 0 {
             return Ok(timings);
         }
-        let pipeline = self.pipeline(Kernel::Eval, dim, job.per, first)?;
+        let pipeline = self.pipeline(work, Kernel::Eval, dim, derivatives)?;
         let mut slots = self.pool.take(self.device);
         let result = self.device.scoped("evaluating", || {
-            let table = table_buffer(self.device, job.per);
             let groups: Vec<wgpu::BindGroup> = slots
                 .iter_mut()
-                .map(|slot| self.prepare(slot, &table, &job.chunks, dim, first))
+                .map(|slot| self.prepare(slot, sizes))
                 .collect();
             let mut in_flight: [Option<InFlight>; 2] = [None, None];
-            let count = job.chunks.len();
-            for (i, chunk) in job.chunks.into_iter().enumerate() {
+            for i in 0..count {
                 let at = i % 2;
                 if let Some(f) = in_flight[at].take() {
-                    self.finish(&slots[at], f, first, dim, &mut timings, sink)?;
+                    self.finish(&slots[at], f, derivatives, dim, &mut timings, sink)?;
                 }
-                let up = upload(
+                let t = Instant::now();
+                work.pack(&mut slots[at], curves, i);
+                timings.pack += t.elapsed();
+                let (samples, invocations) = work.chunk(i);
+                let t = Instant::now();
+                upload(
                     self.device,
                     self.settings.transfer,
                     &mut slots[at],
-                    curves,
-                    &chunk,
+                    invocations,
                 )?;
-                timings.pack += up.pack;
-                timings.upload += up.copy;
-                in_flight[at] =
-                    Some(self.submit(&slots[at], &groups[at], &pipeline, chunk, first, dim));
+                timings.upload += t.elapsed();
+                let f = self.submit(
+                    &slots[at],
+                    &groups[at],
+                    &pipeline,
+                    samples,
+                    invocations,
+                    derivatives,
+                    dim,
+                );
+                in_flight[at] = Some(f);
             }
             // Chunk i went to slot i % 2: the older of the last two is in slot count % 2.
             for at in [count % 2, (count + 1) % 2] {
                 if let Some(f) = in_flight[at].take() {
-                    self.finish(&slots[at], f, first, dim, &mut timings, sink)?;
+                    self.finish(&slots[at], f, derivatives, dim, &mut timings, sink)?;
                 }
             }
             Ok(())
@@ -159,56 +253,46 @@ impl Context<'_> {
         result.map(|()| timings)
     }
 
-    fn prepare(
-        &self,
-        slot: &mut Slot,
-        table: &wgpu::Buffer,
-        chunks: &[Chunk],
-        dim: usize,
-        derivatives: bool,
-    ) -> wgpu::BindGroup {
-        let sizes = SlotSizes::for_chunks(chunks, dim, derivatives);
-        let (layout, transfer) = (&self.pipelines.layout, self.settings.transfer);
-        prepare(self.device, layout, transfer, slot, table, sizes)
-    }
-
     /// Dispatches one uploaded chunk (and its copies to staging), then asks for its
     /// results to be mapped.
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "one chunk's whole context; private"
+    )]
     fn submit(
         &self,
         slot: &Slot,
         group: &wgpu::BindGroup,
         pipeline: &wgpu::ComputePipeline,
-        chunk: Chunk,
-        derivatives: bool,
+        samples: Range<usize>,
+        invocations: usize,
+        derivatives: Derivatives,
         dim: usize,
     ) -> InFlight {
-        let bytes = (chunk.samples.len() * dim * 4) as u64;
+        let bytes = (samples.len() * dim * 4) as u64;
         let mut encoder =
             self.device
                 .device
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                     label: Some("eval"),
                 });
-        dispatch(&mut encoder, pipeline, group, &chunk);
-        if let Some((a, b)) = &slot.staging {
-            encoder.copy_buffer_to_buffer(slot.points.get(), 0, a.get(), 0, bytes);
-            if derivatives {
-                encoder.copy_buffer_to_buffer(slot.derivatives.get(), 0, b.get(), 0, bytes);
+        dispatch(&mut encoder, pipeline, group, invocations);
+        let arrays = derivatives.arrays();
+        if let Some(copies) = &slot.staging {
+            for (output, copy) in slot.outputs.iter().zip(copies).take(arrays) {
+                encoder.copy_buffer_to_buffer(output.get(), 0, copy.get(), 0, bytes);
             }
         }
         let submission = self.device.queue.submit([encoder.finish()]);
         let (tx, rx) = mpsc::channel();
-        let (points, derivs) = slot.readback();
-        let count = if derivatives { 2 } else { 1 };
-        for buffer in [points, derivs].into_iter().take(count) {
+        for buffer in (0..arrays).map(|i| slot.readback(i)) {
             let tx = tx.clone();
             buffer.map_async(wgpu::MapMode::Read, ..bytes, move |r| {
                 let _ = tx.send(r);
             });
         }
         InFlight {
-            chunk,
+            samples,
             submission,
             mapped: rx,
             bytes,
@@ -220,7 +304,7 @@ impl Context<'_> {
         &self,
         slot: &Slot,
         f: InFlight,
-        derivatives: bool,
+        derivatives: Derivatives,
         dim: usize,
         timings: &mut Timings,
         sink: &mut (impl Sink + ?Sized),
@@ -229,7 +313,8 @@ impl Context<'_> {
         let t = Instant::now();
         self.device.wait(f.submission)?;
         timings.wait += t.elapsed();
-        for _ in 0..1 + usize::from(derivatives) {
+        let arrays = derivatives.arrays();
+        for _ in 0..arrays {
             // Another thread's poll may be the one that runs this map's callback: wait for
             // it, within the bound, rather than assume it has already run.
             match f.mapped.recv_timeout(bound) {
@@ -243,28 +328,27 @@ impl Context<'_> {
             }
         }
         let t = Instant::now();
-        let (points, derivs) = slot.readback();
-        let floats = f.chunk.samples.len() * dim;
+        let floats = f.samples.len() * dim;
         {
-            let view = |b: &wgpu::Buffer| {
-                b.get_mapped_range(..f.bytes)
-                    .map_err(|e| Error::gpu_from("reading results back", e))
-            };
-            let pview = view(points)?;
-            let dview = if derivatives {
-                Some(view(derivs)?)
-            } else {
-                None
+            let views = (0..arrays)
+                .map(|i| {
+                    slot.readback(i)
+                        .get_mapped_range(..f.bytes)
+                        .map_err(|e| Error::gpu_from("reading results back", e))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let array = |i: usize| -> Option<&[f32]> {
+                views.get(i).map(|v| &bytemuck::cast_slice(v)[..floats])
             };
             sink.chunk(&ChunkOut {
-                samples: f.chunk.samples.clone(),
-                points: &bytemuck::cast_slice(&pview)[..floats],
-                derivatives: dview.as_ref().map(|v| &bytemuck::cast_slice(v)[..floats]),
+                samples: f.samples.clone(),
+                points: array(0).expect("positions are always read back"),
+                derivatives: array(1),
+                second_derivatives: array(2),
             })?;
         }
-        points.unmap();
-        if derivatives {
-            derivs.unmap();
+        for i in 0..arrays {
+            slot.readback(i).unmap();
         }
         timings.readback += t.elapsed();
         Ok(())
@@ -279,16 +363,17 @@ impl Context<'_> {
         kernel: Kernel,
     ) -> Result<Duration> {
         let job = self.job(curves, sampling, Derivatives::None)?;
-        let dim = curves.dim();
-        let pipeline = self.pipeline(kernel, dim, job.per, false)?;
+        let (dim, work) = (curves.dim(), &job.work);
+        let pipeline = self.pipeline(work, kernel, dim, Derivatives::None)?;
         let mut slots = self.pool.take(self.device);
         let result = self.device.scoped("timing the kernel", || {
-            let table = table_buffer(self.device, job.per);
             let slot = &mut slots[0];
-            let group = self.prepare(slot, &table, &job.chunks, dim, false);
+            let group = self.prepare(slot, work.sizes(dim, Derivatives::None));
             let mut total = Duration::ZERO;
-            for chunk in &job.chunks {
-                upload(self.device, self.settings.transfer, slot, curves, chunk)?;
+            for i in 0..work.chunks() {
+                work.pack(slot, curves, i);
+                let (_, invocations) = work.chunk(i);
+                upload(self.device, self.settings.transfer, slot, invocations)?;
                 self.device.wait(self.device.queue.submit([]))?;
                 let mut encoder =
                     self.device
@@ -296,7 +381,7 @@ impl Context<'_> {
                         .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                             label: Some("timed"),
                         });
-                dispatch(&mut encoder, &pipeline, &group, chunk);
+                dispatch(&mut encoder, &pipeline, &group, invocations);
                 let command = encoder.finish();
                 let t = Instant::now();
                 let submission = self.device.queue.submit([command]);
@@ -310,12 +395,12 @@ impl Context<'_> {
     }
 }
 
-/// One compute pass over a chunk: a workgroup per [`TILE`] segments.
+/// One compute pass: a workgroup per [`TILE`] invocations (segments or queries).
 fn dispatch(
     encoder: &mut wgpu::CommandEncoder,
     pipeline: &wgpu::ComputePipeline,
     group: &wgpu::BindGroup,
-    chunk: &Chunk,
+    invocations: usize,
 ) {
     let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
         label: Some("eval"),
@@ -323,5 +408,5 @@ fn dispatch(
     });
     pass.set_pipeline(pipeline);
     pass.set_bind_group(0, group, &[]);
-    pass.dispatch_workgroups((chunk.segments as u32).div_ceil(TILE), 1, 1);
+    pass.dispatch_workgroups((invocations as u32).div_ceil(TILE), 1, 1);
 }

@@ -67,6 +67,11 @@ fn bases_d1(u: f32) -> [f32; 4] {
     [-h3, (u - 1.0) * (3.0 * u - 1.0), u * (3.0 * u - 2.0), h3]
 }
 
+fn bases_d2(u: f32) -> [f32; 4] {
+    let h3 = 6.0 - 12.0 * u;
+    [-h3, 6.0 * u - 4.0, 6.0 * u - 2.0, h3]
+}
+
 /// `hermite(w, s)` and `hermite_d1(dw, s)`.
 fn hermite<const D: usize>(w: [f32; 4], s: &Segment<D>) -> [f32; D] {
     std::array::from_fn(|c| s.p0[c] + w[3] * s.dp[c] + w[1] * s.d0[c] + w[2] * s.d1[c])
@@ -76,67 +81,66 @@ fn hermite_d1<const D: usize>(dw: [f32; 4], s: &Segment<D>) -> [f32; D] {
     std::array::from_fn(|c| (dw[3] * s.dp[c] + dw[1] * s.d0[c] + dw[2] * s.d1[c]) * s.inv_h)
 }
 
-/// `eval` over one chunk's tables: every workgroup's tile, its samples from the basis
-/// table, then the final knot of each spline ending here (bases computed at u = 1).
-#[expect(
-    clippy::too_many_arguments,
-    reason = "the kernel's bindings, one by one"
-)]
+fn hermite_d2<const D: usize>(ddw: [f32; 4], s: &Segment<D>) -> [f32; D] {
+    std::array::from_fn(|c| {
+        (ddw[3] * s.dp[c] + ddw[1] * s.d0[c] + ddw[2] * s.d1[c]) * s.inv_h * s.inv_h
+    })
+}
+
+/// The kernel's three outputs for one chunk.
+struct Outputs<'a, const D: usize> {
+    points: &'a mut [[f32; D]],
+    derivatives: &'a mut [[f32; D]],
+    second_derivatives: &'a mut [[f32; D]],
+}
+
+/// `eval` over one chunk's tables (all derivatives written): every workgroup's tile, its
+/// samples from the basis table, then the final knot of each spline ending here (bases
+/// computed at u = 1).
 fn eval<const D: usize>(
-    segments_in_chunk: usize,
     per: usize,
     nodes: &[f32],
     segments: &[SegmentEntry],
-    table: &[[f32; 8]],
-    points: &mut [[f32; D]],
-    derivatives: &mut [[f32; D]],
-    with_derivatives: bool,
+    table: &[[f32; 12]],
+    out: Outputs<'_, D>,
 ) {
-    for g in 0..segments_in_chunk {
+    for g in 0..segments.len() {
         let s = segment::<D>(nodes, segments, g, per);
         for (j, row) in table.iter().enumerate().take(per) {
-            let w: [f32; 4] = std::array::from_fn(|i| row[i]);
-            let dw: [f32; 4] = std::array::from_fn(|i| row[4 + i]);
-            points[s.first + j] = hermite(w, &s);
-            if with_derivatives {
-                derivatives[s.first + j] = hermite_d1(dw, &s);
-            }
+            let w = |k: usize| -> [f32; 4] { std::array::from_fn(|i| row[4 * k + i]) };
+            out.points[s.first + j] = hermite(w(0), &s);
+            out.derivatives[s.first + j] = hermite_d1(w(1), &s);
+            out.second_derivatives[s.first + j] = hermite_d2(w(2), &s);
         }
         if s.last {
-            points[s.first + per] = hermite(bases(1.0), &s);
-            if with_derivatives {
-                derivatives[s.first + per] = hermite_d1(bases_d1(1.0), &s);
-            }
+            out.points[s.first + per] = hermite(bases(1.0), &s);
+            out.derivatives[s.first + per] = hermite_d1(bases_d1(1.0), &s);
+            out.second_derivatives[s.first + per] = hermite_d2(bases_d2(1.0), &s);
         }
     }
 }
 
-/// The whole batch through the twin, chunk by chunk within `budget`.
-fn run<const D: usize>(curves: &Curves, per: u32, budget: Budget) -> (Vec<f32>, Vec<f32>) {
-    let layout = Layout::new(curves, &Sampling::PerSegment(per), Derivatives::First).unwrap();
+/// The whole batch through the twin, chunk by chunk within `budget`: positions, first and
+/// second derivatives.
+fn run<const D: usize>(curves: &Curves, per: u32, budget: Budget) -> [Vec<f32>; 3] {
+    let layout = Layout::new(curves, &Sampling::PerSegment(per), Derivatives::Second).unwrap();
     let table = crate::basis::table(per);
     let mut points = vec![[f32::NAN; D]; layout.len()];
     let mut derivatives = vec![[f32::NAN; D]; layout.len()];
+    let mut second = vec![[f32::NAN; D]; layout.len()];
     let chunks: Vec<Chunk> = plan(curves, per as usize, &layout.offsets, budget);
     for c in &chunks {
         let mut nodes = vec![0.0; c.nodes.len() * node_floats(D)];
         let mut segments = vec![[0; 2]; c.segments];
         pack(curves, c, &mut nodes, &mut segments);
-        eval::<D>(
-            c.segments,
-            per as usize,
-            &nodes,
-            &segments,
-            &table,
-            &mut points[c.samples.clone()],
-            &mut derivatives[c.samples.clone()],
-            true,
-        );
+        let out = Outputs {
+            points: &mut points[c.samples.clone()],
+            derivatives: &mut derivatives[c.samples.clone()],
+            second_derivatives: &mut second[c.samples.clone()],
+        };
+        eval::<D>(per as usize, &nodes, &segments, &table, out);
     }
-    (
-        points.into_iter().flatten().collect(),
-        derivatives.into_iter().flatten().collect(),
-    )
+    [points, derivatives, second].map(|v| v.into_iter().flatten().collect())
 }
 
 #[test]
@@ -145,7 +149,7 @@ fn twin_over_packed_tables_matches_cpu_evaluate_bit_for_bit() {
         let curves = crate::solve(crate::random::mixed(dim, 60, 40 + dim as u64));
         for per in [1, 2, 5, 7, 64] {
             let want =
-                crate::cpu::evaluate(&curves, &Sampling::PerSegment(per), Derivatives::First)
+                crate::cpu::evaluate(&curves, &Sampling::PerSegment(per), Derivatives::Second)
                     .unwrap();
             // Chunks of one segment, a few, and the whole batch at once.
             for cap in [per as usize + 1, 3 * per as usize + 7, usize::MAX / 4] {
@@ -153,8 +157,9 @@ fn twin_over_packed_tables_matches_cpu_evaluate_bit_for_bit() {
                     samples: cap,
                     nodes: cap,
                     segments: cap,
+                    queries: cap,
                 };
-                let (points, derivatives) =
+                let [points, derivatives, second] =
                     crate::with_dim!(dim, D => run::<D>(&curves, per, budget));
                 let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 let what = format!("dim {dim}, S = {per}, chunk budget {cap}");
@@ -162,6 +167,10 @@ fn twin_over_packed_tables_matches_cpu_evaluate_bit_for_bit() {
                 assert!(
                     bits(&derivatives) == bits(want.derivatives.as_deref().unwrap()),
                     "{what}: derivatives"
+                );
+                assert!(
+                    bits(&second) == bits(want.second_derivatives.as_deref().unwrap()),
+                    "{what}: second derivatives"
                 );
             }
         }

@@ -9,7 +9,7 @@ use crate::batch::{Batch, MAX_DIM};
 use crate::curves::Curves;
 use crate::error::{Error, Problem, Result};
 use crate::samples::{ChunkOut, Sink};
-use crate::sampling::Layout;
+use crate::sampling::{Derivatives, Layout};
 
 /// Parses CSV rows into a batch; rows with the same label in the first column form one
 /// spline, in order. Every spline takes `defaults`. The first row is a header when none of
@@ -119,7 +119,7 @@ impl<'a> Writer<'a> {
 
 impl Sink for Writer<'_> {
     fn begin(&mut self, layout: &Layout) -> Result<()> {
-        write_header(self.out, layout.dim, layout.derivatives.first())
+        write_header(self.out, layout.dim, layout.derivatives)
             .map_err(|e| Error::io(&self.name, e))?;
         self.layout = Some(layout.clone());
         Ok(())
@@ -137,15 +137,13 @@ impl super::Writer for Writer<'_> {
     }
 }
 
-/// Writes the header row: `spline,segment,t,x,y,...` (then `dx,dy,...` with derivatives).
-fn write_header(out: &mut dyn Write, dim: usize, derivatives: bool) -> std::io::Result<()> {
+/// Writes the header row: `spline,segment,t,x,y,...` (then `dx,dy,...` and `ddx,ddy,...`
+/// with derivatives).
+fn write_header(out: &mut dyn Write, dim: usize, derivatives: Derivatives) -> std::io::Result<()> {
     write!(out, "spline,segment,t")?;
-    for axis in &AXES[..dim] {
-        write!(out, ",{axis}")?;
-    }
-    if derivatives {
+    for prefix in ["", "d", "dd"].iter().take(derivatives.arrays()) {
         for axis in &AXES[..dim] {
-            write!(out, ",d{axis}")?;
+            write!(out, ",{prefix}{axis}")?;
         }
     }
     writeln!(out)
@@ -202,7 +200,10 @@ fn format_rows(
         for v in &chunk.points[n * dim..(n + 1) * dim] {
             write!(out, ",{v}")?;
         }
-        if let Some(d) = chunk.derivatives {
+        for d in [chunk.derivatives, chunk.second_derivatives]
+            .into_iter()
+            .flatten()
+        {
             for v in &d[n * dim..(n + 1) * dim] {
                 write!(out, ",{v}")?;
             }

@@ -157,9 +157,9 @@ pub struct Writer<'a> {
     layout: Option<Layout>,
     /// The next spline to write.
     next: usize,
-    /// The samples of spline `next` from earlier chunks.
-    held_points: Vec<f32>,
-    held_derivatives: Vec<f32>,
+    /// The samples of spline `next` from earlier chunks: positions and each order of
+    /// derivatives.
+    held: [Vec<f32>; 3],
 }
 
 impl<'a> Writer<'a> {
@@ -171,40 +171,40 @@ impl<'a> Writer<'a> {
             curves,
             layout: None,
             next: 0,
-            held_points: Vec::new(),
-            held_derivatives: Vec::new(),
+            held: Default::default(),
         }
     }
 
     fn take_chunk(&mut self, chunk: &ChunkOut<'_>) -> std::io::Result<()> {
         let layout = self.layout.as_ref().expect("begin comes first");
         let (dim, offsets) = (layout.dim, &layout.offsets);
+        let arrays = [
+            Some(chunk.points),
+            chunk.derivatives,
+            chunk.second_derivatives,
+        ];
         let mut at = chunk.samples.start;
         while at < chunk.samples.end {
             let s = self.next;
             let end = offsets[s + 1].min(chunk.samples.end);
             let local = (at - chunk.samples.start) * dim..(end - chunk.samples.start) * dim;
-            let points = &chunk.points[local.clone()];
-            let derivatives = chunk.derivatives.map(|d| &d[local]);
-            if end < offsets[s + 1] {
-                // The spline goes on in the next chunk: hold what it has so far.
-                self.held_points.extend_from_slice(points);
-                if let Some(d) = derivatives {
-                    self.held_derivatives.extend_from_slice(d);
+            let parts = arrays.map(|a| a.map(|a| &a[local.clone()]));
+            if end < offsets[s + 1] || !self.held[0].is_empty() {
+                // The spline started in an earlier chunk or goes on in the next one.
+                for (held, part) in self.held.iter_mut().zip(parts) {
+                    held.extend_from_slice(part.unwrap_or_default());
                 }
-            } else if self.held_points.is_empty() {
-                spline(self.out, self.curves, layout, s, points, derivatives)?;
+            }
+            if end == offsets[s + 1] {
+                let whole = if self.held[0].is_empty() {
+                    parts
+                } else {
+                    let held = &self.held;
+                    std::array::from_fn(|i| parts[i].map(|_| &held[i][..]))
+                };
+                spline(self.out, self.curves, layout, s, whole)?;
                 self.next += 1;
-            } else {
-                self.held_points.extend_from_slice(points);
-                if let Some(d) = derivatives {
-                    self.held_derivatives.extend_from_slice(d);
-                }
-                let d = derivatives.map(|_| &self.held_derivatives[..]);
-                spline(self.out, self.curves, layout, s, &self.held_points, d)?;
-                self.next += 1;
-                self.held_points.clear();
-                self.held_derivatives.clear();
+                self.held.iter_mut().for_each(Vec::clear);
             }
             at = end;
         }
@@ -212,14 +212,14 @@ impl<'a> Writer<'a> {
     }
 }
 
-/// Writes spline `s` whole: its parameters, positions and derivatives.
+/// Writes spline `s` whole: its parameters, positions and derivatives (`arrays`:
+/// positions, first and second derivatives, the last two where asked for).
 fn spline(
     out: &mut dyn Write,
     curves: &Curves,
     layout: &Layout,
     s: usize,
-    points: &[f32],
-    derivatives: Option<&[f32]>,
+    arrays: [Option<&[f32]>; 3],
 ) -> std::io::Result<()> {
     if s > 0 {
         out.write_all(b",")?;
@@ -228,11 +228,12 @@ fn spline(
     for (i, (_, t)) in layout.parameters(curves, s).enumerate() {
         write!(out, "{}{t}", if i > 0 { "," } else { "" })?;
     }
-    out.write_all(b"], \"points\": ")?;
-    rows(out, points, layout.dim)?;
-    if let Some(d) = derivatives {
-        out.write_all(b", \"derivatives\": ")?;
-        rows(out, d, layout.dim)?;
+    const KEYS: [&str; 3] = ["points", "derivatives", "second_derivatives"];
+    for (i, (key, values)) in KEYS.iter().zip(arrays).enumerate() {
+        if let Some(values) = values {
+            write!(out, "{}\"{key}\": ", if i == 0 { "], " } else { ", " })?;
+            rows(out, values, layout.dim)?;
+        }
     }
     out.write_all(b"}")
 }

@@ -67,6 +67,7 @@ pub struct Writer<'a> {
     out: &'a mut dyn Write,
     path: &'a Path,
     derivatives: Option<AtomicFile>,
+    second_derivatives: Option<AtomicFile>,
     offsets: Option<AtomicFile>,
 }
 
@@ -77,6 +78,7 @@ impl<'a> Writer<'a> {
             out,
             path,
             derivatives: None,
+            second_derivatives: None,
             offsets: None,
         }
     }
@@ -111,10 +113,18 @@ impl Sink for Writer<'_> {
         into(&mut offsets, |w| write_u64(w, &starts))?;
         self.offsets = Some(offsets);
         let shape = [layout.len(), layout.dim];
-        if layout.derivatives.first() {
-            let mut d = AtomicFile::create(self.sibling("derivatives"))?;
+        let orders = [
+            (layout.derivatives.first(), "derivatives"),
+            (layout.derivatives.second(), "second_derivatives"),
+        ];
+        for (wanted, name) in orders.into_iter().filter(|o| o.0) {
+            let mut d = AtomicFile::create(self.sibling(name))?;
             into(&mut d, |w| header(w, "<f4", &shape))?;
-            self.derivatives = Some(d);
+            if wanted && name == "derivatives" {
+                self.derivatives = Some(d);
+            } else {
+                self.second_derivatives = Some(d);
+            }
         }
         header(self.out, "<f4", &shape).map_err(|e| Error::io(self.path, e))
     }
@@ -124,13 +134,18 @@ impl Sink for Writer<'_> {
         if let (Some(f), Some(d)) = (self.derivatives.as_mut(), chunk.derivatives) {
             into(f, |w| write_data(w, d))?;
         }
+        let second = (self.second_derivatives.as_mut(), chunk.second_derivatives);
+        if let (Some(f), Some(d)) = second {
+            into(f, |w| write_data(w, d))?;
+        }
         Ok(())
     }
 }
 
 impl super::Writer for Writer<'_> {
     fn finish(self: Box<Self>) -> Result<Vec<AtomicFile>> {
-        Ok(self.offsets.into_iter().chain(self.derivatives).collect())
+        let files = self.offsets.into_iter().chain(self.derivatives);
+        Ok(files.chain(self.second_derivatives).collect())
     }
 }
 

@@ -90,6 +90,11 @@ pub fn assert_matches_reference(curves: &Curves, samples: &Samples, what: &str) 
 pub fn assert_agree(curves: &Curves, a: &Samples, b: &Samples, tolerance: f64, what: &str) {
     assert_eq!(a.layout, b.layout, "{what}: layouts differ");
     assert_eq!(
+        a.second_derivatives.as_ref().map(Vec::len),
+        b.second_derivatives.as_ref().map(Vec::len),
+        "{what}: second derivatives differ in presence or length"
+    );
+    assert_eq!(
         a.points.len(),
         b.points.len(),
         "{what}: point counts differ"
@@ -119,6 +124,9 @@ pub fn assert_agree(curves: &Curves, a: &Samples, b: &Samples, tolerance: f64, w
             check(&a.points, &b.points, scale);
             if let (Some(x), Some(y)) = (&a.derivatives, &b.derivatives) {
                 check(x, y, dscale);
+            }
+            if let (Some(x), Some(y)) = (&a.second_derivatives, &b.second_derivatives) {
+                check(x, y, hermite::check::second_derivative_scale(curves, s, k));
             }
         }
     }
@@ -244,12 +252,19 @@ pub fn read_csv(path: &Path, dim: usize, per: u32) -> (CsvRows, Samples) {
     let axes = &["x", "y", "z", "w"][..dim];
     assert_eq!(&header[..3], ["spline", "segment", "t"], "csv header");
     assert_eq!(&header[3..3 + dim], axes, "csv header");
-    let derivatives = header.len() > 3 + dim;
-    if derivatives {
-        let d: Vec<String> = axes.iter().map(|a| format!("d{a}")).collect();
-        assert_eq!(header[3 + dim..], d, "csv header");
+    let orders = (header.len() - 3) / dim - 1;
+    assert_eq!(
+        header.len(),
+        3 + dim * (1 + orders),
+        "csv header: {header:?}"
+    );
+    for (order, prefix) in ["d", "dd"].iter().enumerate().take(orders) {
+        let d: Vec<String> = axes.iter().map(|a| format!("{prefix}{a}")).collect();
+        let at = 3 + dim * (1 + order);
+        assert_eq!(header[at..at + dim], d, "csv header");
     }
-    let (mut rows, mut points, mut derivs) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut rows, mut points) = (Vec::new(), Vec::new());
+    let mut derivs: [Vec<f32>; 2] = Default::default();
     let mut offsets = Vec::new();
     for (n, line) in lines.enumerate() {
         let f: Vec<&str> = line.split(',').collect();
@@ -265,10 +280,15 @@ pub fn read_csv(path: &Path, dim: usize, per: u32) -> (CsvRows, Samples) {
         );
         rows.push((spline, f[1].parse().unwrap(), f[2].to_owned()));
         points.extend(f[3..3 + dim].iter().map(|v| v.parse::<f32>().unwrap()));
-        derivs.extend(f[3 + dim..].iter().map(|v| v.parse::<f32>().unwrap()));
+        for (order, d) in derivs.iter_mut().enumerate().take(orders) {
+            let at = 3 + dim * (1 + order);
+            d.extend(f[at..at + dim].iter().map(|v| v.parse::<f32>().unwrap()));
+        }
     }
     offsets.push(rows.len());
-    let samples = samples(per, dim, offsets, points, derivatives.then_some(derivs));
+    let [d1, d2] = derivs;
+    let derivs = [(orders >= 1).then_some(d1), (orders >= 2).then_some(d2)];
+    let samples = samples(per, dim, offsets, points, derivs);
     (rows, samples)
 }
 
@@ -280,7 +300,7 @@ pub fn read_json(path: &Path, dim: usize, per: u32) -> (Vec<Vec<f64>>, Samples) 
     let splines = v["splines"].as_array().expect("splines");
     let (mut offsets, mut points) = (vec![0], Vec::new());
     let mut ts = Vec::new();
-    let mut derivs = Vec::new();
+    let mut derivs: [Vec<f32>; 2] = Default::default();
     let flat = |rows: &serde_json::Value, out: &mut Vec<f32>| {
         for r in rows.as_array().expect("rows") {
             let r = r.as_array().expect("a row");
@@ -298,14 +318,16 @@ pub fn read_json(path: &Path, dim: usize, per: u32) -> (Vec<Vec<f64>>, Samples) 
         let before = *offsets.last().unwrap();
         flat(&s["points"], &mut points);
         assert_eq!(points.len(), (before + t.len()) * dim);
-        if !s["derivatives"].is_null() {
-            flat(&s["derivatives"], &mut derivs);
-            assert_eq!(derivs.len(), points.len());
+        for (d, key) in derivs.iter_mut().zip(["derivatives", "second_derivatives"]) {
+            if !s[key].is_null() {
+                flat(&s[key], d);
+                assert_eq!(d.len(), points.len());
+            }
         }
         offsets.push(before + t.len());
         ts.push(t);
     }
-    let derivs = (!derivs.is_empty()).then_some(derivs);
+    let derivs = derivs.map(|d| (!d.is_empty()).then_some(d));
     (ts, samples(per, dim, offsets, points, derivs))
 }
 
@@ -360,12 +382,14 @@ pub fn read_npy_samples(path: &Path, dim: usize, per: u32) -> Samples {
         .collect();
     assert_eq!(offsets.len(), oshape[0]);
     offsets.push(shape[0]);
-    let dpath = path.with_file_name(format!("{stem}.derivatives.npy"));
-    let derivatives = dpath.exists().then(|| {
-        let (descr, dshape, ddata) = read_npy(&dpath);
-        assert_eq!(descr, "<f4");
-        assert_eq!(dshape, shape);
-        f32s(&ddata)
+    let derivatives = ["derivatives", "second_derivatives"].map(|name| {
+        let dpath = path.with_file_name(format!("{stem}.{name}.npy"));
+        dpath.exists().then(|| {
+            let (descr, dshape, ddata) = read_npy(&dpath);
+            assert_eq!(descr, "<f4");
+            assert_eq!(dshape, shape);
+            f32s(&ddata)
+        })
     });
     samples(per, dim, offsets, f32s(&data), derivatives)
 }
@@ -376,11 +400,12 @@ fn samples(
     dim: usize,
     offsets: Vec<usize>,
     points: Vec<f32>,
-    derivatives: Option<Vec<f32>>,
+    [derivatives, second_derivatives]: [Option<Vec<f32>>; 2],
 ) -> Samples {
+    let order = u32::from(derivatives.is_some()) + u32::from(second_derivatives.is_some());
     let layout = hermite::Layout {
         sampling: hermite::Sampling::per_segment(per),
-        derivatives: hermite::Derivatives::from_flag(derivatives.is_some()),
+        derivatives: hermite::Derivatives::from_order(order).unwrap(),
         dim,
         offsets,
     };
@@ -388,6 +413,7 @@ fn samples(
         layout,
         points,
         derivatives,
+        second_derivatives,
     }
 }
 

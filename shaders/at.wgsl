@@ -1,0 +1,124 @@
+// Hermite evaluation at given parameters: one invocation per query. Its CPU counterpart is
+// `at` in src/cpu.rs (in f64); the queries are packed by `pack_at` in src/gpu/layout.rs,
+// which has already wrapped (periodic) or clamped each parameter in f64.
+//
+// `shader(dim)` in src/gpu/pipelines.rs puts the same prelude before this file as before
+// eval.wgsl (`Vec`, `NODE_VEC4S`, `head`/`tail`, `Element`, `ELEMENTS`, `element`, `TILE`).
+//
+// A knot and a parameter are each an f32 pair (hi, lo) whose sum is the f64 value: the
+// segment is found by a binary search comparing pairs, and u = (t - x_k) / h is formed
+// from differences of pairs, so that a parameter at 1e4 in a segment 1e-2 long keeps its
+// place (a single f32 would round it by about 5e-4, 5 % of that segment).
+
+override DERIVATIVES: u32 = 0u;  // the order of derivatives written besides positions
+
+const OUTSIDE: u32 = 0x80000000u;
+
+// Twin of `Params` in src/gpu/layout.rs (its `segments` field counts queries here).
+struct Params {
+    queries: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+@group(0) @binding(0) var<uniform> params: Params;
+// Per node, NODE_VEC4S records: (point.xy, slope.xy) for DIM <= 2, else point, slope.
+@group(0) @binding(1) var<storage, read> nodes: array<vec4<f32>>;
+// Per node its knot as (hi, lo).
+@group(0) @binding(2) var<storage, read> knots: array<vec2<f32>>;
+// Per query: bits of t as (hi, lo), the spline's first node, its node count | OUTSIDE.
+@group(0) @binding(3) var<storage, read> queries: array<vec4<u32>>;
+@group(0) @binding(4) var<storage, read_write> points: array<Element>;
+@group(0) @binding(5) var<storage, read_write> derivatives: array<Element>;
+@group(0) @binding(6) var<storage, read_write> second_derivatives: array<Element>;
+
+fn point(n: u32) -> Vec {
+    if NODE_VEC4S == 1u {
+        return head(nodes[n]);
+    }
+    return head(nodes[2u * n]);
+}
+
+fn slope(n: u32) -> Vec {
+    if NODE_VEC4S == 1u {
+        return tail(nodes[n]);
+    }
+    return head(nodes[2u * n + 1u]);
+}
+
+// a <= b for (hi, lo) pairs: hi is the rounded value, so pairs order as their sums do.
+fn at_most(a: vec2<f32>, b: vec2<f32>) -> bool {
+    return a.x < b.x || (a.x == b.x && a.y <= b.y);
+}
+
+fn store(i: u32, value: Vec, derivative: Vec, second: Vec) {
+    for (var c = 0u; c < ELEMENTS; c++) {
+        points[i * ELEMENTS + c] = element(value, c);
+    }
+    if DERIVATIVES >= 1u {
+        for (var c = 0u; c < ELEMENTS; c++) {
+            derivatives[i * ELEMENTS + c] = element(derivative, c);
+        }
+    }
+    if DERIVATIVES >= 2u {
+        for (var c = 0u; c < ELEMENTS; c++) {
+            second_derivatives[i * ELEMENTS + c] = element(second, c);
+        }
+    }
+}
+
+@compute @workgroup_size(TILE)
+fn at(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= params.queries {
+        return;
+    }
+    let q = queries[i];
+    if (q.w & OUTSIDE) != 0u {
+        let nan = Vec(bitcast<f32>(0x7fc00000u));
+        store(i, nan, nan, nan);
+        return;
+    }
+    let t = vec2<f32>(bitcast<f32>(q.x), bitcast<f32>(q.y));
+    let first = q.z;
+    let count = q.w;
+    // The last segment k in 0..count-1 whose first knot is at most t (the end segments
+    // continue beyond the knots).
+    var lo = 0u;
+    var hi = count - 2u;
+    while lo < hi {
+        let mid = (lo + hi + 1u) / 2u;
+        if at_most(knots[first + mid], t) {
+            lo = mid;
+        } else {
+            hi = mid - 1u;
+        }
+    }
+    let n = first + lo;
+    let a = knots[n];
+    let b = knots[n + 1u];
+    let h = (b.x - a.x) + (b.y - a.y);
+    let u = ((t.x - a.x) + (t.y - a.y)) / h;
+    let p0 = point(n);
+    let dp = point(n + 1u) - p0;
+    let d0 = h * slope(n);
+    let d1 = h * slope(n + 1u);
+    let inv_h = 1.0 / h;
+    // p0 + H3 (p1 - p0) + H1 d0 + H2 d1, H1 = u (u - 1)^2, H2 = u^2 (u - 1), H3 = u^2 (3 - 2u).
+    let v = u - 1.0;
+    let value = p0 + (u * u * (3.0 - 2.0 * u)) * dp + (u * v * v) * d0 + (u * u * v) * d1;
+    var derivative = Vec(0.0);
+    var second = Vec(0.0);
+    if DERIVATIVES >= 1u {
+        // H3' = 6u (1 - u), H1' = (u - 1)(3u - 1), H2' = u (3u - 2).
+        derivative = ((6.0 * u * (1.0 - u)) * dp + (v * (3.0 * u - 1.0)) * d0
+            + (u * (3.0 * u - 2.0)) * d1) * inv_h;
+    }
+    if DERIVATIVES >= 2u {
+        // H3'' = 6 - 12u, H1'' = 6u - 4, H2'' = 6u - 2.
+        second = ((6.0 - 12.0 * u) * dp + (6.0 * u - 4.0) * d0 + (6.0 * u - 2.0) * d1)
+            * inv_h * inv_h;
+    }
+    store(i, value, derivative, second);
+}

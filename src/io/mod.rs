@@ -1,10 +1,11 @@
-//! Files in and out: JSON and CSV input; CSV, JSON and NPY output, each a [`Sink`] that
-//! writes chunk by chunk, every file written atomically.
+//! Files in and out: JSON, CSV and NPY input; CSV, JSON and NPY output, each a [`Sink`]
+//! that writes chunk by chunk, every file written atomically.
 
 mod atomic;
 pub mod csv;
 pub mod json;
 pub mod npy;
+pub mod npy_read;
 
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -18,7 +19,7 @@ use crate::knots::Knots;
 use crate::samples::{ChunkOut, Sink};
 use crate::sampling::Layout;
 
-/// Defaults for splines that do not say (all CSV splines; JSON splines without the key).
+/// Defaults for splines that do not say (all CSV and NPY splines; JSON splines without the key).
 #[derive(Debug, Clone, Default)]
 pub struct Defaults {
     /// End condition.
@@ -28,8 +29,24 @@ pub struct Defaults {
 }
 
 /// Reads a batch from `path` (`-` for standard input). The format follows the extension
-/// (`.json`, `.csv`); standard input is JSON when it starts with `{`, CSV otherwise.
+/// (`.json`, `.csv`, `.npy` with its sibling `.offsets.npy`); standard input is JSON when it
+/// starts with `{`, CSV otherwise.
 pub fn read_input(path: &str, defaults: &Defaults) -> Result<Batch> {
+    let json = if path == "-" {
+        None
+    } else {
+        match Path::new(path).extension().and_then(|e| e.to_str()) {
+            Some("npy") => return npy_read::read_batch(Path::new(path), defaults),
+            Some("json") => Some(true),
+            Some("csv") => Some(false),
+            other => {
+                return Err(Error::Invalid(format!(
+                    "{path}: unknown input format {:?} (expected .json, .csv or .npy)",
+                    other.unwrap_or("")
+                )));
+            }
+        }
+    };
     let text = if path == "-" {
         let mut s = String::new();
         std::io::stdin()
@@ -43,18 +60,7 @@ pub fn read_input(path: &str, defaults: &Defaults) -> Result<Batch> {
     if text.trim().is_empty() {
         return Err(Error::Parse(format!("{name}: the input is empty")));
     }
-    let json = match Path::new(path).extension().and_then(|e| e.to_str()) {
-        Some("json") => true,
-        Some("csv") => false,
-        _ if path == "-" => text.trim_start().starts_with('{'),
-        other => {
-            return Err(Error::Invalid(format!(
-                "{name}: unknown input format {:?} (expected .json or .csv)",
-                other.unwrap_or("")
-            )));
-        }
-    };
-    if json {
+    if json.unwrap_or_else(|| text.trim_start().starts_with('{')) {
         json::parse(&text, defaults).map_err(|e| prefix(name, e))
     } else {
         csv::parse(&text, defaults).map_err(|e| prefix(name, e))

@@ -3,6 +3,7 @@
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::samples::Samples;
+use crate::sampling::Sampling;
 
 /// Largest accepted error of an f32 sample, relative to the magnitude of its segment's
 /// control data (`max |p0|, |p1|, |h m0|, |h m1|`; divided by `h` for derivatives).
@@ -76,6 +77,32 @@ pub fn second_derivative_scale(curves: &Curves, s: usize, k: usize) -> f64 {
     6.0 * scale / (h * h)
 }
 
+/// The scales a sample of spline `s` at parameter `t` in segment `k` is measured against:
+/// positions, first and second derivatives ([`segment_scale`],
+/// [`second_derivative_scale`]), each grown as the cubic grows beyond its segment for a
+/// parameter outside it (`max(1, |u|, |u - 1|)³`).
+pub fn sample_scales(curves: &Curves, sampling: &Sampling, s: usize, k: usize, t: f64) -> [f64; 3] {
+    let growth = extrapolation_growth(curves, sampling, s, k, t);
+    let (scale, derivative_scale) = segment_scale(curves, s, k);
+    let second = second_derivative_scale(curves, s, k);
+    [scale, derivative_scale, second].map(|v| v * growth)
+}
+
+/// How much larger than inside its segment a sample's values may be: `max(1, |u|,
+/// |u - 1|)³` for the local parameter `u` of a given parameter (the bases are cubics in
+/// `u`, so values and their rounding errors grow so beyond the segment); 1 otherwise.
+fn extrapolation_growth(curves: &Curves, sampling: &Sampling, s: usize, k: usize, t: f64) -> f64 {
+    let Sampling::At { extrapolate, .. } = sampling else {
+        return 1.0;
+    };
+    let x = curves.knots(s);
+    let Some(t) = extrapolate.place(x, curves.is_closed(s), t) else {
+        return 1.0;
+    };
+    let u = (t - x[k]) / (x[k + 1] - x[k]);
+    u.abs().max((u - 1.0).abs()).max(1.0).powi(3)
+}
+
 /// Compares `samples` with the f64 reference of `curves` under the same layout; samples
 /// laid out for other curves, or with another sampling, are refused with an error.
 pub fn compare(curves: &Curves, samples: &Samples) -> Result<Comparison> {
@@ -103,9 +130,9 @@ pub fn compare(curves: &Curves, samples: &Samples) -> Result<Comparison> {
     let dim = curves.dim();
     let mut c = Comparison::default();
     for s in 0..curves.len() {
-        for (i, (k, _)) in layout.parameters(curves, s).enumerate() {
-            let (scale, derivative_scale) = segment_scale(curves, s, k);
-            let second_scale = second_derivative_scale(curves, s, k);
+        for (i, (k, t)) in layout.parameters(curves, s).enumerate() {
+            let [scale, derivative_scale, second_scale] =
+                sample_scales(curves, &layout.sampling, s, k, t);
             let at = (layout.offsets[s] + i) * dim;
             let mut pairs: Vec<(f64, f64, f64)> = (0..dim)
                 .map(|j| {
@@ -126,7 +153,12 @@ pub fn compare(curves: &Curves, samples: &Samples) -> Result<Comparison> {
             c.samples += 1;
             let mut bad = false;
             for (got, want, scale) in pairs {
-                let abs = (got - want).abs();
+                // NaN where NaN is asked for (outside the knots under `Extrapolate::Nan`).
+                let abs = if got.is_nan() && want.is_nan() {
+                    0.0
+                } else {
+                    (got - want).abs()
+                };
                 let rel = if abs.is_nan() {
                     f64::INFINITY
                 } else {

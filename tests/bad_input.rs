@@ -891,3 +891,152 @@ fn planted_links_at_output_names_are_never_followed() {
     left.retain(|n| n.starts_with('.'));
     assert!(left.is_empty(), "temporary files left: {left:?}");
 }
+
+/// `--at PARAMS` gone wrong: each a one-line error naming the problem, exit 2, no output.
+#[test]
+fn bad_parameters_fail_with_one_line_and_no_output() {
+    let cases: [(&str, &str, &[&str], &[&str]); 7] = [
+        (
+            "p.json",
+            r#"{"at": [[0.5], [1]]}"#,
+            &[],
+            &["parameters are given for 2 splines", "3"],
+        ),
+        (
+            "p.json",
+            r#"{"at": [[0.5], [1], [2]]}"#,
+            &["--samples", "4"],
+            &["--samples and --at"],
+        ),
+        (
+            "p.json",
+            r#"{"at": [[0.5], [1], "x"]}"#,
+            &[],
+            &["p.json", "line 1"],
+        ),
+        (
+            "p.json",
+            r#"{"at": [[0.5], [1], [1e999]]}"#,
+            &[],
+            &["p.json"],
+        ),
+        (
+            "p.json",
+            r#"{"at": [[0.5], [1], [2]], "extra": 1}"#,
+            &[],
+            &["p.json", "extra"],
+        ),
+        ("p.txt", "0.5", &[], &["p.txt", "parameter format"]),
+        ("missing.json", "", &[], &["missing.json"]),
+    ];
+    for (name, text, extra, expect) in cases {
+        let dir = good_dir();
+        if name != "missing.json" {
+            std::fs::write(dir.path().join(name), text).unwrap();
+        }
+        let mut args = vec!["--at", name];
+        args.extend_from_slice(extra);
+        let out = eval(dir.path(), "in.json", "out.csv", &args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name} {text}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{name} {text}: {stderr:?}");
+        for want in expect {
+            assert!(
+                stderr.contains(want),
+                "{name} {text}: {stderr:?} lacks {want:?}"
+            );
+        }
+        assert!(
+            !dir.path().join("out.csv").exists(),
+            "{name} {text}: output written"
+        );
+    }
+    // --extrapolate means nothing without --at.
+    let dir = good_dir();
+    let out = eval(dir.path(), "in.json", "out.csv", &["--extrapolate", "nan"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--extrapolate applies to --at"));
+}
+
+/// `--at` through every format: the parameters come back as `t` (CSV, JSON, OUT.t.npy) and
+/// the values are the library's, bit for bit; with `nan`, NaN outside the knots.
+#[test]
+fn at_parameters_in_every_format() {
+    let dir = good_dir();
+    let at = r#"{"at": [[0.5, -1, 3, 2.25], [], [0, 1]]}"#;
+    std::fs::write(dir.path().join("p.json"), at).unwrap();
+    let batch = hermite::io::read_input(
+        dir.path().join("in.json").to_str().unwrap(),
+        &Default::default(),
+    )
+    .unwrap();
+    let curves = hermite::solve(batch);
+    let parameters = hermite::io::read_parameters(&dir.path().join("p.json")).unwrap();
+    let sampling = Sampling::at(parameters, hermite::sampling::Extrapolate::Nan);
+    let want = hermite::cpu::evaluate(&curves, &sampling, Derivatives::Second).unwrap();
+    let args = [
+        "--at",
+        "p.json",
+        "--extrapolate",
+        "nan",
+        "--derivatives",
+        "2",
+    ];
+    succeed(dir.path(), "in.json", "out.csv", &args);
+    let text = std::fs::read_to_string(dir.path().join("out.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 6);
+    let ts = ["0.5", "-1", "3", "2.25", "0", "1"];
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r[2], ts[i], "row {i}: t");
+        for c in 0..2 {
+            let got: f32 = r[3 + c].parse().unwrap();
+            let w = want.points[2 * i + c];
+            assert!(
+                got.to_bits() == w.to_bits() || (got.is_nan() && w.is_nan()),
+                "row {i}: {got} vs {w}"
+            );
+        }
+    }
+    assert!(
+        rows[1][3] == "NaN",
+        "t = -1 is outside spline 0: {:?}",
+        rows[1]
+    );
+    succeed(dir.path(), "in.json", "out.json", &args);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("out.json")).unwrap())
+            .unwrap_or_else(|e| panic!("JSON with NaN? {e}"));
+    let t = |s: usize| -> Vec<f64> {
+        v["splines"][s]["t"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    assert_eq!((t(0), t(1)), (vec![0.5, -1.0, 3.0, 2.25], vec![]));
+    assert!(v["splines"][2]["second_derivatives"].is_array());
+    assert!(
+        v["splines"][0]["points"][1][0].is_null(),
+        "NaN is null in JSON"
+    );
+    succeed(dir.path(), "in.json", "out.npy", &args);
+    let t = std::fs::read(dir.path().join("out.t.npy")).unwrap();
+    let values: Vec<f64> = t[t.len() - 48..]
+        .chunks(8)
+        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+        .collect();
+    assert_eq!(values, [0.5, -1.0, 3.0, 2.25, 0.0, 1.0]);
+    for name in [
+        "out.offsets.npy",
+        "out.derivatives.npy",
+        "out.second_derivatives.npy",
+    ] {
+        assert!(dir.path().join(name).exists(), "{name}");
+    }
+}

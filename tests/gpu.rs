@@ -10,6 +10,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use common::random::{Rng, mixed, uniform};
 use hermite::check::F32_TOLERANCE;
 use hermite::gpu::{Gpu, Shape, Transfer};
+use hermite::sampling::{Extrapolate, Parameters};
 use hermite::{
     Batch, ChunkOut, Curves, Derivatives, End, Error, Knots, Samples, Sampling, cpu, solve,
 };
@@ -556,4 +557,89 @@ fn a_callers_device_evaluates_over_staging() {
     device
         .poll(wgpu::PollType::wait_indefinitely())
         .expect("the caller's device is still usable");
+}
+
+/// Parameters per spline for `--at`: every knot, both ends, and random parameters within
+/// and up to 30 % of the span beyond the knots; every fifth spline has none.
+fn parameters_for(curves: &Curves, seed: u64) -> Parameters {
+    let mut rng = Rng::new(seed);
+    let lists: Vec<Vec<f64>> = (0..curves.len())
+        .map(|s| {
+            if s % 5 == 4 {
+                return Vec::new();
+            }
+            let x = curves.knots(s);
+            let (a, b) = (x[0], x[x.len() - 1]);
+            let mut l = x.to_vec();
+            for _ in 0..rng.int(0, 12) {
+                l.push(rng.uniform(a - 0.3 * (b - a), b + 0.3 * (b - a)));
+            }
+            l.reverse();
+            l
+        })
+        .collect();
+    Parameters::from_lists(&lists).unwrap()
+}
+
+/// Evaluation at given parameters: at the knots, the ends, inside and outside, under every
+/// extrapolation mode, every end condition and knot spacing, dims 1 to 4, with second
+/// derivatives; the GPU in every configuration against the reference and the CPU path, in
+/// one chunk and in many (a limit of 4 KiB per binding).
+#[test]
+fn at_given_parameters_every_mode_and_configuration() {
+    let Some(mut gpu) = common::gpu() else { return };
+    for dim in 1..=4 {
+        let curves = solve(mixed(dim, 48, 700 + dim as u64));
+        let parameters = parameters_for(&curves, dim as u64);
+        for extrapolate in [Extrapolate::Extend, Extrapolate::Clamp, Extrapolate::Nan] {
+            let sampling = Sampling::at(parameters.clone(), extrapolate);
+            let what = format!("dim {dim}, {extrapolate:?}");
+            let fast = cpu::evaluate(&curves, &sampling, Derivatives::Second).unwrap();
+            assert_matches_reference(&curves, &fast, &format!("{what}, cpu"));
+            for cap in [None, Some(4096)] {
+                gpu.set_max_chunk_bytes(cap);
+                common::for_each_configuration(&mut gpu, |gpu, config| {
+                    let what = format!("{what}, {config}, chunk limit {cap:?}");
+                    let mut chunks = 0;
+                    let mut count = |_: &ChunkOut<'_>| {
+                        chunks += 1;
+                        Ok(())
+                    };
+                    gpu.stream(&curves, &sampling, Derivatives::None, &mut count)
+                        .unwrap();
+                    if cap.is_some() {
+                        assert!(chunks > 3, "{what}: {chunks} chunks");
+                    }
+                    let got = gpu
+                        .evaluate(&curves, &sampling, Derivatives::Second)
+                        .unwrap();
+                    assert_matches_reference(&curves, &got, &what);
+                    assert_agree(&curves, &got, &fast, F32_TOLERANCE, &what);
+                });
+            }
+            gpu.set_max_chunk_bytes(None);
+        }
+    }
+}
+
+/// Parameters far from zero in short segments (knots near 1e4, 1e-2 apart) keep their
+/// place on the GPU: its knots and parameters are f32 pairs.
+#[test]
+fn at_parameters_far_from_zero() {
+    let Some(gpu) = common::gpu() else { return };
+    let mut batch = Batch::new(1).unwrap();
+    let knots: Vec<f64> = (0..12).map(|i| 1e4 + 1e-2 * f64::from(i)).collect();
+    let points: Vec<f64> = (0..12).map(|i| f64::from(i * i % 7)).collect();
+    batch
+        .push(&points, End::NotAKnot, &Knots::Explicit(knots.clone()))
+        .unwrap();
+    let curves = solve(batch);
+    let ts: Vec<f64> = (0..=220)
+        .map(|i| 1e4 + 0.11 * f64::from(i) / 220.0 - 0.0005)
+        .collect();
+    let sampling = Sampling::at(Parameters::from_lists(&[ts]).unwrap(), Extrapolate::Extend);
+    let got = gpu
+        .evaluate(&curves, &sampling, Derivatives::First)
+        .unwrap();
+    assert_matches_reference(&curves, &got, "parameters near 1e4, 1e-2 apart");
 }

@@ -3,6 +3,11 @@
 
 use hermite::{Batch, Derivatives, End, Knots, Sampling};
 
+/// The command's reproducible random batches.
+#[path = "../src/cli/random.rs"]
+#[allow(dead_code, reason = "the tests use part of it")]
+mod random;
+
 /// The crates a library user does not want from a spline library.
 const COMMAND_LINE_CRATES: [&str; 3] = ["clap", "ctrlc", "env_logger"];
 
@@ -91,9 +96,6 @@ fn compare_refuses_a_mismatched_layout() {
 /// `Curves::eval` at each sample's parameter, for every end condition and knot spacing.
 #[test]
 fn second_derivatives_are_the_curves_own() {
-    #[path = "../src/cli/random.rs"]
-    #[allow(dead_code, reason = "part of it")]
-    mod random;
     for dim in 1..=4 {
         let curves = hermite::solve(random::mixed(dim, 48, 9 + dim as u64));
         let sampling = Sampling::per_segment(5);
@@ -116,4 +118,76 @@ fn second_derivatives_are_the_curves_own() {
             }
         }
     }
+}
+
+/// At given parameters the reference is `Curves::eval` (extend: the end cubics continue,
+/// periodic splines wrap), clamp gives the end values, nan gives NaN outside the knots;
+/// parameters for the wrong number of splines are refused.
+#[test]
+fn given_parameters_are_curves_eval() {
+    use hermite::sampling::{Extrapolate, Parameters};
+    let curves = hermite::solve(random::mixed(2, 24, 5));
+    let lists: Vec<Vec<f64>> = (0..curves.len())
+        .map(|s| {
+            let x = curves.knots(s);
+            let (a, b) = (x[0], x[x.len() - 1]);
+            vec![a, b, (a + b) / 2.0, a - (b - a), b + 0.5, x[1]]
+        })
+        .collect();
+    let parameters = Parameters::from_lists(&lists).unwrap();
+    for mode in [Extrapolate::Extend, Extrapolate::Clamp, Extrapolate::Nan] {
+        let sampling = Sampling::at(parameters.clone(), mode);
+        let r = hermite::cpu::reference(&curves, &sampling, Derivatives::Second).unwrap();
+        for (s, list) in lists.iter().enumerate() {
+            let x = curves.knots(s);
+            let (a, b) = (x[0], x[x.len() - 1]);
+            for (i, &t) in list.iter().enumerate() {
+                let outside = t < a || t > b;
+                let at = (r.layout.offsets[s] + i) * 2;
+                let got = [
+                    &r.points,
+                    r.derivatives.as_ref().unwrap(),
+                    r.second_derivatives.as_ref().unwrap(),
+                ];
+                let closed = curves.is_closed(s);
+                if mode == Extrapolate::Nan && outside && !closed {
+                    assert!(
+                        got.iter().all(|g| g[at].is_nan() && g[at + 1].is_nan()),
+                        "spline {s}, t = {t}"
+                    );
+                    continue;
+                }
+                let e = match mode {
+                    Extrapolate::Clamp if !closed => curves.eval(s, t.clamp(a, b)),
+                    _ => curves.eval(s, t),
+                };
+                for (g, w) in got.iter().zip([e.value, e.d1, e.d2]) {
+                    for c in 0..2 {
+                        let tol = 1e-9 * w[c].abs().max(1.0);
+                        assert!(
+                            (g[at + c] - w[c]).abs() <= tol,
+                            "spline {s}, t = {t}, {mode:?}: {} vs {}",
+                            g[at + c],
+                            w[c]
+                        );
+                    }
+                }
+            }
+        }
+        let samples = hermite::cpu::evaluate(&curves, &sampling, Derivatives::Second).unwrap();
+        assert!(
+            hermite::check::compare(&curves, &samples).unwrap().passed(),
+            "{mode:?}"
+        );
+    }
+    let short = Parameters::from_lists(&lists[..3]).unwrap();
+    let e = hermite::cpu::evaluate(
+        &curves,
+        &Sampling::at(short, Extrapolate::Extend),
+        Derivatives::None,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("3 splines") && e.contains("24"), "{e}");
+    assert!(Parameters::from_lists(&[vec![0.0, f64::NAN]]).is_err());
 }

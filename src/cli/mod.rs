@@ -14,6 +14,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use hermite::check::{Comparison, F32_TOLERANCE};
 use hermite::gpu::{Gpu, GpuOptions};
 use hermite::io::{Defaults, Format};
+use hermite::sampling::Extrapolate;
 use hermite::{ChunkOut, Curves, Derivatives, End, Error, Knots, Result, Samples, Sampling, Sink};
 
 /// Evaluate millions of cubic splines at once on the GPU, checked against an f64 CPU reference.
@@ -28,7 +29,8 @@ pub struct Cli {
 enum Command {
     /// Solve and sample the splines of INPUT (.json, .csv, or - for standard input).
     Eval(EvalArgs),
-    /// Compare the GPU with the f64 CPU reference on a random batch; exit 1 on mismatch.
+    /// Compare the GPU with the f64 CPU reference on a random batch, sampled per segment and
+    /// at random parameters inside and outside the knots; exit 1 on mismatch.
     Check {
         /// Splines in the batch (split over dimensions 1 to 4).
         #[arg(long, default_value_t = 10_000)]
@@ -55,9 +57,17 @@ struct EvalArgs {
     /// Output file (standard output when absent; required for npy).
     #[arg(short, long)]
     output: Option<PathBuf>,
-    /// Samples per segment (S): a spline of m segments gives m·S + 1 samples.
-    #[arg(long, default_value_t = 16)]
-    samples: u32,
+    /// Samples per segment (S, default 16): a spline of m segments gives m·S + 1 samples.
+    #[arg(long)]
+    samples: Option<u32>,
+    /// Evaluate at the parameters in PARAMS instead: JSON {"at": [[t, ...], ...]}, one list
+    /// per spline, or PARAMS.npy (float64) with PARAMS.offsets.npy.
+    #[arg(long, value_name = "PARAMS")]
+    at: Option<PathBuf>,
+    /// With --at, outside an open spline's knots: extend (the end cubic continues), clamp
+    /// (the end value) or nan. Periodic splines wrap.
+    #[arg(long, value_enum)]
+    extrapolate: Option<ExtrapolateArg>,
     /// Where to evaluate: auto prefers a GPU and falls back to the CPU.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     backend: BackendChoice,
@@ -89,6 +99,17 @@ enum FormatArg {
     Json,
     /// OUT.npy (float32, samples x dim) with OUT.offsets.npy beside it.
     Npy,
+}
+
+/// `--extrapolate`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ExtrapolateArg {
+    /// The end cubic continues, as SciPy's `extrapolate=True`.
+    Extend,
+    /// The spline's value (and derivatives) at its nearest end.
+    Clamp,
+    /// NaN.
+    Nan,
 }
 
 /// `--backend`.
@@ -248,7 +269,27 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
         knots: Knots::from_name(&args.knots)
             .map_err(|p| Error::Invalid(format!("--knots: {p}")))?,
     };
-    let sampling = Sampling::per_segment(args.samples);
+    let sampling = match (&args.at, args.samples) {
+        (Some(_), Some(_)) => {
+            return Err(Error::Invalid(
+                "--samples and --at exclude each other".into(),
+            ));
+        }
+        (None, samples) => {
+            if args.extrapolate.is_some() {
+                return Err(Error::Invalid("--extrapolate applies to --at only".into()));
+            }
+            Sampling::per_segment(samples.unwrap_or(16))
+        }
+        (Some(params), None) => {
+            let extrapolate = match args.extrapolate.unwrap_or(ExtrapolateArg::Extend) {
+                ExtrapolateArg::Extend => Extrapolate::Extend,
+                ExtrapolateArg::Clamp => Extrapolate::Clamp,
+                ExtrapolateArg::Nan => Extrapolate::Nan,
+            };
+            Sampling::at(hermite::io::read_parameters(params)?, extrapolate)
+        }
+    };
     sampling.validate()?;
     let derivatives = Derivatives::from_order(args.derivatives.unwrap_or(0))
         .expect("clap keeps the order to 1 or 2");
@@ -294,13 +335,16 @@ fn check(splines: usize, seed: u64, samples: u32) -> Result<ExitCode> {
     for dim in 1..=4 {
         let count = splines / 4 + usize::from(dim <= splines % 4);
         let curves = hermite::solve(random::mixed(dim, count, seed.wrapping_add(dim as u64)));
-        let got = gpu.evaluate(&curves, &sampling, Derivatives::First)?;
-        let c = hermite::check::compare(&curves, &got)?;
-        println!(
-            "dim {dim}: {} samples, max abs error {:.3e}, max relative error {:.3e}, {} outside tolerance",
-            c.samples, c.max_abs, c.max_rel, c.failures
-        );
-        total.merge(&c, offset);
+        let at = random_parameters(&curves, seed.wrapping_add(10 + dim as u64))?;
+        for (what, sampling) in [("per segment", &sampling), ("at parameters", &at)] {
+            let got = gpu.evaluate(&curves, sampling, Derivatives::Second)?;
+            let c = hermite::check::compare(&curves, &got)?;
+            println!(
+                "dim {dim}, {what}: {} samples, max abs error {:.3e}, max relative error {:.3e}, {} outside tolerance",
+                c.samples, c.max_abs, c.max_rel, c.failures
+            );
+            total.merge(&c, offset);
+        }
         offset += count;
     }
     println!(
@@ -315,6 +359,24 @@ fn check(splines: usize, seed: u64, samples: u32) -> Result<ExitCode> {
         println!("check FAILED: {} samples outside tolerance", total.failures);
         Ok(ExitCode::from(1))
     }
+}
+
+/// Eight random parameters per spline, from a fifth of its knot span before its first knot
+/// to a fifth after its last, extrapolated by extending the end cubics.
+fn random_parameters(curves: &Curves, seed: u64) -> Result<Sampling> {
+    let mut rng = random::Rng::new(seed);
+    let lists: Vec<Vec<f64>> = (0..curves.len())
+        .map(|s| {
+            let x = curves.knots(s);
+            let (a, b) = (x[0], x[x.len() - 1]);
+            let margin = 0.2 * (b - a);
+            (0..8)
+                .map(|_| rng.uniform(a - margin, b + margin))
+                .collect()
+        })
+        .collect();
+    let parameters = hermite::sampling::Parameters::from_lists(&lists)?;
+    Ok(Sampling::at(parameters, Extrapolate::Extend))
 }
 
 fn info() -> Result<ExitCode> {

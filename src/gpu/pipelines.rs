@@ -178,10 +178,12 @@ impl Pipelines {
         if let Some(p) = cache.get(&key) {
             return Ok(p.clone());
         }
-        let constants = [
-            ("SAMPLES", f64::from(per)),
+        let all = [
             ("DERIVATIVES", f64::from(derivatives.order())),
+            ("SAMPLES", f64::from(per)),
         ];
+        // `at.wgsl` has no S.
+        let constants = &all[..if kernel == Kernel::At { 1 } else { 2 }];
         let pipeline = device.scoped("creating the pipeline", || {
             let mut modules = self.modules.lock().unwrap_or_else(|p| p.into_inner());
             let at = kernel == Kernel::At;
@@ -206,7 +208,7 @@ impl Pipelines {
                     module,
                     entry_point: Some(key.0),
                     compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: &constants,
+                        constants,
                         zero_initialize_workgroup_memory: false,
                     },
                     cache: None,

@@ -38,6 +38,19 @@ enum InputKnots {
     Values(Vec<f64>),
 }
 
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ParameterFile {
+    at: Vec<Vec<f64>>,
+}
+
+/// Parses `{"at": [[t, ...], ...]}`: one list of parameters per spline.
+pub fn parse_parameters(text: &str) -> Result<Vec<Vec<f64>>> {
+    let file: ParameterFile =
+        serde_json::from_str(text).map_err(|e| Error::Parse(e.to_string()))?;
+    Ok(file.at)
+}
+
 /// Parses a JSON batch; malformed JSON is reported with its line and column.
 pub fn parse(text: &str, defaults: &Defaults) -> Result<Batch> {
     let file: InputFile = serde_json::from_str(text).map_err(|e| Error::Parse(e.to_string()))?;
@@ -265,13 +278,19 @@ impl super::Writer for Writer<'_> {
     }
 }
 
-/// `[[x, y], ...]`: the samples in `values`, `dim` a row.
+/// `[[x, y], ...]`: the samples in `values`, `dim` a row (NaN as `null`).
 fn rows(out: &mut dyn Write, values: &[f32], dim: usize) -> std::io::Result<()> {
     out.write_all(b"[")?;
     for (i, row) in values.chunks_exact(dim).enumerate() {
         out.write_all(if i > 0 { b",[" } else { b"[" })?;
         for (c, v) in row.iter().enumerate() {
-            write!(out, "{}{v}", if c > 0 { "," } else { "" })?;
+            let sep = if c > 0 { "," } else { "" };
+            // JSON has no NaN: a value outside the knots under `--extrapolate nan` is null.
+            if v.is_nan() {
+                write!(out, "{sep}null")?;
+            } else {
+                write!(out, "{sep}{v}")?;
+            }
         }
         out.write_all(b"]")?;
     }

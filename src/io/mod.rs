@@ -17,7 +17,7 @@ use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::knots::Knots;
 use crate::samples::{ChunkOut, Sink};
-use crate::sampling::Layout;
+use crate::sampling::{Layout, Parameters};
 
 /// Defaults for splines that do not say (all CSV and NPY splines; JSON splines without the key).
 #[derive(Debug, Clone, Default)]
@@ -64,6 +64,36 @@ pub fn read_input(path: &str, defaults: &Defaults) -> Result<Batch> {
         json::parse(&text, defaults).map_err(|e| prefix(name, e))
     } else {
         csv::parse(&text, defaults).map_err(|e| prefix(name, e))
+    }
+}
+
+/// Reads the parameters of `--at PARAMS`: JSON `{"at": [[t, ...], ...]}` (one list per
+/// spline, any order and length) or NPY (`PARAMS.npy` with `PARAMS.offsets.npy`, see
+/// [`npy_read::read_parameters`]). NaN and infinite parameters are refused.
+pub fn read_parameters(path: &Path) -> Result<Parameters> {
+    let name = path.display().to_string();
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("npy") => {
+            let (values, offsets) = npy_read::read_parameters(path)?;
+            Parameters::new(values, offsets).map_err(|e| prefix_any(&name, e))
+        }
+        Some("json") => {
+            let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+            let lists = json::parse_parameters(&text).map_err(|e| prefix(&name, e))?;
+            Parameters::from_lists(&lists).map_err(|e| prefix_any(&name, e))
+        }
+        other => Err(Error::Invalid(format!(
+            "{name}: unknown parameter format {:?} (expected .json or .npy)",
+            other.unwrap_or("")
+        ))),
+    }
+}
+
+/// Puts the file name in front of an invalid-input message.
+fn prefix_any(name: &str, e: Error) -> Error {
+    match e {
+        Error::Invalid(m) => Error::Invalid(format!("{name}: {m}")),
+        e => e,
     }
 }
 

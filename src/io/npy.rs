@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use super::AtomicFile;
 use crate::error::{Error, Result};
 use crate::samples::{ChunkOut, Sink};
-use crate::sampling::Layout;
+use crate::sampling::{Layout, Sampling};
 
 /// Writes the `.npy` header for an array of `descr` (`<f4`, `<u8`) and `shape`.
 pub fn header(
@@ -52,6 +52,14 @@ pub fn write_data(out: &mut (impl Write + ?Sized), values: &[f32]) -> std::io::R
     }
 }
 
+/// Writes a float64 vector.
+pub fn write_f64(out: &mut (impl Write + ?Sized), values: &[f64]) -> std::io::Result<()> {
+    header(out, "<f8", &[values.len()])?;
+    values
+        .iter()
+        .try_for_each(|v| out.write_all(&v.to_le_bytes()))
+}
+
 /// Writes a uint64 vector.
 pub fn write_u64(out: &mut (impl Write + ?Sized), values: &[u64]) -> std::io::Result<()> {
     header(out, "<u8", &[values.len()])?;
@@ -61,11 +69,13 @@ pub fn write_u64(out: &mut (impl Write + ?Sized), values: &[u64]) -> std::io::Re
 }
 
 /// NPY output: `OUT.npy` (float32, shape (samples, dim)), `OUT.offsets.npy` (uint64 start
-/// of each spline) and, with derivatives, `OUT.derivatives.npy`; headers written once the
-/// layout is known, then the data chunk by chunk.
+/// of each spline), `OUT.t.npy` (float64 parameter of each sample, for given parameters)
+/// and the derivatives asked for; headers written once the layout is known, then the data
+/// chunk by chunk.
 pub struct Writer<'a> {
     out: &'a mut dyn Write,
     path: &'a Path,
+    parameters: Option<AtomicFile>,
     derivatives: Option<AtomicFile>,
     second_derivatives: Option<AtomicFile>,
     offsets: Option<AtomicFile>,
@@ -77,6 +87,7 @@ impl<'a> Writer<'a> {
         Writer {
             out,
             path,
+            parameters: None,
             derivatives: None,
             second_derivatives: None,
             offsets: None,
@@ -112,6 +123,11 @@ impl Sink for Writer<'_> {
             .collect();
         into(&mut offsets, |w| write_u64(w, &starts))?;
         self.offsets = Some(offsets);
+        if let Sampling::At { parameters, .. } = &layout.sampling {
+            let mut t = AtomicFile::create(self.sibling("t"))?;
+            into(&mut t, |w| write_f64(w, parameters.values()))?;
+            self.parameters = Some(t);
+        }
         let shape = [layout.len(), layout.dim];
         let orders = [
             (layout.derivatives.first(), "derivatives"),
@@ -144,7 +160,8 @@ impl Sink for Writer<'_> {
 
 impl super::Writer for Writer<'_> {
     fn finish(self: Box<Self>) -> Result<Vec<AtomicFile>> {
-        let files = self.offsets.into_iter().chain(self.derivatives);
+        let files = self.offsets.into_iter().chain(self.parameters);
+        let files = files.chain(self.derivatives);
         Ok(files.chain(self.second_derivatives).collect())
     }
 }

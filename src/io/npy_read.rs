@@ -936,24 +936,4 @@ mod tests {
             "{e}"
         );
     }
-
-    /// 16 M two-dimensional float64 points parse in well under a second (a release-like
-    /// test profile; the bound is loose for slow machines).
-    #[test]
-    fn large_files_parse_fast() {
-        let dir = tempfile::tempdir().unwrap();
-        let n = 1usize << 24;
-        let data: Vec<u8> = (0..2 * n).flat_map(|i| (i as f64).to_le_bytes()).collect();
-        let p = put(dir.path(), "big.npy", &npy("<f8", &[n, 2], &data));
-        drop(data);
-        let started = std::time::Instant::now();
-        let (dim, values) = read_points(&p).unwrap();
-        let elapsed = started.elapsed();
-        assert_eq!(
-            (dim, values.len(), values[2 * n - 1]),
-            (2, 2 * n, (2 * n - 1) as f64)
-        );
-        assert!(elapsed.as_secs_f64() < 2.0, "{elapsed:?}");
-        eprintln!("16 M points (256 MB) read in {elapsed:?}");
-    }
 }

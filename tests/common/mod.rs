@@ -107,17 +107,23 @@ pub fn assert_agree(curves: &Curves, a: &Samples, b: &Samples, tolerance: f64, w
     let dim = curves.dim();
     let (mut worst, mut bad, mut first_bad) = (0.0f64, 0usize, None);
     for s in 0..curves.len() {
-        for (i, (k, _)) in a.layout.parameters(curves, s).enumerate() {
-            let (scale, dscale) = hermite::check::segment_scale(curves, s, k);
+        for (i, (k, t)) in a.layout.parameters(curves, s).enumerate() {
+            let [scale, dscale, ddscale] =
+                hermite::check::sample_scales(curves, &a.layout.sampling, s, k, t);
             let at = (a.layout.offsets[s] + i) * dim;
             let mut check = |x: &[f32], y: &[f32], scale: f64| {
                 for c in 0..dim {
-                    let rel = (f64::from(x[at + c]) - f64::from(y[at + c])).abs() / scale;
+                    let (x, y) = (f64::from(x[at + c]), f64::from(y[at + c]));
+                    let rel = if x.is_nan() && y.is_nan() {
+                        0.0
+                    } else {
+                        (x - y).abs() / scale
+                    };
                     let rel = if rel.is_nan() { f64::INFINITY } else { rel };
                     worst = worst.max(rel);
                     if rel > tolerance {
                         bad += 1;
-                        first_bad.get_or_insert((s, i, c, x[at + c], y[at + c]));
+                        first_bad.get_or_insert((s, i, c, x, y));
                     }
                 }
             };
@@ -126,7 +132,7 @@ pub fn assert_agree(curves: &Curves, a: &Samples, b: &Samples, tolerance: f64, w
                 check(x, y, dscale);
             }
             if let (Some(x), Some(y)) = (&a.second_derivatives, &b.second_derivatives) {
-                check(x, y, hermite::check::second_derivative_scale(curves, s, k));
+                check(x, y, ddscale);
             }
         }
     }

@@ -66,7 +66,7 @@ pub fn evaluate_into(
         derivatives,
         second_derivatives,
     };
-    evaluate_window(curves, &layout.sampling, 0, &layout.offsets, out);
+    evaluate_window(curves, layout, 0, &layout.offsets, out);
     Ok(())
 }
 
@@ -78,24 +78,22 @@ struct Out<'a, T> {
 }
 
 /// The fast f32 path over splines `first..first + offsets.len() - 1`, laid out by
-/// `offsets` (a window of the layout's; `out` holds exactly those samples). At given
-/// parameters each sample is computed in f64 and rounded.
+/// `offsets` (a window of the layout's; `out` holds exactly those samples). At given or
+/// placed parameters each sample is computed in f64 and rounded.
 fn evaluate_window(
     curves: &Curves,
-    sampling: &Sampling,
+    layout: &Layout,
     first: usize,
     offsets: &[usize],
     out: Out<'_, f32>,
 ) {
-    let samples_per_segment = match sampling {
-        Sampling::PerSegment(per) => *per,
-        Sampling::At {
-            parameters,
-            extrapolate,
-        } => {
+    let samples_per_segment = match (&layout.sampling, layout.given()) {
+        (Sampling::PerSegment(per), _) => *per,
+        (_, Some((parameters, extrapolate))) => {
             let round = |v: f64| v as f32;
-            return crate::with_dim!(curves.dim(), D => at::<D, f32>(curves, parameters, *extrapolate, first, offsets, out, round));
+            return crate::with_dim!(curves.dim(), D => at::<D, f32>(curves, parameters, extrapolate, first, offsets, out, round));
         }
+        (_, None) => unreachable!("a layout not per segment has its parameters"),
     };
     let table = table(samples_per_segment);
     let per = samples_per_segment as usize;
@@ -170,7 +168,7 @@ pub fn stream(
             derivatives: first_order.then_some(&mut d1[..]),
             second_derivatives: second_order.then_some(&mut d2[..]),
         };
-        evaluate_window(curves, sampling, first, &offsets[first..=end], out);
+        evaluate_window(curves, &layout, first, &offsets[first..=end], out);
         sink.chunk(&ChunkOut {
             samples: offsets[first]..offsets[end],
             points: &points,
@@ -201,20 +199,18 @@ pub fn reference(
         derivatives: derivatives.as_deref_mut(),
         second_derivatives: second_derivatives.as_deref_mut(),
     };
-    match sampling {
-        Sampling::PerSegment(per) => {
+    match (sampling, layout.given()) {
+        (Sampling::PerSegment(per), _) => {
             let per = *per as usize;
             crate::with_dim!(curves.dim(), D => drive::<D, f64>(curves, 0, per, &layout.offsets, o, |c, o| {
                 exact(per, c, o)
             }));
         }
-        Sampling::At {
-            parameters,
-            extrapolate,
-        } => {
+        (_, Some((parameters, extrapolate))) => {
             let offsets = &layout.offsets;
-            crate::with_dim!(curves.dim(), D => at::<D, f64>(curves, parameters, *extrapolate, 0, offsets, o, |v| v));
+            crate::with_dim!(curves.dim(), D => at::<D, f64>(curves, parameters, extrapolate, 0, offsets, o, |v| v));
         }
+        (_, None) => unreachable!("a layout not per segment has its parameters"),
     }
     Ok(out)
 }

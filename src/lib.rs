@@ -41,6 +41,7 @@ pub mod knots;
 pub mod samples;
 pub mod sampling;
 pub mod solve;
+pub mod tolerance;
 
 /// The command's reproducible random batches, for the unit tests.
 #[cfg(test)]

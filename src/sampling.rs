@@ -6,10 +6,10 @@ use std::sync::Arc;
 
 use crate::curves::Curves;
 use crate::error::{Error, Result};
+use crate::tolerance::Placement;
 
 /// Where along each spline the samples are taken (DESIGN.md §3, "Sampling"). Each rule
-/// gives a [`Layout`] that records what it chose; sampling by tolerance is planned as a
-/// further variant.
+/// gives a [`Layout`] that records what it chose.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum Sampling {
@@ -24,6 +24,10 @@ pub enum Sampling {
         /// What happens outside the knots.
         extrapolate: Extrapolate,
     },
+    /// As many samples per segment as keep the polyline through a spline's samples within
+    /// this distance (points' units) of the curve, placed by curvature (see
+    /// [`crate::tolerance`]); the final knot ends each spline.
+    Tolerance(f64),
 }
 
 /// What a parameter outside an open spline's knot range gives.
@@ -149,6 +153,7 @@ impl Sampling {
                 "samples per segment must be at least 1".into(),
             )),
             Sampling::PerSegment(_) | Sampling::At { .. } => Ok(()),
+            Sampling::Tolerance(t) => crate::tolerance::validate(t),
         }
     }
 }
@@ -160,6 +165,7 @@ impl std::fmt::Display for Sampling {
             Sampling::At { parameters, .. } => {
                 write!(f, "{} given parameters", parameters.values.len())
             }
+            Sampling::Tolerance(t) => write!(f, "tolerance {t}"),
         }
     }
 }
@@ -236,6 +242,8 @@ pub struct Layout {
     pub dim: usize,
     /// Start of each spline's samples, and the total at the end.
     pub offsets: Vec<usize>,
+    /// For [`Sampling::Tolerance`], where each sample was placed.
+    pub placement: Option<Arc<Placement>>,
 }
 
 impl Layout {
@@ -258,6 +266,17 @@ impl Layout {
                     derivatives,
                     dim: curves.dim(),
                     offsets: parameters.offsets.clone(),
+                    placement: None,
+                });
+            }
+            Sampling::Tolerance(t) => {
+                let placement = crate::tolerance::place(curves, *t)?;
+                return Ok(Layout {
+                    sampling: sampling.clone(),
+                    derivatives,
+                    dim: curves.dim(),
+                    offsets: placement.parameters.offsets.clone(),
+                    placement: Some(Arc::new(placement)),
                 });
             }
         };
@@ -281,6 +300,7 @@ impl Layout {
             derivatives,
             dim: curves.dim(),
             offsets,
+            placement: None,
         })
     }
 
@@ -343,6 +363,32 @@ impl Layout {
                 let placed = extrapolate.place(x, curves.is_closed(s), t).unwrap_or(t);
                 (segment_of(x, placed), t)
             }
+            Sampling::Tolerance(_) => {
+                let placement = self.placement.as_ref().expect("placed with the layout");
+                let t = placement.parameters.spline(s)[i];
+                // The spline's segments are numbered from its first node less the splines
+                // before it (each has one node more than segments).
+                let g = curves.node_offsets()[s] - s;
+                let starts = &placement.segments[g..g + curves.segments(s)];
+                let sample = self.offsets[s] + i;
+                (starts.partition_point(|&o| o <= sample) - 1, t)
+            }
+        }
+    }
+
+    /// The parameters the samples were taken at and how to read them beyond the knots,
+    /// where those are not per segment: given ones, or placed within a tolerance.
+    pub fn given(&self) -> Option<(&Parameters, Extrapolate)> {
+        match &self.sampling {
+            Sampling::PerSegment(_) => None,
+            Sampling::At {
+                parameters,
+                extrapolate,
+            } => Some((parameters, *extrapolate)),
+            Sampling::Tolerance(_) => self
+                .placement
+                .as_deref()
+                .map(|p| (&p.parameters, Extrapolate::Extend)),
         }
     }
 

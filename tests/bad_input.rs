@@ -906,7 +906,7 @@ fn bad_parameters_fail_with_one_line_and_no_output() {
             "p.json",
             r#"{"at": [[0.5], [1], [2]]}"#,
             &["--samples", "4"],
-            &["--samples and --at"],
+            &["--samples, --tolerance and --at exclude each other"],
         ),
         (
             "p.json",

@@ -60,6 +60,10 @@ struct EvalArgs {
     /// Samples per segment (S, default 16): a spline of m segments gives m·S + 1 samples.
     #[arg(long)]
     samples: Option<u32>,
+    /// Sample each segment as densely as its curvature needs for the polyline to stay within
+    /// distance T (in the points' units) of the curve.
+    #[arg(long, value_name = "T")]
+    tolerance: Option<f64>,
     /// Evaluate at the parameters in PARAMS instead: JSON {"at": [[t, ...], ...]}, one list
     /// per spline, or PARAMS.npy (float64) with PARAMS.offsets.npy.
     #[arg(long, value_name = "PARAMS")]
@@ -269,19 +273,23 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
         knots: Knots::from_name(&args.knots)
             .map_err(|p| Error::Invalid(format!("--knots: {p}")))?,
     };
-    let sampling = match (&args.at, args.samples) {
-        (Some(_), Some(_)) => {
-            return Err(Error::Invalid(
-                "--samples and --at exclude each other".into(),
-            ));
-        }
-        (None, samples) => {
-            if args.extrapolate.is_some() {
-                return Err(Error::Invalid("--extrapolate applies to --at only".into()));
-            }
-            Sampling::per_segment(samples.unwrap_or(16))
-        }
-        (Some(params), None) => {
+    let given = [
+        args.samples.is_some(),
+        args.tolerance.is_some(),
+        args.at.is_some(),
+    ];
+    if given.iter().filter(|&&g| g).count() > 1 {
+        return Err(Error::Invalid(
+            "--samples, --tolerance and --at exclude each other".into(),
+        ));
+    }
+    if args.extrapolate.is_some() && args.at.is_none() {
+        return Err(Error::Invalid("--extrapolate applies to --at only".into()));
+    }
+    let sampling = match (&args.at, args.tolerance) {
+        (None, Some(t)) => Sampling::Tolerance(t),
+        (None, None) => Sampling::per_segment(args.samples.unwrap_or(16)),
+        (Some(params), _) => {
             let extrapolate = match args.extrapolate.unwrap_or(ExtrapolateArg::Extend) {
                 ExtrapolateArg::Extend => Extrapolate::Extend,
                 ExtrapolateArg::Clamp => Extrapolate::Clamp,

@@ -17,6 +17,7 @@ use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::samples::{ChunkOut, Sink};
 use crate::sampling::{Derivatives, Extrapolate, Layout, Parameters, Sampling};
+use crate::tolerance::Placement;
 
 /// How a [`super::Gpu`] evaluates: its kernel shape, memory path and chunk cap.
 #[derive(Debug, Clone, Copy)]
@@ -74,12 +75,27 @@ enum Work {
         table: Vec<[f32; 12]>,
         chunks: Vec<Chunk>,
     },
-    /// Given parameters.
+    /// Given parameters, or parameters placed within a tolerance (on the CPU).
     At {
-        parameters: Arc<Parameters>,
+        parameters: Given,
         extrapolate: Extrapolate,
         chunks: Vec<AtChunk>,
     },
+}
+
+/// The parameters of an `At` work, shared with its layout.
+enum Given {
+    Parameters(Arc<Parameters>),
+    Placed(Arc<Placement>),
+}
+
+impl Given {
+    fn get(&self) -> &Parameters {
+        match self {
+            Given::Parameters(p) => p,
+            Given::Placed(p) => &p.parameters,
+        }
+    }
 }
 
 impl Work {
@@ -123,7 +139,7 @@ impl Work {
                 parameters,
                 extrapolate,
                 chunks,
-            } => pack_queries(slot, curves, parameters, *extrapolate, &chunks[i]),
+            } => pack_queries(slot, curves, parameters.get(), *extrapolate, &chunks[i]),
         }
     }
 }
@@ -153,8 +169,18 @@ impl Context<'_> {
             } => {
                 let budget = Budget::for_limits(limits, cap, dim, 1)?;
                 Work::At {
-                    parameters: Arc::clone(parameters),
+                    parameters: Given::Parameters(Arc::clone(parameters)),
                     extrapolate: *extrapolate,
+                    chunks: plan_at(curves, &layout.offsets, budget)?,
+                }
+            }
+            // Placed on the CPU (in `Layout::new`), evaluated here at those parameters.
+            Sampling::Tolerance(_) => {
+                let budget = Budget::for_limits(limits, cap, dim, 1)?;
+                let placement = layout.placement.as_ref().expect("placed with the layout");
+                Work::At {
+                    parameters: Given::Placed(Arc::clone(placement)),
+                    extrapolate: Extrapolate::Extend,
                     chunks: plan_at(curves, &layout.offsets, budget)?,
                 }
             }

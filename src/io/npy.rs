@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use super::AtomicFile;
 use crate::error::{Error, Result};
 use crate::samples::{ChunkOut, Sink};
-use crate::sampling::{Layout, Sampling};
+use crate::sampling::Layout;
 
 /// Writes the `.npy` header for an array of `descr` (`<f4`, `<u8`) and `shape`.
 pub fn header(
@@ -69,7 +69,8 @@ pub fn write_u64(out: &mut (impl Write + ?Sized), values: &[u64]) -> std::io::Re
 }
 
 /// NPY output: `OUT.npy` (float32, shape (samples, dim)), `OUT.offsets.npy` (uint64 start
-/// of each spline), `OUT.t.npy` (float64 parameter of each sample, for given parameters)
+/// of each spline), `OUT.t.npy` (float64 parameter of each sample, for given parameters
+/// and sampling by tolerance)
 /// and the derivatives asked for; headers written once the layout is known, then the data
 /// chunk by chunk.
 pub struct Writer<'a> {
@@ -123,7 +124,7 @@ impl Sink for Writer<'_> {
             .collect();
         into(&mut offsets, |w| write_u64(w, &starts))?;
         self.offsets = Some(offsets);
-        if let Sampling::At { parameters, .. } = &layout.sampling {
+        if let Some((parameters, _)) = layout.given() {
             let mut t = AtomicFile::create(self.sibling("t"))?;
             into(&mut t, |w| write_f64(w, parameters.values()))?;
             self.parameters = Some(t);

@@ -1,0 +1,322 @@
+//! Sampling by tolerance: how many samples each segment needs, and where, so that the
+//! polyline through a spline's samples stays within distance `T` of the curve.
+//!
+//! **The bound.** On a segment, with local parameter `u` in `[0, 1]`, the curve is
+//! `c(u) = p0 + H3 (p1 - p0) + H1 d0 + H2 d1` (points' units) and `c''(u)` is affine in `u`.
+//! Take a piece `[a, b]` (length `δ`) and its chord `L(u)`, the linear interpolation of
+//! `c(a)` and `c(b)`. The error `e = c - L` vanishes at both ends and `e'' = c''`, so
+//! `e(u) = -∫ G(u, s) c''(s) ds` with Green's function `G >= 0`, `∫ G(u, s) ds =
+//! (u - a)(b - u) / 2 <= δ² / 8`; for any linear map `P`, `|P e(u)| <= δ² / 8 · max |P c''|`,
+//! and `|P c''|` is a norm of an affine function, convex, so its maximum on `[a, b]` is at
+//! `a` or `b`. Two cases:
+//!
+//! - `P = I` (the *full* bound): `|c(u) - L(u)| <= B`, and `L(u)` lies on the chord, so
+//!   every curve point is within `B` of the polyline; and every chord point `L(u)` within
+//!   `B` of the curve point `c(u)`.
+//! - `P` = the projection orthogonal to the chord direction `d̂` (the *normal* bound, for
+//!   dim >= 2): the distance from `c(u)` to the chord's *line* is `|P (c(u) - c(a))| =
+//!   |P e(u)| <= B⊥`. Where the curve moves forward along the chord, `d̂ · c'(u) >= 0` on
+//!   `[a, b]` (checked exactly: `d̂ · c'` is a quadratic), each curve point projects inside
+//!   the chord, so it is within `B⊥` of the chord itself; and each chord point at distance
+//!   `s` along it is the projection of some `c(u)` (the projection runs from 0 to `|d|`),
+//!   so it is within `B⊥` of the curve. Where the curve turns back the full bound is used.
+//!
+//! Either way the piece and its chord are within `max(bound)` of each other in both
+//! directions (Hausdorff), so a polyline whose pieces all have `bound <= T` is within `T`.
+//! For dim 1 only the full bound is meaningful (the interpolation error of a function).
+//!
+//! **The placement.** Samples go at equal steps of `∫ sqrt(|c''⊥(u)|) du` (the normal
+//! component of `c''` against the tangent `c'`; `|c''|` for dim 1), the density that makes
+//! each piece's error about equal; the integral is taken on a fixed grid of
+//! [`DENSITY_STEPS`] midpoints and inverted piecewise-linearly. The count starts at
+//! `ceil(∫ / sqrt(8 T))`; every piece is then checked against the bound above, and the
+//! count grows by one sixteenth (at least one) until all pass, falling back, after
+//! [`TRIES`], to uniform steps by the full bound, `n = ceil(sqrt(max |c''| / (8 T)))`,
+//! which always passes. More than [`MAX_PER_SEGMENT`] samples in one segment is an error.
+
+use crate::curves::Curves;
+use crate::error::{Error, Result};
+use crate::sampling::Parameters;
+
+/// The most samples one segment may get: a tolerance that needs more is refused.
+pub const MAX_PER_SEGMENT: usize = 1 << 16;
+
+/// Midpoints on which the density integral is taken.
+pub const DENSITY_STEPS: usize = 16;
+
+/// Placements tried before the uniform fallback.
+pub const TRIES: usize = 24;
+
+/// Refuses a tolerance that is not positive and finite.
+pub fn validate(tolerance: f64) -> Result<()> {
+    if tolerance > 0.0 && tolerance.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::Invalid(format!(
+            "the tolerance must be positive and finite, not {tolerance}"
+        )))
+    }
+}
+
+/// One segment in its local parameter, in f64: `c(u) = p0 + H3 dp + H1 d0 + H2 d1`.
+#[derive(Debug, Clone, Copy)]
+pub struct Local<const D: usize> {
+    /// The first point.
+    pub p0: [f64; D],
+    /// The second point minus the first.
+    pub dp: [f64; D],
+    /// `h m0`: the first slope in local units.
+    pub d0: [f64; D],
+    /// `h m1`.
+    pub d1: [f64; D],
+}
+
+fn norm<const D: usize>(v: [f64; D]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+fn dot<const D: usize>(a: [f64; D], b: [f64; D]) -> f64 {
+    a.iter().zip(&b).map(|(x, y)| x * y).sum()
+}
+
+impl<const D: usize> Local<D> {
+    /// Segment `k` of spline `s`.
+    pub fn of(curves: &Curves, s: usize, k: usize) -> Self {
+        let (x, p, m) = (curves.knots(s), curves.points(s), curves.slopes(s));
+        let h = x[k + 1] - x[k];
+        Local {
+            p0: std::array::from_fn(|c| p[k * D + c]),
+            dp: std::array::from_fn(|c| p[(k + 1) * D + c] - p[k * D + c]),
+            d0: std::array::from_fn(|c| h * m[k * D + c]),
+            d1: std::array::from_fn(|c| h * m[(k + 1) * D + c]),
+        }
+    }
+
+    /// `c(u)`.
+    pub fn at(&self, u: f64) -> [f64; D] {
+        let v = u - 1.0;
+        let (h1, h2, h3) = (u * v * v, u * u * v, u * u * (3.0 - 2.0 * u));
+        std::array::from_fn(|c| self.p0[c] + h3 * self.dp[c] + h1 * self.d0[c] + h2 * self.d1[c])
+    }
+
+    /// `c'(u)`.
+    pub fn d1(&self, u: f64) -> [f64; D] {
+        let (h1, h2, h3) = (
+            (u - 1.0) * (3.0 * u - 1.0),
+            u * (3.0 * u - 2.0),
+            6.0 * u * (1.0 - u),
+        );
+        std::array::from_fn(|c| h3 * self.dp[c] + h1 * self.d0[c] + h2 * self.d1[c])
+    }
+
+    /// `c''(u)`, affine in `u`.
+    pub fn d2(&self, u: f64) -> [f64; D] {
+        let (h1, h2, h3) = (6.0 * u - 4.0, 6.0 * u - 2.0, 6.0 - 12.0 * u);
+        std::array::from_fn(|c| h3 * self.dp[c] + h1 * self.d0[c] + h2 * self.d1[c])
+    }
+
+    /// The density whose integral places the samples: `sqrt(|c''⊥(u)|)`.
+    fn density(&self, u: f64) -> f64 {
+        let a = self.d2(u);
+        if D == 1 {
+            return norm(a).sqrt();
+        }
+        let t = self.d1(u);
+        let tt = dot(t, t);
+        let aa = dot(a, a);
+        let normal = if tt > 0.0 {
+            (aa - dot(a, t).powi(2) / tt).max(0.0)
+        } else {
+            aa
+        };
+        normal.sqrt().sqrt()
+    }
+
+    /// The bound of the module's proof on the distance between the piece `[a, b]` and its
+    /// chord.
+    pub fn piece_bound(&self, a: f64, b: f64) -> f64 {
+        let delta = b - a;
+        let k = delta * delta / 8.0;
+        let (ca, cb) = (self.d2(a), self.d2(b));
+        let full = k * norm(ca).max(norm(cb));
+        if D == 1 {
+            return full;
+        }
+        let (pa, pb) = (self.at(a), self.at(b));
+        let d: [f64; D] = std::array::from_fn(|c| pb[c] - pa[c]);
+        let len = norm(d);
+        if !(len > 0.0) {
+            return full;
+        }
+        let n: [f64; D] = d.map(|v| v / len);
+        // d̂ · c'(u) >= 0 on [a, b]: at both ends and where its derivative d̂ · c'' vanishes.
+        let (ga, gb) = (dot(n, ca), dot(n, cb));
+        let mut lowest = dot(n, self.d1(a)).min(dot(n, self.d1(b)));
+        if (ga < 0.0) != (gb < 0.0) && ga != gb {
+            let u = a + delta * ga / (ga - gb);
+            lowest = lowest.min(dot(n, self.d1(u)));
+        }
+        if lowest < 0.0 {
+            return full;
+        }
+        let perp = |v: [f64; D]| {
+            let along = dot(v, n);
+            norm(std::array::from_fn::<f64, D, _>(|c| v[c] - along * n[c]))
+        };
+        k * perp(ca).max(perp(cb))
+    }
+
+    /// The local parameters of the segment's samples within `tolerance` (the first is 0;
+    /// the segment's end, `u = 1`, is the next segment's first sample), into `out`.
+    /// Refused with the count it would need when that is over [`MAX_PER_SEGMENT`].
+    pub fn place(&self, tolerance: f64, out: &mut Vec<f64>) -> std::result::Result<(), usize> {
+        let mut cumulative = [0.0; DENSITY_STEPS + 1];
+        for i in 0..DENSITY_STEPS {
+            let u = (i as f64 + 0.5) / DENSITY_STEPS as f64;
+            cumulative[i + 1] = cumulative[i] + self.density(u) / DENSITY_STEPS as f64;
+        }
+        let total = cumulative[DENSITY_STEPS];
+        let step = (8.0 * tolerance).sqrt();
+        let mut n = ((total / step).ceil() as usize).max(1);
+        for _ in 0..TRIES {
+            if n > MAX_PER_SEGMENT {
+                return Err(n);
+            }
+            out.clear();
+            out.extend((0..n).map(|j| invert(&cumulative, total * j as f64 / n as f64)));
+            let fits = (0..n).all(|j| {
+                let b = if j + 1 < n { out[j + 1] } else { 1.0 };
+                self.piece_bound(out[j], b) <= tolerance
+            });
+            if fits {
+                return Ok(());
+            }
+            n += (n / 16).max(1);
+        }
+        let most = norm(self.d2(0.0)).max(norm(self.d2(1.0)));
+        let n = ((most / (8.0 * tolerance)).sqrt().ceil() as usize).max(1);
+        if n > MAX_PER_SEGMENT {
+            return Err(n);
+        }
+        out.clear();
+        out.extend((0..n).map(|j| j as f64 / n as f64));
+        Ok(())
+    }
+}
+
+/// The `u` at which the piecewise-linear cumulative density reaches `target`.
+fn invert(cumulative: &[f64; DENSITY_STEPS + 1], target: f64) -> f64 {
+    if target <= 0.0 {
+        return 0.0;
+    }
+    let i = cumulative[1..]
+        .partition_point(|&c| c < target)
+        .min(DENSITY_STEPS - 1);
+    let (lo, hi) = (cumulative[i], cumulative[i + 1]);
+    let within = if hi > lo {
+        (target - lo) / (hi - lo)
+    } else {
+        0.0
+    };
+    ((i as f64 + within.clamp(0.0, 1.0)) / DENSITY_STEPS as f64).min(1.0)
+}
+
+/// Where every sample of a batch sampled within a tolerance lies: the knot parameter of
+/// every sample, per spline, and `segments[g]`, the first sample of the batch's segment `g`
+/// (segments numbered spline after spline; the last of a spline also holds its final
+/// knot), then the total.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Placement {
+    /// Knot parameter of every sample, per spline.
+    pub parameters: Parameters,
+    /// First sample of every segment, then the total.
+    pub segments: Vec<usize>,
+}
+
+/// Places the samples of every segment of `curves` within `tolerance`, in parallel.
+pub fn place(curves: &Curves, tolerance: f64) -> Result<Placement> {
+    use rayon::prelude::*;
+    validate(tolerance)?;
+    let per_spline: Vec<Result<Vec<Vec<f64>>>> = (0..curves.len())
+        .into_par_iter()
+        .map(|s| {
+            crate::with_dim!(curves.dim(), D => (0..curves.segments(s)).map(|k| {
+                let mut u = Vec::new();
+                Local::<D>::of(curves, s, k).place(tolerance, &mut u).map_err(|n| {
+                    Error::Invalid(format!(
+                        "spline {s}: segment {k} needs {n} samples for tolerance {tolerance}, more than {MAX_PER_SEGMENT}"
+                    ))
+                })?;
+                Ok(u)
+            }).collect::<Result<Vec<_>>>())
+        })
+        .collect();
+    let (mut t, mut segment_starts, mut spline_starts) = (Vec::new(), vec![0], vec![0]);
+    for (s, segments) in per_spline.into_iter().enumerate() {
+        let x = curves.knots(s);
+        let segments = segments?;
+        let last = segments.len() - 1;
+        for (k, us) in segments.into_iter().enumerate() {
+            let h = x[k + 1] - x[k];
+            t.extend(us.iter().map(|u| x[k] + u * h));
+            if k == last {
+                t.push(x[k + 1]);
+            }
+            segment_starts.push(t.len());
+        }
+        spline_starts.push(t.len());
+    }
+    Ok(Placement {
+        parameters: Parameters::new(t, spline_starts)?,
+        segments: segment_starts,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A straight segment needs one sample whatever the tolerance; a quarter-circle-like
+    /// arc needs more as the tolerance shrinks, and every piece meets the bound.
+    #[test]
+    fn counts_follow_the_curvature() {
+        let line = Local::<2> {
+            p0: [0.0, 0.0],
+            dp: [1.0, 1.0],
+            d0: [0.3, 0.3],
+            d1: [2.0, 2.0],
+        };
+        let mut u = Vec::new();
+        line.place(1e-9, &mut u).unwrap();
+        assert_eq!(u, [0.0], "a straight segment, even with uneven speed");
+        let arc = Local::<2> {
+            p0: [1.0, 0.0],
+            dp: [-1.0, 1.0],
+            d0: [0.0, 1.5708],
+            d1: [-1.5708, 0.0],
+        };
+        let mut last = 0;
+        for t in [1e-1, 1e-2, 1e-3, 1e-4, 1e-6] {
+            arc.place(t, &mut u).unwrap();
+            assert!(u.len() >= last, "{t}: {} samples after {last}", u.len());
+            last = u.len();
+            for j in 0..u.len() {
+                let b = u.get(j + 1).copied().unwrap_or(1.0);
+                assert!(arc.piece_bound(u[j], b) <= t);
+            }
+        }
+        assert!(last > 100, "{last} samples at 1e-6");
+        assert!(
+            arc.place(1e-30, &mut u).is_err(),
+            "over the most per segment"
+        );
+    }
+
+    #[test]
+    fn tolerances_must_be_positive_and_finite() {
+        for t in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(validate(t).is_err(), "{t}");
+        }
+        assert!(validate(1e-300).is_ok());
+    }
+}

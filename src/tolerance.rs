@@ -145,7 +145,7 @@ impl<const D: usize> Local<D> {
         let (pa, pb) = (self.at(a), self.at(b));
         let d: [f64; D] = std::array::from_fn(|c| pb[c] - pa[c]);
         let len = norm(d);
-        if !(len > 0.0) {
+        if len.is_nan() || len <= 0.0 {
             return full;
         }
         let n: [f64; D] = d.map(|v| v / len);
@@ -292,8 +292,8 @@ mod tests {
         let arc = Local::<2> {
             p0: [1.0, 0.0],
             dp: [-1.0, 1.0],
-            d0: [0.0, 1.5708],
-            d1: [-1.5708, 0.0],
+            d0: [0.0, std::f64::consts::FRAC_PI_2],
+            d1: [-std::f64::consts::FRAC_PI_2, 0.0],
         };
         let mut last = 0;
         for t in [1e-1, 1e-2, 1e-3, 1e-4, 1e-6] {

@@ -414,6 +414,7 @@ fn samples(
         derivatives: hermite::Derivatives::from_order(order).unwrap(),
         dim,
         offsets,
+        placement: None,
     };
     Samples {
         layout,

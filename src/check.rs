@@ -3,7 +3,7 @@
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::samples::Samples;
-use crate::sampling::Sampling;
+use crate::sampling::{Layout, Sampling};
 
 /// Largest accepted error of an f32 sample, relative to the magnitude of its segment's
 /// control data (`max |p0|, |p1|, |h m0|, |h m1|`; divided by `h` for derivatives).
@@ -175,4 +175,59 @@ pub fn compare(curves: &Curves, samples: &Samples) -> Result<Comparison> {
         }
     }
     Ok(c)
+}
+
+/// The largest distance, in f64, between the curves and the polylines through their
+/// samples laid out by `layout` (for [`Sampling::Tolerance`], at most its tolerance): each
+/// polyline piece against the exact cubic between its two samples, sampled densely
+/// ([`DENSE`] points a piece), point to piece. Returns the distance and the spline where it
+/// is largest.
+pub fn polyline_distance(curves: &Curves, layout: &Layout) -> Result<(f64, usize)> {
+    use rayon::prelude::*;
+    layout.check_matches(curves)?;
+    let reference = crate::cpu::reference(curves, &layout.sampling, crate::Derivatives::None)?;
+    let dim = curves.dim();
+    let worst = (0..curves.len())
+        .into_par_iter()
+        .map(|s| {
+            let x = curves.knots(s);
+            let ts: Vec<(usize, f64)> = layout.parameters(curves, s).collect();
+            let points = reference.spline(s);
+            let mut far: f64 = 0.0;
+            for (i, w) in ts.windows(2).enumerate() {
+                let (a, b) = (
+                    &points[i * dim..(i + 1) * dim],
+                    &points[(i + 1) * dim..(i + 2) * dim],
+                );
+                for m in 1..DENSE {
+                    let t = w[0].1 + (w[1].1 - w[0].1) * m as f64 / DENSE as f64;
+                    let e = curves.eval(s, t.clamp(x[0], x[x.len() - 1]));
+                    far = far.max(point_to_piece(&e.value[..dim], a, b));
+                }
+            }
+            (far, s)
+        })
+        .reduce(|| (0.0, 0), |p, q| if q.0 > p.0 { q } else { p });
+    Ok(worst)
+}
+
+/// Points of the curve checked against each polyline piece by [`polyline_distance`].
+pub const DENSE: usize = 32;
+
+/// Distance from point `p` to the segment from `a` to `b`.
+fn point_to_piece(p: &[f64], a: &[f64], b: &[f64]) -> f64 {
+    let d: Vec<f64> = a.iter().zip(b).map(|(a, b)| b - a).collect();
+    let dd: f64 = d.iter().map(|v| v * v).sum();
+    let along: f64 = p.iter().zip(a).zip(&d).map(|((p, a), d)| (p - a) * d).sum();
+    let s = if dd > 0.0 {
+        (along / dd).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    p.iter()
+        .zip(a)
+        .zip(&d)
+        .map(|((p, a), d)| (p - a - s * d).powi(2))
+        .sum::<f64>()
+        .sqrt()
 }

@@ -331,7 +331,24 @@ impl Layout {
 
     /// Refuses a layout that is not the one `curves` gives under its own sampling: samples
     /// made for another batch, or with another `S`, would be misread.
+    /// A layout placed within a tolerance is checked for its shape (every spline's samples
+    /// start at its first knot, end at its last, and a segment table to match) rather than
+    /// placed again.
     pub fn check_matches(&self, curves: &Curves) -> Result<()> {
+        if let (Sampling::Tolerance(_), Some(placement)) = (&self.sampling, &self.placement) {
+            let p = &placement.parameters;
+            let fits = self.dim == curves.dim()
+                && p.splines() == curves.len()
+                && p.offsets() == self.offsets
+                && placement.segments.len() == curves.total_segments() + 1
+                && (0..curves.len()).all(|s| {
+                    let (x, t) = (curves.knots(s), p.spline(s));
+                    t.len() > curves.segments(s) && t[0] == x[0] && t[t.len() - 1] == x[x.len() - 1]
+                });
+            if fits {
+                return Ok(());
+            }
+        }
         let want = Layout::new(curves, &self.sampling, self.derivatives)?;
         if *self != want {
             return Err(Error::Invalid(format!(

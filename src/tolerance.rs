@@ -30,8 +30,10 @@
 //! each piece's error about equal; the integral is taken on a fixed grid of
 //! [`DENSITY_STEPS`] midpoints and inverted piecewise-linearly. The count starts at
 //! `ceil(∫ / sqrt(8 T))`; every piece is then checked against the bound above, and the
-//! count grows by one sixteenth (at least one) until all pass, falling back, after
-//! [`TRIES`], to uniform steps by the full bound, `n = ceil(sqrt(max |c''| / (8 T)))`,
+//! count grows by the square root of the worst piece's excess over `T` (a piece's bound
+//! goes with its length squared; at least by one, at most twofold) until all pass, falling
+//! back, after
+//! [`TRIES`] or past [`MAX_PER_SEGMENT`], to uniform steps by the full bound, `n = ceil(sqrt(max |c''| / (8 T)))`,
 //! which always passes. More than [`MAX_PER_SEGMENT`] samples in one segment is an error.
 
 use crate::curves::Curves;
@@ -135,14 +137,20 @@ impl<const D: usize> Local<D> {
     /// The bound of the module's proof on the distance between the piece `[a, b]` and its
     /// chord.
     pub fn piece_bound(&self, a: f64, b: f64) -> f64 {
-        let delta = b - a;
+        self.bound_between(&Ends::at(self, a), &Ends::at(self, b))
+    }
+
+    /// [`Local::piece_bound`] from what is known at the piece's two ends.
+    fn bound_between(&self, a: &Ends<D>, b: &Ends<D>) -> f64 {
+        let delta = b.u - a.u;
         let k = delta * delta / 8.0;
-        let (ca, cb) = (self.d2(a), self.d2(b));
-        let full = k * norm(ca).max(norm(cb));
+        let (ca, cb) = (a.d2, b.d2);
+        let full = k * a.d2_norm.max(b.d2_norm);
         if D == 1 {
             return full;
         }
-        let (pa, pb) = (self.at(a), self.at(b));
+        let (pa, pb) = (a.point, b.point);
+        let (a, b) = (a.u, b.u);
         let d: [f64; D] = std::array::from_fn(|c| pb[c] - pa[c]);
         let len = norm(d);
         if len.is_nan() || len <= 0.0 {
@@ -180,18 +188,22 @@ impl<const D: usize> Local<D> {
         let mut n = ((total / step).ceil() as usize).max(1);
         for _ in 0..TRIES {
             if n > MAX_PER_SEGMENT {
-                return Err(n);
+                break;
             }
             out.clear();
             out.extend((0..n).map(|j| invert(&cumulative, total * j as f64 / n as f64)));
-            let fits = (0..n).all(|j| {
-                let b = if j + 1 < n { out[j + 1] } else { 1.0 };
-                self.piece_bound(out[j], b) <= tolerance
-            });
-            if fits {
+            let mut ends = Ends::at(self, 0.0);
+            let mut worst: f64 = 0.0;
+            for j in 0..n {
+                let next = Ends::at(self, if j + 1 < n { out[j + 1] } else { 1.0 });
+                worst = worst.max(self.bound_between(&ends, &next));
+                ends = next;
+            }
+            if worst <= tolerance {
                 return Ok(());
             }
-            n += (n / 16).max(1);
+            let grown = (n as f64 * (worst / tolerance).sqrt().min(2.0)).ceil() as usize;
+            n = grown.max(n + 1);
         }
         let most = norm(self.d2(0.0)).max(norm(self.d2(1.0)));
         let n = ((most / (8.0 * tolerance)).sqrt().ceil() as usize).max(1);
@@ -201,6 +213,26 @@ impl<const D: usize> Local<D> {
         out.clear();
         out.extend((0..n).map(|j| j as f64 / n as f64));
         Ok(())
+    }
+}
+
+/// What a piece bound needs at one end of a piece: its parameter, point and `c''`.
+struct Ends<const D: usize> {
+    u: f64,
+    point: [f64; D],
+    d2: [f64; D],
+    d2_norm: f64,
+}
+
+impl<const D: usize> Ends<D> {
+    fn at(l: &Local<D>, u: f64) -> Self {
+        let d2 = l.d2(u);
+        Ends {
+            u,
+            point: l.at(u),
+            d2,
+            d2_norm: norm(d2),
+        }
     }
 }
 

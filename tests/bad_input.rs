@@ -1040,3 +1040,70 @@ fn at_parameters_in_every_format() {
         assert!(dir.path().join(name).exists(), "{name}");
     }
 }
+
+/// `--tolerance T`: a polyline within T of each curve, whatever the format; the parameters
+/// written are the placed ones (CSV t column, JSON "t", OUT.t.npy); bad tolerances are one
+/// line and no output.
+#[test]
+fn tolerance_through_the_command_line() {
+    let dir = good_dir();
+    for bad in [
+        &["--tolerance", "0"][..],
+        &["--tolerance", "-1"],
+        &["--tolerance", "nan"],
+        &["--tolerance", "inf"],
+        &["--tolerance", "1e-3", "--samples", "4"],
+    ] {
+        let out = eval(dir.path(), "in.json", "out.csv", bad);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad:?}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{bad:?}: {stderr:?}");
+        assert!(stderr.contains("tolerance"), "{bad:?}: {stderr:?}");
+        assert!(!dir.path().join("out.csv").exists());
+    }
+    let args = ["--tolerance", "1e-4", "--derivatives"];
+    for out in ["out.csv", "out.json", "out.npy"] {
+        succeed(dir.path(), "in.json", out, &args);
+    }
+    let batch = hermite::io::read_input(
+        dir.path().join("in.json").to_str().unwrap(),
+        &Default::default(),
+    )
+    .unwrap();
+    let curves = hermite::solve(batch);
+    let layout =
+        hermite::Layout::new(&curves, &Sampling::Tolerance(1e-4), Derivatives::First).unwrap();
+    let (far, _) = hermite::check::polyline_distance(&curves, &layout).unwrap();
+    assert!(far <= 1e-4, "{far}");
+    let t: Vec<f64> = (0..curves.len())
+        .flat_map(|s| {
+            layout
+                .parameters(&curves, s)
+                .map(|(_, t)| t)
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let csv = std::fs::read_to_string(dir.path().join("out.csv")).unwrap();
+    let rows: Vec<f64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(rows, t, "CSV t column");
+    let npy = std::fs::read(dir.path().join("out.t.npy")).unwrap();
+    let values: Vec<f64> = npy[npy.len() - 8 * t.len()..]
+        .chunks(8)
+        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+        .collect();
+    assert_eq!(values, t, "OUT.t.npy");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("out.json")).unwrap())
+            .unwrap();
+    let n: usize = json["splines"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["points"].as_array().unwrap().len())
+        .sum();
+    assert_eq!(n, t.len(), "JSON samples");
+}

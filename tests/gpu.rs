@@ -643,3 +643,29 @@ fn at_parameters_far_from_zero() {
         .unwrap();
     assert_matches_reference(&curves, &got, "parameters near 1e4, 1e-2 apart");
 }
+
+/// Sampling by tolerance on the GPU (placed on the CPU, evaluated at those parameters by
+/// the `at` kernel): the CPU's layout, values within tolerance of the reference and of the
+/// CPU path, in every configuration, in one chunk and in many.
+#[test]
+fn tolerance_sampling_every_configuration() {
+    let Some(mut gpu) = common::gpu() else { return };
+    for dim in 1..=4 {
+        let curves = solve(uniform(dim, 40, 12, 900 + dim as u64));
+        let sampling = Sampling::Tolerance(1e-3);
+        let fast = cpu::evaluate(&curves, &sampling, Derivatives::First).unwrap();
+        for cap in [None, Some(4096)] {
+            gpu.set_max_chunk_bytes(cap);
+            common::for_each_configuration(&mut gpu, |gpu, config| {
+                let what = format!("dim {dim}, tolerance, {config}, chunk limit {cap:?}");
+                let got = gpu
+                    .evaluate(&curves, &sampling, Derivatives::First)
+                    .unwrap();
+                assert_eq!(got.layout, fast.layout, "{what}: layouts");
+                assert_matches_reference(&curves, &got, &what);
+                assert_agree(&curves, &got, &fast, F32_TOLERANCE, &what);
+            });
+        }
+        gpu.set_max_chunk_bytes(None);
+    }
+}

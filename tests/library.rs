@@ -191,3 +191,82 @@ fn given_parameters_are_curves_eval() {
     assert!(e.contains("3 splines") && e.contains("24"), "{e}");
     assert!(Parameters::from_lists(&[vec![0.0, f64::NAN]]).is_err());
 }
+
+/// Sampling by tolerance keeps every polyline within the tolerance of its curve (checked
+/// densely in f64), on every end condition and knot spacing, dims 1 to 4, and on
+/// near-straight, cusp-like, tiny and huge segments; finer tolerances never give fewer
+/// samples.
+#[test]
+fn tolerance_bound_holds_everywhere() {
+    // (what, batch, tolerances): every end condition x knot spacing, at magnitude 1.
+    let mut rng = random::Rng::new(77);
+    let mut cases: Vec<(String, Batch, Vec<f64>)> = (1..=4)
+        .map(|dim| {
+            let batch = random::mixed_unit(dim, 96, 30 + dim as u64);
+            (
+                format!("every end and spacing, dim {dim}"),
+                batch,
+                vec![1e-1, 1e-3, 1e-5],
+            )
+        })
+        .collect();
+    let mut special = Batch::new(2).unwrap();
+    for _ in 0..40 {
+        // Near-straight: points on a line, nudged by 1e-9 of its length.
+        let p: Vec<f64> = (0..8)
+            .flat_map(|i| {
+                let x = f64::from(i);
+                [x, 0.5 * x + 1e-9 * rng.uniform(-1.0, 1.0)]
+            })
+            .collect();
+        special.push(&p, End::Natural, &Knots::Chordal).unwrap();
+        // Cusp-like: explicit tangents reversing at a point, and zero tangents.
+        let t = [1.0, 0.0, -1.0, 0.0, 0.0, 0.0];
+        special
+            .push(
+                &[0.0, 0.0, 1.0, 0.0, 1.0, 1.0],
+                End::Tangents(t.to_vec()),
+                &Knots::Uniform,
+            )
+            .unwrap();
+    }
+    cases.push((
+        "near-straight and cusp-like".into(),
+        special,
+        vec![1e-2, 1e-4, 1e-6],
+    ));
+    for scale in [1e-6, 1e6] {
+        let mut batch = Batch::new(2).unwrap();
+        for _ in 0..40 {
+            let p: Vec<f64> = (0..6)
+                .flat_map(|_| {
+                    [
+                        rng.uniform(-1.0, 1.0) * scale,
+                        rng.uniform(-1.0, 1.0) * scale,
+                    ]
+                })
+                .collect();
+            batch.push(&p, End::NotAKnot, &Knots::Centripetal).unwrap();
+        }
+        let ts = [1e-1, 1e-3, 1e-5].map(|t| t * scale).to_vec();
+        cases.push((format!("magnitude {scale:e}"), batch, ts));
+    }
+    for (what, batch, tolerances) in cases {
+        let curves = hermite::solve(batch);
+        let mut last = 0;
+        for t in tolerances {
+            let layout =
+                hermite::Layout::new(&curves, &Sampling::Tolerance(t), Derivatives::None).unwrap();
+            let (far, spline) = hermite::check::polyline_distance(&curves, &layout).unwrap();
+            assert!(
+                far <= t * (1.0 + 1e-9),
+                "{what}, T = {t:e}: distance {far:e} at spline {spline}"
+            );
+            assert!(
+                layout.len() >= last,
+                "{what}, T = {t:e}: fewer samples than at a coarser T"
+            );
+            last = layout.len();
+        }
+    }
+}

@@ -42,6 +42,10 @@ pub struct Options {
     /// GPU chunk size in MiB of output (default: the adapter's binding limit).
     #[arg(long, value_name = "MIB")]
     pub chunk_mib: Option<u64>,
+    /// Sample within this tolerance instead of --samples: reports points per segment and
+    /// output points/s (placement included) against the store ceilings.
+    #[arg(long, value_name = "T", allow_negative_numbers = true)]
+    pub tolerance: Option<f64>,
 }
 
 /// `--backend` of `hermite bench`.
@@ -404,6 +408,9 @@ pub fn run(o: &Options) -> Result<ExitCode> {
     if o.sweep {
         return sweep(o);
     }
+    if let Some(t) = o.tolerance {
+        return tolerance(o, t);
+    }
     let mut setup = Setup::new(o)?;
     let (cpu_ceiling, cpu) = cpu_figures(o, &mut setup)?;
     let mut results: Vec<Figures> = cpu.into_iter().collect();
@@ -496,6 +503,101 @@ fn print_table(f: &Figures) {
         f.end_to_end_gb_per_s,
         100.0 * f.end_to_end_fraction_of_ceiling
     );
+}
+
+/// `hermite bench --tolerance T`: per backend, the placement, the evaluation of the placed
+/// samples and the whole (solve + place + evaluate into touched memory), interleaved with
+/// the store ceiling of the same output, and the points per segment against the uniform
+/// bound `ceil(sqrt(max |c''| / 8T))`.
+fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
+    hermite::tolerance::validate(t)?;
+    let batch = random::uniform(o.dim, o.splines, o.points, 1);
+    let curves = hermite::solve(batch.clone());
+    let sampling = Sampling::Tolerance(t);
+    let layout = Layout::new(&curves, &sampling, Derivatives::None)?;
+    let segments = curves.total_segments();
+    let per_segment = (layout.len() - curves.len()) as f64 / segments as f64;
+    let uniform: usize = hermite::with_dim!(o.dim, D => (0..curves.len())
+        .map(|s| (0..curves.segments(s)).map(|k| {
+            let l = hermite::tolerance::Local::<D>::of(&curves, s, k);
+            let norm = |v: [f64; D]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let most = norm(l.d2(0.0)).max(norm(l.d2(1.0)));
+            ((most / (8.0 * t)).sqrt().ceil() as usize).max(1)
+        }).sum::<usize>())
+        .sum());
+    let mut out = vec![0f32; layout.floats()];
+    store_loop(&mut out);
+    let gpu = if o.backend == Which::Cpu {
+        None
+    } else {
+        Some(gpu(o)?)
+    };
+    let dim = o.dim;
+    let copy_into = |out: &mut Vec<f32>, gpu: &hermite::gpu::Gpu, c: &Curves| -> Result<()> {
+        let mut copy = |chunk: &ChunkOut<'_>| {
+            let range = chunk.samples.start * dim..chunk.samples.end * dim;
+            hermite::samples::parallel_copy(&mut out[range], chunk.points);
+            Ok(())
+        };
+        gpu.stream(c, &sampling, Derivatives::None, &mut copy)
+            .map(|_| ())
+    };
+    // 0: store ceiling, 1: placement, 2: CPU whole, 3: GPU whole.
+    let [ceiling, place, cpu, gpu_whole] = medians(o.runs, |i| {
+        let t0 = Instant::now();
+        match i {
+            0 => store_loop(&mut out),
+            1 => drop(Layout::new(&curves, &sampling, Derivatives::None)?),
+            2 => {
+                let c = hermite::solve(batch.clone());
+                let l = Layout::new(&c, &sampling, Derivatives::None)?;
+                hermite::cpu::evaluate_into(&c, &l, &mut out, None, None)?;
+            }
+            _ => {
+                if let Some(g) = &gpu {
+                    copy_into(&mut out, g, &hermite::solve(batch.clone()))?;
+                }
+            }
+        }
+        Ok(t0.elapsed())
+    })?;
+    let points = layout.len() as f64;
+    let rate = |d: Duration| points / d.as_secs_f64();
+    let mut rows = vec![("cpu", cpu)];
+    if gpu.is_some() {
+        rows.push(("gpu", gpu_whole));
+    }
+    for (backend, d) in rows {
+        let device = match (backend, &gpu) {
+            ("gpu", Some(g)) => g.describe(),
+            _ => format!("{} threads", rayon::current_num_threads()),
+        };
+        let f = serde_json::json!({
+            "backend": backend, "device": device, "tolerance": t,
+            "splines": o.splines, "points": o.points, "dim": o.dim,
+            "samples": layout.len(), "points_per_segment": per_segment,
+            "uniform_bound_points_per_segment": uniform as f64 / segments as f64,
+            "place_s": place.as_secs_f64(),
+            "end_to_end_s": d.as_secs_f64(), "end_to_end_points_per_s": rate(d),
+            "cpu_store_ceiling_samples_per_s": rate(ceiling),
+            "end_to_end_fraction_of_ceiling": ceiling.as_secs_f64() / d.as_secs_f64(),
+        });
+        if o.json {
+            println!("{f}");
+        } else {
+            println!(
+                "{backend:>4} on {device}: T = {t:e}, {:.2} points per segment (uniform bound {:.2}), placement {:.1} ms, \
+                 end to end (solve + place + evaluate) {:.1} ms, {:.0} M points/s, {:.1} % of the store ceiling",
+                per_segment,
+                uniform as f64 / segments as f64,
+                place.as_secs_f64() * 1e3,
+                d.as_secs_f64() * 1e3,
+                rate(d) / 1e6,
+                100.0 * ceiling.as_secs_f64() / d.as_secs_f64()
+            );
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// Peak resident memory of this process so far (`VmHWM`), in bytes, where Linux reports it.

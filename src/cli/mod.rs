@@ -41,6 +41,10 @@ enum Command {
         /// Samples per segment.
         #[arg(long, default_value_t = 16)]
         samples: u32,
+        /// Also sample every batch within this tolerance and verify, in f64 on the CPU, that
+        /// every polyline stays within it of its curve.
+        #[arg(long, value_name = "T", allow_negative_numbers = true)]
+        tolerance: Option<f64>,
     },
     /// Measure solve, upload, kernel, readback and end-to-end against this machine's ceilings.
     Bench(bench::Options),
@@ -62,7 +66,7 @@ struct EvalArgs {
     samples: Option<u32>,
     /// Sample each segment as densely as its curvature needs for the polyline to stay within
     /// distance T (in the points' units) of the curve.
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", allow_negative_numbers = true)]
     tolerance: Option<f64>,
     /// Evaluate at the parameters in PARAMS instead: JSON {"at": [[t, ...], ...]}, one list
     /// per spline, or PARAMS.npy (float64) with PARAMS.offsets.npy.
@@ -136,7 +140,8 @@ pub fn run(cli: Cli) -> ExitCode {
             splines,
             seed,
             samples,
-        } => check(splines, seed, samples),
+            tolerance,
+        } => check(splines, seed, samples, tolerance),
         Command::Bench(options) => bench::run(&options),
         Command::Info => info(),
         Command::Demo => demo(),
@@ -333,8 +338,12 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
 
 /// `hermite check`: per dimension 1 to 4, a random mixed batch (every end condition ×
 /// knot spacing) evaluated on the GPU and compared with the f64 reference.
-fn check(splines: usize, seed: u64, samples: u32) -> Result<ExitCode> {
+fn check(splines: usize, seed: u64, samples: u32, tolerance: Option<f64>) -> Result<ExitCode> {
+    if let Some(t) = tolerance {
+        hermite::tolerance::validate(t)?;
+    }
     let gpu = open_gpu()?;
+    let mut within = true;
     let sampling = Sampling::per_segment(samples);
     let started = Instant::now();
     println!("adapter: {}", gpu.describe());
@@ -353,6 +362,28 @@ fn check(splines: usize, seed: u64, samples: u32) -> Result<ExitCode> {
             );
             total.merge(&c, offset);
         }
+        if let Some(t) = tolerance {
+            // Splines of magnitude 1, so that one absolute tolerance suits them all.
+            let seed = seed.wrapping_add(20 + dim as u64);
+            let curves = hermite::solve(random::mixed_unit(dim, count, seed));
+            let started = Instant::now();
+            let sampling = Sampling::Tolerance(t);
+            let got = gpu.evaluate(&curves, &sampling, Derivatives::First)?;
+            let c = hermite::check::compare(&curves, &got)?;
+            let (far, worst) = hermite::check::polyline_distance(&curves, &got.layout)?;
+            let segments = curves.total_segments();
+            println!(
+                "dim {dim}, tolerance {t:e}: {} samples ({:.2} per segment), largest distance {far:.3e} (spline {}), max relative error {:.3e}, {} outside tolerance, {:.2} s",
+                c.samples,
+                (c.samples - curves.len()) as f64 / segments.max(1) as f64,
+                worst + offset,
+                c.max_rel,
+                c.failures,
+                started.elapsed().as_secs_f64()
+            );
+            within &= far <= t;
+            total.merge(&c, offset);
+        }
         offset += count;
     }
     println!(
@@ -360,11 +391,19 @@ fn check(splines: usize, seed: u64, samples: u32) -> Result<ExitCode> {
         total.samples, total.max_abs, total.max_rel, total.worst_spline
     );
     println!("time: {:.2} s", started.elapsed().as_secs_f64());
-    if total.passed() {
+    if total.passed() && within {
         println!("check passed");
         Ok(ExitCode::SUCCESS)
     } else {
-        println!("check FAILED: {} samples outside tolerance", total.failures);
+        println!(
+            "check FAILED: {} samples outside tolerance{}",
+            total.failures,
+            if within {
+                ""
+            } else {
+                ", a polyline farther from its curve than the tolerance"
+            }
+        );
         Ok(ExitCode::from(1))
     }
 }

@@ -59,6 +59,19 @@ pub fn mixed(dim: usize, splines: usize, seed: u64) -> Batch {
     batch
 }
 
+/// As [`mixed`], every spline of magnitude 1 (coordinates and slopes within a few units):
+/// the batch a tolerance in absolute units means the same for.
+pub fn mixed_unit(dim: usize, splines: usize, seed: u64) -> Batch {
+    let mut rng = Rng::new(seed);
+    let mut batch = Batch::new(dim).expect("dim 1 to 4");
+    for i in 0..splines {
+        let end = i % ENDS.len();
+        let n = rng.int(if ENDS[end] == "periodic" { 3 } else { 2 }, 20);
+        push(&mut batch, &mut rng, n, end, (i / ENDS.len()) % 4, 1.0);
+    }
+    batch
+}
+
 /// Appends one random valid spline of `n` points to `batch` (at least 3 for periodic):
 /// coordinates of magnitude `scale` around a random offset, end condition `ENDS[end % 6]`
 /// (natural, clamped, not-a-knot, periodic, catmull-rom, tangents; random slopes for

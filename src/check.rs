@@ -1,7 +1,7 @@
 //! GPU (or fast CPU) samples against the f64 reference, with a scale-aware tolerance.
 
 use crate::curves::Curves;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::samples::Samples;
 use crate::sampling::{Layout, Sampling};
 
@@ -108,24 +108,11 @@ fn extrapolation_growth(curves: &Curves, sampling: &Sampling, s: usize, k: usize
 pub fn compare(curves: &Curves, samples: &Samples) -> Result<Comparison> {
     let layout = &samples.layout;
     layout.check_matches(curves)?;
-    let floats = layout.floats();
-    let given = (
+    layout.check_arrays(
         samples.points.len(),
         samples.derivatives.as_ref().map(Vec::len),
         samples.second_derivatives.as_ref().map(Vec::len),
-    );
-    let d = layout.derivatives;
-    if given
-        != (
-            floats,
-            d.first().then_some(floats),
-            d.second().then_some(floats),
-        )
-    {
-        return Err(Error::Invalid(format!(
-            "the samples hold {given:?} values for a layout of {floats} each"
-        )));
-    }
+    )?;
     let reference = crate::cpu::reference(curves, &layout.sampling, layout.derivatives)?;
     let dim = curves.dim();
     let mut c = Comparison::default();

@@ -6,7 +6,7 @@ use wide::f32x4;
 
 use crate::basis::{bases, bases_d1, bases_d2, combine, table};
 use crate::curves::Curves;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::samples::{ChunkOut, Samples, Sink, ensure_fits};
 use crate::sampling::{Derivatives, Extrapolate, Layout, Parameters, Sampling, segment_of};
 use crate::solve::split_runs;
@@ -43,24 +43,11 @@ pub fn evaluate_into(
 ) -> Result<()> {
     curves.check_f32()?;
     layout.check_matches(curves)?;
-    let floats = layout.floats();
-    let given = (
+    layout.check_arrays(
         points.len(),
         derivatives.as_ref().map(|d| d.len()),
         second_derivatives.as_ref().map(|d| d.len()),
-    );
-    let d = layout.derivatives;
-    if given
-        != (
-            floats,
-            d.first().then_some(floats),
-            d.second().then_some(floats),
-        )
-    {
-        return Err(Error::Invalid(format!(
-            "evaluate_into: the outputs hold {given:?} floats, the layout {floats} each"
-        )));
-    }
+    )?;
     let out = Out {
         points,
         derivatives,

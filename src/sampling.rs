@@ -366,6 +366,30 @@ impl Layout {
         Ok(())
     }
 
+    /// Refuses arrays that are not this layout's: `points`, and each order of derivatives
+    /// the layout has (only those), `floats()` values each.
+    pub fn check_arrays(
+        &self,
+        points: usize,
+        derivatives: Option<usize>,
+        second_derivatives: Option<usize>,
+    ) -> Result<()> {
+        let floats = self.floats();
+        let d = self.derivatives;
+        let want = (
+            floats,
+            d.first().then_some(floats),
+            d.second().then_some(floats),
+        );
+        let given = (points, derivatives, second_derivatives);
+        if given != want {
+            return Err(Error::Invalid(format!(
+                "arrays of {given:?} values for a layout of {want:?}"
+            )));
+        }
+        Ok(())
+    }
+
     /// Sample `i` of spline `s`: the segment it is evaluated in and its knot parameter `t`
     /// (for given parameters, the caller's own).
     pub fn parameter(&self, curves: &Curves, s: usize, i: usize) -> (usize, f64) {

@@ -103,6 +103,13 @@ const CASES: &[Case] = &[
         &["in.csv", "line 4", "not a number"],
     ),
     case(
+        "a typo in a header-less CSV's first row (not taken for a header)",
+        "in.csv",
+        "0,1,2x\n0,2,3\n0,4,1\n",
+        &["--samples", "1"],
+        &["in.csv", "line 1", "'2x' is not a number"],
+    ),
+    case(
         "CSV rows of a spline not contiguous",
         "in.csv",
         "a,0,0\na,1,1\nb,0,0\nb,1,1\na,2,2\n",

@@ -85,6 +85,16 @@ pub fn is_hardware(info: &wgpu::AdapterInfo) -> bool {
     )
 }
 
+/// Whether storage buffers can be mapped to the host: `MAPPABLE_PRIMARY_BUFFERS` on a
+/// device that shares the host's memory (a CPU adapter or an integrated GPU).
+fn maps_storage(info: &wgpu::AdapterInfo, features: wgpu::Features) -> bool {
+    let unified = matches!(
+        info.device_type,
+        wgpu::DeviceType::Cpu | wgpu::DeviceType::IntegratedGpu
+    );
+    unified && features.contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS)
+}
+
 /// Hardware GPUs first, then virtual and software ones.
 fn rank(info: &wgpu::AdapterInfo) -> u8 {
     match info.device_type {
@@ -121,14 +131,7 @@ impl Device {
             .find(|a| choice.accepts(&a.get_info()))
             .ok_or_else(|| Error::NoAdapter(choice.refusal()))?;
         let info = adapter.get_info();
-        let unified = matches!(
-            info.device_type,
-            wgpu::DeviceType::Cpu | wgpu::DeviceType::IntegratedGpu
-        );
-        let mappable = unified
-            && adapter
-                .features()
-                .contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
+        let mappable = maps_storage(&info, adapter.features());
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("hermite"),
             required_features: if mappable {
@@ -164,14 +167,7 @@ impl Device {
 
     fn wrap(device: wgpu::Device, queue: wgpu::Queue, faults: Arc<Mutex<Vec<String>>>) -> Self {
         let info = device.adapter_info();
-        let unified = matches!(
-            info.device_type,
-            wgpu::DeviceType::Cpu | wgpu::DeviceType::IntegratedGpu
-        );
-        let mappable_storage = unified
-            && device
-                .features()
-                .contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
+        let mappable_storage = maps_storage(&info, device.features());
         Device {
             limits: device.limits(),
             device,

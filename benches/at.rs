@@ -3,8 +3,6 @@
 //! caller resampling curves would give them), interleaved run by run; medians of the
 //! end-to-end stream into a touched buffer, positions only. `cargo bench --bench at`.
 
-#![expect(missing_docs, reason = "a bench binary")]
-
 use std::time::{Duration, Instant};
 
 use hermite::gpu::{Gpu, GpuOptions};

@@ -117,9 +117,17 @@ pub fn compare(curves: &Curves, samples: &Samples) -> Result<Comparison> {
     let dim = curves.dim();
     let mut c = Comparison::default();
     for s in 0..curves.len() {
+        // The scales depend on the segment only, except beyond the knots at given
+        // parameters: keep them from sample to sample within a segment.
+        let at_parameters = matches!(layout.sampling, Sampling::At { .. });
+        let mut kept: Option<(usize, [f64; 3])> = None;
         for (i, (k, t)) in layout.parameters(curves, s).enumerate() {
-            let [scale, derivative_scale, second_scale] =
-                sample_scales(curves, &layout.sampling, s, k, t);
+            let scales = match kept {
+                Some((kk, scales)) if kk == k && !at_parameters => scales,
+                _ => sample_scales(curves, &layout.sampling, s, k, t),
+            };
+            kept = Some((k, scales));
+            let [scale, derivative_scale, second_scale] = scales;
             let at = (layout.offsets[s] + i) * dim;
             let mut pairs: Vec<(f64, f64, f64)> = (0..dim)
                 .map(|j| {

@@ -17,7 +17,7 @@ const OUTSIDE: u32 = 0x80000000u;
 // Twin of `Params` in src/gpu/layout.rs (its `segments` field counts queries here).
 struct Params {
     queries: u32,
-    _pad0: u32,
+    runs: u32,
     _pad1: u32,
     _pad2: u32,
 }
@@ -121,4 +121,95 @@ fn at(@builtin(global_invocation_id) id: vec3<u32>) {
             * inv_h * inv_h;
     }
     store(i, value, derivative, second);
+}
+
+// A segment as evaluation needs it: its first knot, h, p0, p1 - p0, h m0, h m1.
+struct Piece {
+    x: vec2<f32>,
+    h: f32,
+    p0: Vec,
+    dp: Vec,
+    d0: Vec,
+    d1: Vec,
+}
+
+fn piece(n: u32) -> Piece {
+    let a = knots[n];
+    let b = knots[n + 1u];
+    let h = (b.x - a.x) + (b.y - a.y);
+    let p0 = point(n);
+    return Piece(a, h, p0, point(n + 1u) - p0, h * slope(n), h * slope(n + 1u));
+}
+
+// The last segment in start..count-1 of the spline from node `first` whose first knot is
+// at most t (the end segments continue beyond the knots).
+fn find(first: u32, count: u32, t: vec2<f32>, start: u32) -> u32 {
+    var lo = start;
+    var hi = count - 2u;
+    while lo < hi {
+        let mid = (lo + hi + 1u) / 2u;
+        if at_most(knots[first + mid], t) {
+            lo = mid;
+        } else {
+            hi = mid - 1u;
+        }
+    }
+    return lo;
+}
+
+// Query i, at parameter t, on segment s.
+fn evaluate(i: u32, t: vec2<f32>, s: Piece) {
+    let u = ((t.x - s.x.x) + (t.y - s.x.y)) / s.h;
+    let inv_h = 1.0 / s.h;
+    let v = u - 1.0;
+    let value = s.p0 + (u * u * (3.0 - 2.0 * u)) * s.dp + (u * v * v) * s.d0 + (u * u * v) * s.d1;
+    var derivative = Vec(0.0);
+    var second = Vec(0.0);
+    if DERIVATIVES >= 1u {
+        derivative = ((6.0 * u * (1.0 - u)) * s.dp + (v * (3.0 * u - 1.0)) * s.d0
+            + (u * (3.0 * u - 2.0)) * s.d1) * inv_h;
+    }
+    if DERIVATIVES >= 2u {
+        second = ((6.0 - 12.0 * u) * s.dp + (6.0 * u - 4.0) * s.d0 + (6.0 * u - 2.0) * s.d1)
+            * inv_h * inv_h;
+    }
+    store(i, value, derivative, second);
+}
+
+// One invocation per run of one spline's queries, walking them in order and loading a
+// segment only when a query leaves the current one (a forward search, else a search from
+// the spline's start): for CPU adapters, where each per-query load of `at` is a gather
+// across SIMD lanes, as `eval_lanes` is to `eval`. Sorted parameters load each segment once.
+@compute @workgroup_size(TILE)
+fn at_lanes(@builtin(global_invocation_id) id: vec3<u32>) {
+    let r = id.x;
+    if r >= params.runs {
+        return;
+    }
+    let run = queries[params.queries + r];
+    let first = run.z;
+    let count = run.w;
+    var k = 0u;
+    var s = piece(first);
+    for (var j = 0u; j < run.y; j++) {
+        let i = run.x + j;
+        let q = queries[i];
+        if (q.w & OUTSIDE) != 0u {
+            let nan = Vec(bitcast<f32>(0x7fc00000u));
+            store(i, nan, nan, nan);
+            continue;
+        }
+        let t = vec2<f32>(bitcast<f32>(q.x), bitcast<f32>(q.y));
+        var next = k;
+        if !at_most(s.x, t) {
+            next = find(first, count, t, 0u);
+        } else if k + 2u < count && at_most(knots[first + k + 1u], t) {
+            next = find(first, count, t, k + 1u);
+        }
+        if next != k {
+            k = next;
+            s = piece(first + k);
+        }
+        evaluate(i, t, s);
+    }
 }

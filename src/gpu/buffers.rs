@@ -156,7 +156,7 @@ impl SlotSizes {
             inputs: [
                 nodes * 4 * node_floats(dim) as u64,
                 nodes * size_of::<Knot>() as u64,
-                largest(|c| c.samples.len()) * size_of::<Query>() as u64,
+                largest(|c| c.samples.len() + c.runs) * size_of::<Query>() as u64,
             ],
             outputs: outputs(largest(|c| c.samples.len()), dim, derivatives),
         }
@@ -254,7 +254,7 @@ pub(crate) fn pack_queries(
     let [nodes, knots, queries] = &mut slot.packed;
     nodes.resize(chunk.nodes.len() * node_floats(curves.dim()), 0);
     knots.resize(chunk.nodes.len() * 2, 0);
-    queries.resize(chunk.samples.len() * 4, 0);
+    queries.resize((chunk.samples.len() + chunk.runs) * 4, 0);
     pack_at(
         curves,
         parameters,
@@ -266,18 +266,19 @@ pub(crate) fn pack_queries(
     );
 }
 
-/// Hands the slot's packed tables to its input buffers, and `count` (segments or queries)
-/// to its parameters: copied into the mapped buffers ([`Transfer::Mapped`]), else through
-/// the queue (which copies twice: into its staging memory, then into the buffer).
+/// Hands the slot's packed tables to its input buffers, and `counts` (segments or queries,
+/// and runs for `at`) to its parameters: copied into the mapped buffers
+/// ([`Transfer::Mapped`]), else through the queue (which copies twice: into its staging
+/// memory, then into the buffer).
 pub(crate) fn upload(
     device: &Device,
     transfer: Transfer,
     slot: &mut Slot,
-    count: usize,
+    counts: [usize; 2],
 ) -> Result<()> {
     let params = Params {
-        segments: count as u32,
-        _pad: [0; 3],
+        segments: counts[0] as u32,
+        _pad: [counts[1] as u32, 0, 0],
     };
     device
         .queue

@@ -107,10 +107,14 @@ pub struct AtChunk {
     pub samples: std::ops::Range<usize>,
     /// Global node range of those splines.
     pub nodes: std::ops::Range<usize>,
+    /// Runs of queries of one spline (what one invocation of `at_lanes` walks).
+    pub runs: usize,
 }
 
-/// Packs an `at` chunk: the node table as for [`pack`], one [`Knot`] per node, and one
-/// [`Query`] per parameter, placed in the knot range (wrapped, clamped) in f64 first.
+/// Packs an `at` chunk: the node table as for [`pack`], one [`Knot`] per node, one
+/// [`Query`] per parameter, placed in the knot range (wrapped, clamped) in f64 first, and
+/// after them one run record per spline's run of queries: (its first query, its query
+/// count, its spline's first node, that spline's node count).
 pub fn pack_at(
     curves: &Curves,
     parameters: &Parameters,
@@ -128,7 +132,12 @@ pub fn pack_at(
         "node table"
     );
     assert_eq!(knots.len(), chunk.nodes.len(), "knot table");
-    assert_eq!(queries.len(), chunk.samples.len(), "query table");
+    assert_eq!(
+        queries.len(),
+        chunk.samples.len() + chunk.runs,
+        "query table"
+    );
+    let (queries, runs) = queries.split_at_mut(chunk.samples.len());
     crate::with_dim!(dim, D => pack_nodes::<D>(curves, chunk.nodes.start, nodes));
     for (k, x) in knots.iter_mut().zip(&curves.knots[chunk.nodes.clone()]) {
         *k = split(*x);
@@ -157,6 +166,23 @@ pub fn pack_at(
                 ];
             }
         });
+    let mut r = 0;
+    for s in chunk.splines.clone() {
+        let q = offsets[s].max(chunk.samples.start)..offsets[s + 1].min(chunk.samples.end);
+        if q.is_empty() {
+            continue;
+        }
+        let first = (curves.node_offsets[s] - chunk.nodes.start) as u32;
+        let count = (curves.node_offsets[s + 1] - curves.node_offsets[s]) as u32;
+        let start = (q.start - chunk.samples.start) as u32;
+        runs[r] = [start, q.len() as u32, first, count];
+        r += 1;
+    }
+    assert_eq!(
+        r,
+        runs.len(),
+        "one run per spline with queries in the chunk"
+    );
 }
 
 /// Nodes packed by one parallel task.

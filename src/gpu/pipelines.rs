@@ -102,7 +102,8 @@ impl Shape {
             (Shape::Tiles, Kernel::StoreOnly) => "store_only",
             (Shape::Lanes, Kernel::Eval) => "eval_lanes",
             (Shape::Lanes, Kernel::StoreOnly) => "store_only_lanes",
-            (_, Kernel::At) => "at",
+            (Shape::Tiles, Kernel::At) => "at",
+            (Shape::Lanes, Kernel::At) => "at_lanes",
         }
     }
 }
@@ -241,7 +242,14 @@ mod tests {
                 module
             };
             let at = validate(&at_shader(dim), "at.wgsl");
-            assert_eq!(at.entry_points[0].workgroup_size, [TILE, 1, 1], "at");
+            for entry in ["at", "at_lanes"] {
+                let e = at
+                    .entry_points
+                    .iter()
+                    .find(|e| e.name == entry)
+                    .expect(entry);
+                assert_eq!(e.workgroup_size, [TILE, 1, 1], "{entry}");
+            }
             let module = validate(&shader(dim), "eval.wgsl");
             for entry in ["eval", "store_only", "eval_lanes", "store_only_lanes"] {
                 let e = module

@@ -140,7 +140,11 @@ pub fn plan_at(curves: &Curves, offsets: &[usize], budget: Budget) -> Result<Vec
                 splines: s..s,
                 samples: next..next,
                 nodes: nodes.start..nodes.start,
+                runs: 0,
             });
+            if c.splines.end != s + 1 {
+                c.runs += 1;
+            }
             c.splines.end = s + 1;
             c.nodes.end = nodes.end;
             let take = (offsets[s + 1] - next).min(budget.queries - c.samples.len());

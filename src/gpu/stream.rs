@@ -106,11 +106,24 @@ impl Work {
         }
     }
 
-    /// Chunk `i`'s samples and the invocations' count (segments or queries).
-    fn chunk(&self, i: usize) -> (Range<usize>, usize) {
+    /// Chunk `i`'s samples and its counts for the kernel's parameters: segments, or
+    /// queries and runs.
+    fn chunk(&self, i: usize) -> (Range<usize>, [usize; 2]) {
         match self {
-            Work::Segments { chunks, .. } => (chunks[i].samples.clone(), chunks[i].segments),
-            Work::At { chunks, .. } => (chunks[i].samples.clone(), chunks[i].samples.len()),
+            Work::Segments { chunks, .. } => (chunks[i].samples.clone(), [chunks[i].segments, 0]),
+            Work::At { chunks, .. } => {
+                let c = &chunks[i];
+                (c.samples.clone(), [c.samples.len(), c.runs])
+            }
+        }
+    }
+
+    /// The invocations a chunk's dispatch needs in `shape`: one per segment; for `at`, one
+    /// per query (tiles) or per run of a spline's queries (lanes).
+    fn invocations(&self, counts: [usize; 2], shape: Shape) -> usize {
+        match (self, shape) {
+            (Work::At { .. }, Shape::Lanes) => counts[1],
+            _ => counts[0],
         }
     }
 
@@ -247,14 +260,10 @@ impl Context<'_> {
                 let t = Instant::now();
                 work.pack(&mut slots[at], curves, i);
                 timings.pack += t.elapsed();
-                let (samples, invocations) = work.chunk(i);
+                let (samples, counts) = work.chunk(i);
+                let invocations = work.invocations(counts, self.settings.shape);
                 let t = Instant::now();
-                upload(
-                    self.device,
-                    self.settings.transfer,
-                    &mut slots[at],
-                    invocations,
-                )?;
+                upload(self.device, self.settings.transfer, &mut slots[at], counts)?;
                 timings.upload += t.elapsed();
                 let f = self.submit(
                     &slots[at],
@@ -398,8 +407,9 @@ impl Context<'_> {
             let mut total = Duration::ZERO;
             for i in 0..work.chunks() {
                 work.pack(slot, curves, i);
-                let (_, invocations) = work.chunk(i);
-                upload(self.device, self.settings.transfer, slot, invocations)?;
+                let (_, counts) = work.chunk(i);
+                let invocations = work.invocations(counts, self.settings.shape);
+                upload(self.device, self.settings.transfer, slot, counts)?;
                 self.device.wait(self.device.queue.submit([]))?;
                 let mut encoder =
                     self.device

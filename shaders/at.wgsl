@@ -68,61 +68,6 @@ fn store(i: u32, value: Vec, derivative: Vec, second: Vec) {
     }
 }
 
-@compute @workgroup_size(TILE)
-fn at(@builtin(global_invocation_id) id: vec3<u32>) {
-    let i = id.x;
-    if i >= params.queries {
-        return;
-    }
-    let q = queries[i];
-    if (q.w & OUTSIDE) != 0u {
-        let nan = Vec(bitcast<f32>(0x7fc00000u));
-        store(i, nan, nan, nan);
-        return;
-    }
-    let t = vec2<f32>(bitcast<f32>(q.x), bitcast<f32>(q.y));
-    let first = q.z;
-    let count = q.w;
-    // The last segment k in 0..count-1 whose first knot is at most t (the end segments
-    // continue beyond the knots).
-    var lo = 0u;
-    var hi = count - 2u;
-    while lo < hi {
-        let mid = (lo + hi + 1u) / 2u;
-        if at_most(knots[first + mid], t) {
-            lo = mid;
-        } else {
-            hi = mid - 1u;
-        }
-    }
-    let n = first + lo;
-    let a = knots[n];
-    let b = knots[n + 1u];
-    let h = (b.x - a.x) + (b.y - a.y);
-    let u = ((t.x - a.x) + (t.y - a.y)) / h;
-    let p0 = point(n);
-    let dp = point(n + 1u) - p0;
-    let d0 = h * slope(n);
-    let d1 = h * slope(n + 1u);
-    let inv_h = 1.0 / h;
-    // p0 + H3 (p1 - p0) + H1 d0 + H2 d1, H1 = u (u - 1)^2, H2 = u^2 (u - 1), H3 = u^2 (3 - 2u).
-    let v = u - 1.0;
-    let value = p0 + (u * u * (3.0 - 2.0 * u)) * dp + (u * v * v) * d0 + (u * u * v) * d1;
-    var derivative = Vec(0.0);
-    var second = Vec(0.0);
-    if DERIVATIVES >= 1u {
-        // H3' = 6u (1 - u), H1' = (u - 1)(3u - 1), H2' = u (3u - 2).
-        derivative = ((6.0 * u * (1.0 - u)) * dp + (v * (3.0 * u - 1.0)) * d0
-            + (u * (3.0 * u - 2.0)) * d1) * inv_h;
-    }
-    if DERIVATIVES >= 2u {
-        // H3'' = 6 - 12u, H1'' = 6u - 4, H2'' = 6u - 2.
-        second = ((6.0 - 12.0 * u) * dp + (6.0 * u - 4.0) * d0 + (6.0 * u - 2.0) * d1)
-            * inv_h * inv_h;
-    }
-    store(i, value, derivative, second);
-}
-
 // A segment as evaluation needs it: its first knot, h, p0, p1 - p0, h m0, h m1.
 struct Piece {
     x: vec2<f32>,
@@ -161,19 +106,45 @@ fn find(first: u32, count: u32, t: vec2<f32>, start: u32) -> u32 {
 fn evaluate(i: u32, t: vec2<f32>, s: Piece) {
     let u = ((t.x - s.x.x) + (t.y - s.x.y)) / s.h;
     let inv_h = 1.0 / s.h;
+    // p0 + H3 (p1 - p0) + H1 d0 + H2 d1, H1 = u (u - 1)^2, H2 = u^2 (u - 1), H3 = u^2 (3 - 2u).
     let v = u - 1.0;
     let value = s.p0 + (u * u * (3.0 - 2.0 * u)) * s.dp + (u * v * v) * s.d0 + (u * u * v) * s.d1;
     var derivative = Vec(0.0);
     var second = Vec(0.0);
     if DERIVATIVES >= 1u {
+        // H3' = 6u (1 - u), H1' = (u - 1)(3u - 1), H2' = u (3u - 2).
         derivative = ((6.0 * u * (1.0 - u)) * s.dp + (v * (3.0 * u - 1.0)) * s.d0
             + (u * (3.0 * u - 2.0)) * s.d1) * inv_h;
     }
     if DERIVATIVES >= 2u {
+        // H3'' = 6 - 12u, H1'' = 6u - 4, H2'' = 6u - 2.
         second = ((6.0 - 12.0 * u) * s.dp + (6.0 * u - 4.0) * s.d0 + (6.0 * u - 2.0) * s.d1)
             * inv_h * inv_h;
     }
     store(i, value, derivative, second);
+}
+
+// NaN for query i (outside its spline's knots under `Extrapolate::Nan`).
+fn store_nan(i: u32) {
+    let nan = Vec(bitcast<f32>(0x7fc00000u));
+    store(i, nan, nan, nan);
+}
+
+// One invocation per query: for real GPUs, where neighbouring invocations read and write
+// neighbouring queries.
+@compute @workgroup_size(TILE)
+fn at(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= params.queries {
+        return;
+    }
+    let q = queries[i];
+    if (q.w & OUTSIDE) != 0u {
+        store_nan(i);
+        return;
+    }
+    let t = vec2<f32>(bitcast<f32>(q.x), bitcast<f32>(q.y));
+    evaluate(i, t, piece(q.z + find(q.z, q.w, t, 0u)));
 }
 
 // One invocation per run of one spline's queries, walking them in order and loading a
@@ -195,8 +166,7 @@ fn at_lanes(@builtin(global_invocation_id) id: vec3<u32>) {
         let i = run.x + j;
         let q = queries[i];
         if (q.w & OUTSIDE) != 0u {
-            let nan = Vec(bitcast<f32>(0x7fc00000u));
-            store(i, nan, nan, nan);
+            store_nan(i);
             continue;
         }
         let t = vec2<f32>(bitcast<f32>(q.x), bitcast<f32>(q.y));

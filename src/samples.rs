@@ -73,16 +73,6 @@ impl Samples {
             parallel_copy(&mut d[range], src);
         }
     }
-
-    /// All of these samples as one chunk (to hand to a [`Sink`]).
-    pub fn as_chunk(&self) -> ChunkOut<'_> {
-        ChunkOut {
-            samples: 0..self.len(),
-            points: &self.points,
-            derivatives: self.derivatives.as_deref(),
-            second_derivatives: self.second_derivatives.as_deref(),
-        }
-    }
 }
 
 /// One chunk of results: a contiguous range of the layout's samples, handed to a

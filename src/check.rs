@@ -113,7 +113,7 @@ pub fn compare(curves: &Curves, samples: &Samples) -> Result<Comparison> {
         samples.derivatives.as_ref().map(Vec::len),
         samples.second_derivatives.as_ref().map(Vec::len),
     )?;
-    let reference = crate::cpu::reference(curves, &layout.sampling, layout.derivatives)?;
+    let reference = crate::cpu::reference_in(curves, layout.clone())?;
     let dim = curves.dim();
     let mut c = Comparison::default();
     for s in 0..curves.len() {
@@ -180,7 +180,11 @@ pub fn compare(curves: &Curves, samples: &Samples) -> Result<Comparison> {
 pub fn polyline_distance(curves: &Curves, layout: &Layout) -> Result<(f64, usize)> {
     use rayon::prelude::*;
     layout.check_matches(curves)?;
-    let reference = crate::cpu::reference(curves, &layout.sampling, crate::Derivatives::None)?;
+    let positions = Layout {
+        derivatives: crate::Derivatives::None,
+        ..layout.clone()
+    };
+    let reference = crate::cpu::reference_in(curves, positions)?;
     let dim = curves.dim();
     let worst = (0..curves.len())
         .into_par_iter()

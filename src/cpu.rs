@@ -174,7 +174,13 @@ pub fn reference(
     sampling: &Sampling,
     derivatives: Derivatives,
 ) -> Result<Samples<f64>> {
-    let mut out = Samples::<f64>::zeroed(Layout::new(curves, sampling, derivatives)?)?;
+    reference_in(curves, Layout::new(curves, sampling, derivatives)?)
+}
+
+/// The f64 reference laid out by `layout`, a layout already made for `curves` (so that a
+/// tolerance placement is not made again).
+pub(crate) fn reference_in(curves: &Curves, layout: Layout) -> Result<Samples<f64>> {
+    let mut out = Samples::<f64>::zeroed(layout)?;
     let Samples {
         layout,
         points,
@@ -186,7 +192,7 @@ pub fn reference(
         derivatives: derivatives.as_deref_mut(),
         second_derivatives: second_derivatives.as_deref_mut(),
     };
-    match (sampling, layout.given()) {
+    match (&layout.sampling, layout.given()) {
         (Sampling::PerSegment(per), _) => {
             let per = *per as usize;
             crate::with_dim!(curves.dim(), D => drive::<D, f64>(curves, 0, per, &layout.offsets, o, |c, o| {
@@ -233,17 +239,12 @@ fn drive<const D: usize, T>(
     [T; D]: bytemuck::Pod,
     T: bytemuck::Pod + Send,
 {
-    let tasks = split_runs(out.points, offsets, D);
-    let d1 = split_optional(out.derivatives, offsets, D, tasks.len());
-    let d2 = split_optional(out.second_derivatives, offsets, D, tasks.len());
-    tasks
+    out.split(offsets, D)
         .into_par_iter()
-        .zip(d1)
-        .zip(d2)
-        .for_each(|(((splines, points), d1), d2)| {
-            let points: &mut [[T; D]] = bytemuck::cast_slice_mut(points);
-            let mut d1: Option<&mut [[T; D]]> = d1.map(bytemuck::cast_slice_mut);
-            let mut d2: Option<&mut [[T; D]]> = d2.map(bytemuck::cast_slice_mut);
+        .for_each(|(splines, o)| {
+            let points: &mut [[T; D]] = bytemuck::cast_slice_mut(o.points);
+            let mut d1: Option<&mut [[T; D]]> = o.derivatives.map(bytemuck::cast_slice_mut);
+            let mut d2: Option<&mut [[T; D]]> = o.second_derivatives.map(bytemuck::cast_slice_mut);
             let mut at = 0;
             for s in splines.start + first..splines.end + first {
                 let (x, p, m) = (curves.knots(s), curves.points(s), curves.slopes(s));
@@ -288,14 +289,10 @@ fn at<const D: usize, T>(
 ) where
     T: bytemuck::Pod + Send,
 {
-    let tasks = split_runs(out.points, offsets, D);
-    let d1 = split_optional(out.derivatives, offsets, D, tasks.len());
-    let d2 = split_optional(out.second_derivatives, offsets, D, tasks.len());
-    tasks
+    out.split(offsets, D)
         .into_par_iter()
-        .zip(d1)
-        .zip(d2)
-        .for_each(|(((splines, points), mut d1), mut d2)| {
+        .for_each(|(splines, o)| {
+            let (points, mut d1, mut d2) = (o.points, o.derivatives, o.second_derivatives);
             let mut at = 0;
             for s in splines.start + first..splines.end + first {
                 let (x, p, m) = (curves.knots(s), curves.points(s), curves.slopes(s));
@@ -324,19 +321,34 @@ fn at<const D: usize, T>(
         });
 }
 
-/// [`split_runs`] of an output that may be absent: `tasks` pieces either way.
-fn split_optional<'a, T: Send>(
-    out: Option<&'a mut [T]>,
-    offsets: &[usize],
-    dim: usize,
-    tasks: usize,
-) -> Vec<Option<&'a mut [T]>> {
-    match out {
-        Some(d) => split_runs(d, offsets, dim)
+impl<'a, T: Send> Out<'a, T> {
+    /// The outputs cut as [`split_runs`] cuts a batch into parallel tasks: runs of whole
+    /// splines (`dim` values a sample at `offsets`), each with its share of every array.
+    fn split(self, offsets: &[usize], dim: usize) -> Vec<(std::ops::Range<usize>, Out<'a, T>)> {
+        let tasks = split_runs(self.points, offsets, dim);
+        let shares = |out: Option<&'a mut [T]>| -> Vec<Option<&'a mut [T]>> {
+            match out {
+                Some(d) => split_runs(d, offsets, dim)
+                    .into_iter()
+                    .map(|(_, d)| Some(d))
+                    .collect(),
+                None => (0..tasks.len()).map(|_| None).collect(),
+            }
+        };
+        let d1 = shares(self.derivatives);
+        let d2 = shares(self.second_derivatives);
+        tasks
             .into_iter()
-            .map(|(_, d)| Some(d))
-            .collect(),
-        None => (0..tasks).map(|_| None).collect(),
+            .zip(d1.into_iter().zip(d2))
+            .map(|((splines, points), (derivatives, second_derivatives))| {
+                let out = Out {
+                    points,
+                    derivatives,
+                    second_derivatives,
+                };
+                (splines, out)
+            })
+            .collect()
     }
 }
 

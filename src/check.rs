@@ -106,6 +106,16 @@ fn extrapolation_growth(curves: &Curves, sampling: &Sampling, s: usize, k: usize
 /// Compares `samples` with the f64 reference of `curves` under the same layout; samples
 /// laid out for other curves, or with another sampling, are refused with an error.
 pub fn compare(curves: &Curves, samples: &Samples) -> Result<Comparison> {
+    let mut c = Comparison::default();
+    for each in compare_each(curves, samples)? {
+        c.merge(&each, 0);
+    }
+    Ok(c)
+}
+
+/// [`compare`], one [`Comparison`] per spline (its `worst_spline` is the spline itself).
+pub fn compare_each(curves: &Curves, samples: &Samples) -> Result<Vec<Comparison>> {
+    use rayon::prelude::*;
     let layout = &samples.layout;
     layout.check_matches(curves)?;
     layout.check_arrays(
@@ -115,11 +125,14 @@ pub fn compare(curves: &Curves, samples: &Samples) -> Result<Comparison> {
     )?;
     let reference = crate::cpu::reference_in(curves, layout.clone())?;
     let dim = curves.dim();
-    let mut c = Comparison::default();
-    for s in 0..curves.len() {
-        // The scales depend on the segment only, except beyond the knots at given
-        // parameters: keep them from sample to sample within a segment.
-        let at_parameters = matches!(layout.sampling, Sampling::At { .. });
+    // The scales depend on the segment only, except beyond the knots at given parameters:
+    // keep them from sample to sample within a segment.
+    let at_parameters = matches!(layout.sampling, Sampling::At { .. });
+    let spline = |s: usize| {
+        let mut c = Comparison {
+            worst_spline: s,
+            ..Comparison::default()
+        };
         let mut kept: Option<(usize, [f64; 3])> = None;
         for (i, (k, t)) in layout.parameters(curves, s).enumerate() {
             let scales = match kept {
@@ -160,16 +173,14 @@ pub fn compare(curves: &Curves, samples: &Samples) -> Result<Comparison> {
                     abs / scale
                 };
                 c.max_abs = c.max_abs.max(abs);
-                if rel > c.max_rel {
-                    c.max_rel = rel;
-                    c.worst_spline = s;
-                }
+                c.max_rel = c.max_rel.max(rel);
                 bad |= rel > F32_TOLERANCE;
             }
             c.failures += usize::from(bad);
         }
-    }
-    Ok(c)
+        c
+    };
+    Ok((0..curves.len()).into_par_iter().map(spline).collect())
 }
 
 /// The largest distance, in f64, between the curves and the polylines through their

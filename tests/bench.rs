@@ -67,6 +67,22 @@ fn json_has_every_phase_and_ceiling() {
             assert!(v.is_finite() && v > 0.0, "{key} = {v} in {f}");
         }
     }
+    for f in &figures {
+        // Where the figures come from: the build and the host (lavapipe's speed is its CPU's).
+        assert_eq!(f["hermite_version"], env!("CARGO_PKG_VERSION"), "{f}");
+        assert!(
+            f["host"]["cpu"].as_str().is_some_and(|c| !c.is_empty()),
+            "{f}"
+        );
+        assert!(f["host"]["cores"].as_u64().is_some_and(|c| c >= 1), "{f}");
+        assert_eq!(number(f, "runs"), 1.0);
+        for key in [
+            "kernel_fraction_of_ceiling_spread",
+            "end_to_end_fraction_of_ceiling_spread",
+        ] {
+            assert_eq!(number(f, key), 0.0, "one run has no spread: {f}");
+        }
+    }
     let cpu = figures.iter().find(|f| f["backend"] == "cpu").expect("cpu");
     assert!(number(cpu, "fresh_memory_samples_per_s") > 0.0);
     if let Some(g) = figures.iter().find(|f| f["backend"] == "gpu") {
@@ -89,6 +105,33 @@ fn json_has_every_phase_and_ceiling() {
             "phases {phases} s in {g}"
         );
         assert_eq!(number(g, "chunks"), 1.0, "a 148 KB batch is one chunk: {g}");
+        // The adapter with its driver, and the kernel on the device's clock where the
+        // device keeps one (lavapipe does), else nulls.
+        let gpu = common::gpu().expect("a GPU");
+        assert_eq!(g["adapter"]["name"], gpu.info().name.as_str());
+        assert_eq!(g["adapter"]["driver"], gpu.info().driver.as_str());
+        let timed = g["timestamps"].as_bool().expect("timestamps");
+        assert_eq!(timed, gpu.timestamps());
+        for key in [
+            "device_kernel_s",
+            "device_kernel_samples_per_s",
+            "device_store_ceiling_s",
+            "device_kernel_fraction_of_ceiling",
+        ] {
+            if timed {
+                let v = number(g, key);
+                assert!(v.is_finite() && v > 0.0, "{key} = {v} in {g}");
+            } else {
+                assert!(g[key].is_null(), "{key} in {g}");
+            }
+        }
+        if timed {
+            // The pass on the device lies inside the host's submit-to-done.
+            assert!(
+                number(g, "device_kernel_s") <= number(g, "kernel_s") * 1.05,
+                "{g}"
+            );
+        }
     }
 }
 

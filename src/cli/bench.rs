@@ -2,15 +2,17 @@
 //! CPU store loop writing the same output (memory-write ceiling) and, for the GPU, the
 //! `store_only` kernel writing the same output with the same dispatch shape.
 
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
-use hermite::gpu::{Gpu, Kernel};
+use hermite::gpu::{Gpu, Kernel, Shape, Transfer};
 use hermite::{ChunkOut, Curves, Derivatives, Error, Layout, Result, Sampling};
 
 use super::random;
+use super::report::{Adapter, Host, VERSION};
 
 /// Options of `hermite bench`.
 #[derive(Debug, Clone, clap::Args)]
@@ -46,6 +48,22 @@ pub struct Options {
     /// output points/s (placement included) against the store ceilings.
     #[arg(long, value_name = "T", allow_negative_numbers = true)]
     pub tolerance: Option<f64>,
+    /// Compare with BASELINE, the output of an earlier `hermite bench --json`: run its
+    /// configuration, report each ratio to its ceiling against the baseline's, and exit 1
+    /// when one falls by more than the margin.
+    #[arg(long, value_name = "BASELINE", conflicts_with_all = [
+        "splines", "points", "samples", "dim", "backend", "runs", "chunk_mib", "tolerance",
+        "sweep"])]
+    pub compare: Option<PathBuf>,
+    /// With --compare: the fall of a ratio that counts as a regression (0.1: 10 %), widened
+    /// to three times the runs' combined spread when that is larger, and at most 35 %.
+    #[arg(long, default_value_t = 0.1, requires = "compare")]
+    pub margin: f64,
+    /// The kernel shape and memory path (from a baseline; else the environment's).
+    #[arg(skip)]
+    pub shape: Option<Shape>,
+    #[arg(skip)]
+    pub transfer: Option<Transfer>,
 }
 
 /// `--backend` of `hermite bench`.
@@ -65,6 +83,12 @@ fn gpu(o: &Options) -> Result<Gpu> {
     if let Some(mib) = o.chunk_mib {
         gpu.set_max_chunk_bytes(Some(mib.max(1).saturating_mul(1 << 20)));
     }
+    if let Some(shape) = o.shape {
+        gpu.set_shape(shape);
+    }
+    if let Some(transfer) = o.transfer {
+        gpu.set_transfer(transfer)?;
+    }
     Ok(gpu)
 }
 
@@ -73,22 +97,60 @@ fn median(runs: usize, mut f: impl FnMut() -> Result<Duration>) -> Result<Durati
     medians(runs, |_| f()).map(|[d]| d)
 }
 
-/// Medians of N measurements taken in turn, run after run (`f(i)` takes measurement `i`), so
-/// that the shared machine's drift hits each alike and their ratios stay fair.
+/// Medians of N measurements taken in turn, run after run ([`interleaved`]).
 fn medians<const N: usize>(
     runs: usize,
-    mut f: impl FnMut(usize) -> Result<Duration>,
+    f: impl FnMut(usize) -> Result<Duration>,
 ) -> Result<[Duration; N]> {
+    Ok(interleaved(runs, f)?.map(|t| middle(&t)))
+}
+
+/// N measurements taken in turn, run after run (`f(i)` takes measurement `i`), so that the
+/// shared machine's drift hits each alike and their ratios stay fair: every run's times.
+fn interleaved<const N: usize>(
+    runs: usize,
+    mut f: impl FnMut(usize) -> Result<Duration>,
+) -> Result<[Vec<Duration>; N]> {
     let mut times: [Vec<Duration>; N] = std::array::from_fn(|_| Vec::new());
     for _ in 0..runs.max(1) {
         for (i, t) in times.iter_mut().enumerate() {
             t.push(f(i)?);
         }
     }
-    Ok(times.map(|mut t| {
-        t.sort();
-        t[t.len() / 2]
-    }))
+    Ok(times)
+}
+
+/// The median of some times.
+fn middle(times: &[Duration]) -> Duration {
+    let mut t = times.to_vec();
+    t.sort();
+    t[t.len() / 2]
+}
+
+/// A ratio of two measurements taken in the same runs (a ceiling's time over a kernel's):
+/// the median of the runs' ratios, and their spread (half the interquartile range over
+/// the median; 0 for a single run), which `--compare` reads as the noise.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Ratio {
+    median: f64,
+    spread: f64,
+}
+
+impl Ratio {
+    fn of(numerator: &[Duration], denominator: &[Duration]) -> Self {
+        let mut r: Vec<f64> = numerator
+            .iter()
+            .zip(denominator)
+            .map(|(n, d)| n.as_secs_f64() / d.as_secs_f64())
+            .collect();
+        r.sort_by(f64::total_cmp);
+        let n = r.len();
+        let median = r[n / 2];
+        Ratio {
+            median,
+            spread: (r[(3 * n) / 4] - r[n / 4]) / 2.0 / median,
+        }
+    }
 }
 
 fn time(f: impl FnOnce()) -> Duration {
@@ -113,6 +175,10 @@ struct BatchFigures {
     dim: usize,
     samples: usize,
     output_bytes: usize,
+    /// Runs per figure (the medians of as many interleaved runs).
+    runs: usize,
+    /// `--chunk-mib`, if given.
+    chunk_mib: Option<u64>,
 }
 
 /// The slope solve, common to both backends.
@@ -136,8 +202,22 @@ struct CpuOnly {
 /// What only the GPU backend has.
 #[derive(Debug, Clone, serde::Serialize)]
 struct GpuOnly {
+    adapter: Adapter,
+    /// `tiles` or `lanes`.
+    kernel_shape: String,
+    /// `mapped` or `staging`.
+    transfer: String,
     /// The store-only kernel: same output, same dispatch shape, same chunks.
     gpu_store_ceiling_samples_per_s: f64,
+    /// Whether the device timed the kernels too (`TIMESTAMP_QUERY`); when it did not, the
+    /// `device_` figures are null.
+    timestamps: bool,
+    /// The kernel and the store-only kernel on the device's clock (pass start to end).
+    device_kernel_s: Option<f64>,
+    device_kernel_samples_per_s: Option<f64>,
+    device_store_ceiling_s: Option<f64>,
+    device_kernel_fraction_of_ceiling: Option<f64>,
+    device_kernel_fraction_of_ceiling_spread: Option<f64>,
     /// Packing control data into f32 tables and handing them to the device.
     upload_s: f64,
     /// Of which packing.
@@ -153,16 +233,19 @@ struct GpuOnly {
 #[serde(untagged)]
 enum Only {
     Cpu(CpuOnly),
-    Gpu(GpuOnly),
+    Gpu(Box<GpuOnly>),
 }
 
 /// The figures of one backend: the kernel (the GPU kernel alone, or the CPU evaluation into
 /// touched memory) and end to end (solve + evaluate into the caller's memory) against the
 /// backend's ceiling (the store-only kernel, or the CPU store loop).
 #[derive(Debug, Clone, serde::Serialize)]
-struct Figures {
+pub(super) struct Figures {
     /// "cpu" or "gpu".
     backend: &'static str,
+    hermite_version: &'static str,
+    /// The machine (lavapipe's speed is its CPU's).
+    host: Host,
     /// What ran it: the adapter, or the CPU's thread count.
     device: String,
     #[serde(flatten)]
@@ -176,8 +259,12 @@ struct Figures {
     end_to_end_s: f64,
     end_to_end_samples_per_s: f64,
     end_to_end_gb_per_s: f64,
+    /// Medians of the runs' ratios of the ceiling's time to the kernel's (and to end to
+    /// end), with their spreads: half the interquartile range over the median.
     kernel_fraction_of_ceiling: f64,
+    kernel_fraction_of_ceiling_spread: f64,
     end_to_end_fraction_of_ceiling: f64,
+    end_to_end_fraction_of_ceiling_spread: f64,
     chunks: usize,
     #[serde(flatten)]
     only: Only,
@@ -226,6 +313,8 @@ impl Setup {
                     dim: o.dim,
                     samples: layout.len(),
                     output_bytes: floats * 4,
+                    runs: o.runs.max(1),
+                    chunk_mib: o.chunk_mib,
                 },
                 solve: SolveFigures {
                     solve_s: 0.0,
@@ -268,23 +357,23 @@ impl Setup {
         self.layout.len() as f64 / d.as_secs_f64()
     }
 
-    #[expect(
-        clippy::too_many_arguments,
-        reason = "the figures every backend has, by name"
-    )]
+    /// The figures every backend has, from the runs' times: the CPU store loop, the
+    /// backend's ceiling, its kernel and end to end.
     fn figures(
         &self,
         backend: &'static str,
         device: String,
         cpu_ceiling: Duration,
-        ceiling: Duration,
-        kernel: Duration,
-        e2e: Duration,
+        [ceiling, kernel, e2e]: &[Vec<Duration>; 3],
         chunks: usize,
         only: Only,
     ) -> Figures {
+        let (k, e) = (Ratio::of(ceiling, kernel), Ratio::of(ceiling, e2e));
+        let (kernel, e2e) = (middle(kernel), middle(e2e));
         Figures {
             backend,
+            hermite_version: VERSION,
+            host: Host::here(),
             device,
             batch: self.figures.clone(),
             solve: self.solve,
@@ -294,8 +383,10 @@ impl Setup {
             end_to_end_s: e2e.as_secs_f64(),
             end_to_end_samples_per_s: self.rate(e2e),
             end_to_end_gb_per_s: self.figures.output_bytes as f64 / e2e.as_secs_f64() / 1e9,
-            kernel_fraction_of_ceiling: ceiling.as_secs_f64() / kernel.as_secs_f64(),
-            end_to_end_fraction_of_ceiling: ceiling.as_secs_f64() / e2e.as_secs_f64(),
+            kernel_fraction_of_ceiling: k.median,
+            kernel_fraction_of_ceiling_spread: k.spread,
+            end_to_end_fraction_of_ceiling: e.median,
+            end_to_end_fraction_of_ceiling_spread: e.spread,
             chunks,
             only,
         }
@@ -309,7 +400,7 @@ fn cpu_figures(o: &Options, setup: &mut Setup) -> Result<(Duration, Option<Figur
         return Ok((ceiling, None));
     }
     let sampling = Sampling::per_segment(o.samples);
-    let [ceiling, kernel, e2e] = medians(o.runs, |i| {
+    let times = interleaved(o.runs, |i| {
         Ok(match i {
             0 => time(|| store_loop(&mut setup.out)),
             1 => {
@@ -344,7 +435,8 @@ fn cpu_figures(o: &Options, setup: &mut Setup) -> Result<(Duration, Option<Figur
         fresh_memory_samples_per_s: setup.rate(fresh),
     });
     let device = format!("{} threads", rayon::current_num_threads());
-    let f = setup.figures("cpu", device, ceiling, ceiling, kernel, e2e, 1, only);
+    let ceiling = middle(&times[0]);
+    let f = setup.figures("cpu", device, ceiling, &times, 1, only);
     Ok((ceiling, Some(f)))
 }
 
@@ -356,11 +448,14 @@ fn gpu_figures(o: &Options, setup: &mut Setup, cpu_ceiling: Duration) -> Result<
     gpu.time_kernel(&setup.curves, &sampling, Kernel::StoreOnly)?;
     gpu.time_kernel(&setup.curves, &sampling, Kernel::Eval)?;
     let mut phases = Vec::new();
+    let mut on_device: [Vec<Duration>; 2] = Default::default();
     let dim = o.dim;
-    let [store, kernel, e2e] = medians(o.runs, |i| {
+    let times = interleaved(o.runs, |i| {
         if i < 2 {
             let kernel = [Kernel::StoreOnly, Kernel::Eval][i];
-            return gpu.time_kernel(&setup.curves, &sampling, kernel);
+            let t = gpu.time_kernel(&setup.curves, &sampling, kernel)?;
+            on_device[i].extend(t.device);
+            return Ok(t.wall);
         }
         let (c, solved) = setup.solve_again();
         let t = Instant::now();
@@ -378,24 +473,27 @@ fn gpu_figures(o: &Options, setup: &mut Setup, cpu_ceiling: Duration) -> Result<
     })?;
     phases.sort_by_key(|p| p.0);
     let t = phases[phases.len() / 2].1;
-    let only = Only::Gpu(GpuOnly {
-        gpu_store_ceiling_samples_per_s: setup.rate(store),
+    let [store, kernel] = &on_device;
+    let timed = !kernel.is_empty();
+    let device_ratio = timed.then(|| Ratio::of(store, kernel));
+    let only = Only::Gpu(Box::new(GpuOnly {
+        adapter: Adapter::of(gpu.info()),
+        kernel_shape: format!("{:?}", gpu.shape()).to_lowercase(),
+        transfer: format!("{:?}", gpu.transfer()).to_lowercase(),
+        gpu_store_ceiling_samples_per_s: setup.rate(middle(&times[0])),
+        timestamps: timed,
+        device_kernel_s: timed.then(|| middle(kernel).as_secs_f64()),
+        device_kernel_samples_per_s: timed.then(|| setup.rate(middle(kernel))),
+        device_store_ceiling_s: timed.then(|| middle(store).as_secs_f64()),
+        device_kernel_fraction_of_ceiling: device_ratio.map(|r| r.median),
+        device_kernel_fraction_of_ceiling_spread: device_ratio.map(|r| r.spread),
         upload_s: (t.pack + t.upload).as_secs_f64(),
         pack_s: t.pack.as_secs_f64(),
         wait_s: t.wait.as_secs_f64(),
         readback_s: t.readback.as_secs_f64(),
         chunk_bytes: t.chunk_bytes,
-    });
-    Ok(setup.figures(
-        "gpu",
-        gpu.describe(),
-        cpu_ceiling,
-        store,
-        kernel,
-        e2e,
-        t.chunks,
-        only,
-    ))
+    }));
+    Ok(setup.figures("gpu", gpu.describe(), cpu_ceiling, &times, t.chunks, only))
 }
 
 /// Runs the benchmark.
@@ -411,20 +509,33 @@ pub fn run(o: &Options) -> Result<ExitCode> {
     if let Some(t) = o.tolerance {
         return tolerance(o, t);
     }
+    if let Some(baseline) = &o.compare {
+        return super::compare::run(baseline, o);
+    }
+    print(o.json, &measure(o)?);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The figures of each backend `o` asks for.
+pub(super) fn measure(o: &Options) -> Result<Vec<Figures>> {
     let mut setup = Setup::new(o)?;
     let (cpu_ceiling, cpu) = cpu_figures(o, &mut setup)?;
     let mut results: Vec<Figures> = cpu.into_iter().collect();
     if o.backend != Which::Cpu {
         results.push(gpu_figures(o, &mut setup, cpu_ceiling)?);
     }
-    for f in &results {
-        if o.json {
+    Ok(results)
+}
+
+/// Prints figures as JSON lines or as tables.
+pub(super) fn print(json: bool, figures: &[Figures]) {
+    for f in figures {
+        if json {
             println!("{}", serde_json::to_string(f).expect("figures serialise"));
         } else {
             print_table(f);
         }
     }
-    Ok(ExitCode::SUCCESS)
 }
 
 fn print_table(f: &Figures) {
@@ -432,6 +543,7 @@ fn print_table(f: &Figures) {
     let m = |r: f64| format!("{:8.0} M samples/s", r / 1e6);
     let (b, v) = (&f.batch, &f.solve);
     println!("== {} on {} ==", f.backend, f.device);
+    println!("host: {}; hermite {}", f.host.describe(), f.hermite_version);
     println!(
         "batch: {} splines x {} points, {} samples per segment, dim {}: {} samples, {:.1} MB out, {} chunk(s)",
         b.splines,
@@ -475,7 +587,7 @@ fn print_table(f: &Figures) {
         );
     }
     println!(
-        "{}       {}  {}  {:5.1}% of ceiling",
+        "{}       {}  {}  {:5.1}% of ceiling (±{:.1}%)",
         if gpu.is_some() {
             "kernel    "
         } else {
@@ -483,8 +595,23 @@ fn print_table(f: &Figures) {
         },
         ms(f.kernel_s),
         m(f.kernel_samples_per_s),
-        100.0 * f.kernel_fraction_of_ceiling
+        100.0 * f.kernel_fraction_of_ceiling,
+        100.0 * f.kernel_fraction_of_ceiling_spread
     );
+    if let Some(g) = gpu {
+        match (g.device_kernel_s, g.device_kernel_fraction_of_ceiling) {
+            (Some(k), Some(r)) => println!(
+                "kernel, device clock {}  {}  {:5.1}% of the store-only kernel on the device's clock (wall times above: submit to done)",
+                ms(k),
+                m(f.batch.samples as f64 / k),
+                100.0 * r
+            ),
+            _ => println!(
+                "device timestamps: not offered by {} (kernel times are wall times, submit to done)",
+                g.adapter.name
+            ),
+        }
+    }
     match &f.only {
         Only::Cpu(c) => println!(
             "evaluate (fresh memory, page faults included)    {}",

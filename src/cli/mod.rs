@@ -2,7 +2,10 @@
 //! that prints, reads the environment or parses arguments lives here, in the binary.
 
 mod bench;
+mod check;
+mod compare;
 mod random;
+mod report;
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -11,7 +14,7 @@ use std::time::Instant;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
-use hermite::check::{Comparison, F32_TOLERANCE};
+use hermite::check::F32_TOLERANCE;
 use hermite::gpu::{Gpu, GpuOptions};
 use hermite::io::{Defaults, Format};
 use hermite::sampling::Extrapolate;
@@ -31,25 +34,15 @@ enum Command {
     Eval(EvalArgs),
     /// Compare the GPU with the f64 CPU reference on a random batch, sampled per segment and
     /// at random parameters inside and outside the knots; exit 1 on mismatch.
-    Check {
-        /// Splines in the batch (split over dimensions 1 to 4).
-        #[arg(long, default_value_t = 10_000)]
-        splines: usize,
-        /// Seed of the random batch.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Samples per segment.
-        #[arg(long, default_value_t = 16)]
-        samples: u32,
-        /// Also sample every batch within this tolerance and verify, in f64 on the CPU, that
-        /// every polyline stays within it of its curve.
-        #[arg(long, value_name = "T", allow_negative_numbers = true)]
-        tolerance: Option<f64>,
-    },
+    Check(check::Options),
     /// Measure solve, upload, kernel, readback and end-to-end against this machine's ceilings.
     Bench(bench::Options),
-    /// List the adapters, the one chosen, its limits and features.
-    Info,
+    /// List the adapters, what each offers, and which one is chosen and why.
+    Info {
+        /// One JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Solve the seed's five-point example and a large generated batch, end to end.
     Demo,
 }
@@ -136,14 +129,9 @@ pub enum BackendChoice {
 pub fn run(cli: Cli) -> ExitCode {
     let result = match cli.command {
         Command::Eval(args) => eval(&args),
-        Command::Check {
-            splines,
-            seed,
-            samples,
-            tolerance,
-        } => check(splines, seed, samples, tolerance),
+        Command::Check(options) => check::check(&options),
         Command::Bench(options) => bench::run(&options),
-        Command::Info => info(),
+        Command::Info { json } => report::info(json),
         Command::Demo => demo(),
     };
     match result {
@@ -333,148 +321,6 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
             path.display()
         );
     }
-    Ok(ExitCode::SUCCESS)
-}
-
-/// `hermite check`: per dimension 1 to 4, a random mixed batch (every end condition ×
-/// knot spacing) evaluated on the GPU and compared with the f64 reference.
-fn check(splines: usize, seed: u64, samples: u32, tolerance: Option<f64>) -> Result<ExitCode> {
-    if let Some(t) = tolerance {
-        hermite::tolerance::validate(t)?;
-    }
-    let gpu = open_gpu()?;
-    let mut within = true;
-    let sampling = Sampling::per_segment(samples);
-    let started = Instant::now();
-    println!("adapter: {}", gpu.describe());
-    let mut total = Comparison::default();
-    let mut offset = 0;
-    for dim in 1..=4 {
-        let count = splines / 4 + usize::from(dim <= splines % 4);
-        let curves = hermite::solve(random::mixed(dim, count, seed.wrapping_add(dim as u64)));
-        let at = random_parameters(&curves, seed.wrapping_add(10 + dim as u64))?;
-        for (what, sampling) in [("per segment", &sampling), ("at parameters", &at)] {
-            let got = gpu.evaluate(&curves, sampling, Derivatives::Second)?;
-            let c = hermite::check::compare(&curves, &got)?;
-            println!(
-                "dim {dim}, {what}: {} samples, max abs error {:.3e}, max relative error {:.3e}, {} outside tolerance",
-                c.samples, c.max_abs, c.max_rel, c.failures
-            );
-            total.merge(&c, offset);
-        }
-        if let Some(t) = tolerance {
-            // Splines of magnitude 1, so that one absolute tolerance suits them all.
-            let seed = seed.wrapping_add(20 + dim as u64);
-            let curves = hermite::solve(random::mixed_unit(dim, count, seed));
-            let started = Instant::now();
-            let sampling = Sampling::Tolerance(t);
-            let got = gpu.evaluate(&curves, &sampling, Derivatives::First)?;
-            let c = hermite::check::compare(&curves, &got)?;
-            let (far, worst) = hermite::check::polyline_distance(&curves, &got.layout)?;
-            let segments = curves.total_segments();
-            println!(
-                "dim {dim}, tolerance {t:e}: {} samples ({:.2} per segment), largest distance {far:.3e} (spline {}), max relative error {:.3e}, {} outside tolerance, {:.2} s",
-                c.samples,
-                (c.samples - curves.len()) as f64 / segments.max(1) as f64,
-                worst + offset,
-                c.max_rel,
-                c.failures,
-                started.elapsed().as_secs_f64()
-            );
-            within &= far <= t;
-            total.merge(&c, offset);
-        }
-        offset += count;
-    }
-    println!(
-        "total: {} samples, max abs error {:.3e}, max relative error {:.3e} (tolerance {F32_TOLERANCE:.0e}), worst spline {}",
-        total.samples, total.max_abs, total.max_rel, total.worst_spline
-    );
-    println!("time: {:.2} s", started.elapsed().as_secs_f64());
-    if total.passed() && within {
-        println!("check passed");
-        Ok(ExitCode::SUCCESS)
-    } else {
-        println!(
-            "check FAILED: {} samples outside tolerance{}",
-            total.failures,
-            if within {
-                ""
-            } else {
-                ", a polyline farther from its curve than the tolerance"
-            }
-        );
-        Ok(ExitCode::from(1))
-    }
-}
-
-/// Eight random parameters per spline, from a fifth of its knot span before its first knot
-/// to a fifth after its last, extrapolated by extending the end cubics.
-fn random_parameters(curves: &Curves, seed: u64) -> Result<Sampling> {
-    let mut rng = random::Rng::new(seed);
-    let lists: Vec<Vec<f64>> = (0..curves.len())
-        .map(|s| {
-            let x = curves.knots(s);
-            let (a, b) = (x[0], x[x.len() - 1]);
-            let margin = 0.2 * (b - a);
-            (0..8)
-                .map(|_| rng.uniform(a - margin, b + margin))
-                .collect()
-        })
-        .collect();
-    let parameters = hermite::sampling::Parameters::from_lists(&lists)?;
-    Ok(Sampling::at(parameters, Extrapolate::Extend))
-}
-
-fn info() -> Result<ExitCode> {
-    let options = GpuOptions::from_env()?;
-    let (adapters, chosen) = options.adapter.list();
-    if adapters.is_empty() {
-        println!(
-            "no adapters found (WGPU_BACKEND={:?})",
-            std::env::var("WGPU_BACKEND").ok()
-        );
-        println!(
-            "install a Vulkan driver; for a software one: apt-get install mesa-vulkan-drivers"
-        );
-        return Ok(ExitCode::SUCCESS);
-    }
-    for (i, a) in adapters.iter().enumerate() {
-        let mark = if Some(i) == chosen { "*" } else { " " };
-        println!(
-            "{mark} {} ({:?}, {:?}, driver {} {})",
-            a.name, a.backend, a.device_type, a.driver, a.driver_info
-        );
-    }
-    let gpu = Gpu::with_options(&options)?;
-    let l = gpu.limits();
-    println!("chosen: {}", gpu.describe());
-    println!(
-        "  max_storage_buffer_binding_size: {}",
-        l.max_storage_buffer_binding_size
-    );
-    println!("  max_buffer_size: {}", l.max_buffer_size);
-    println!(
-        "  max_compute_workgroups_per_dimension: {}",
-        l.max_compute_workgroups_per_dimension
-    );
-    println!(
-        "  max_compute_invocations_per_workgroup: {}",
-        l.max_compute_invocations_per_workgroup
-    );
-    println!(
-        "  max_compute_workgroup_storage_size: {}",
-        l.max_compute_workgroup_storage_size
-    );
-    println!("  features: {:?}", gpu.features());
-    println!(
-        "  --backend auto: {}",
-        if hermite::gpu::is_hardware(gpu.info()) {
-            "this GPU"
-        } else {
-            "the CPU (no hardware GPU)"
-        }
-    );
     Ok(ExitCode::SUCCESS)
 }
 

@@ -45,16 +45,26 @@ pub const ENDS: [&str; 6] = [
     "tangents",
 ];
 
+/// The knot spacings `mixed` cycles through and `push` picks from.
+pub const KNOTS: [&str; 4] = ["uniform", "chordal", "centripetal", "explicit"];
+
+/// The end condition and knot spacing of spline `i` of a [`mixed`] or [`mixed_unit`]
+/// batch, as indices into [`ENDS`] and [`KNOTS`].
+pub fn mixed_kind(i: usize) -> (usize, usize) {
+    (i % ENDS.len(), (i / ENDS.len()) % KNOTS.len())
+}
+
 /// A batch covering every end condition × knot spacing, lengths 2 to 64 points and
-/// magnitudes from 1e-3 to 1e4 (spline `i` takes end `i % 6` and spacing `(i / 6) % 4`).
+/// magnitudes from 1e-3 to 1e4 (spline `i` takes end `i % 6` and spacing `(i / 6) % 4`,
+/// as [`mixed_kind`] names them).
 pub fn mixed(dim: usize, splines: usize, seed: u64) -> Batch {
     let mut rng = Rng::new(seed);
     let mut batch = Batch::new(dim).expect("dim 1 to 4");
     for i in 0..splines {
         let scale = 10f64.powf(rng.uniform(-3.0, 4.0));
-        let end = i % ENDS.len();
+        let (end, knots) = mixed_kind(i);
         let n = rng.int(if ENDS[end] == "periodic" { 3 } else { 2 }, 64);
-        push(&mut batch, &mut rng, n, end, (i / ENDS.len()) % 4, scale);
+        push(&mut batch, &mut rng, n, end, knots, scale);
     }
     batch
 }
@@ -65,9 +75,9 @@ pub fn mixed_unit(dim: usize, splines: usize, seed: u64) -> Batch {
     let mut rng = Rng::new(seed);
     let mut batch = Batch::new(dim).expect("dim 1 to 4");
     for i in 0..splines {
-        let end = i % ENDS.len();
+        let (end, knots) = mixed_kind(i);
         let n = rng.int(if ENDS[end] == "periodic" { 3 } else { 2 }, 20);
-        push(&mut batch, &mut rng, n, end, (i / ENDS.len()) % 4, 1.0);
+        push(&mut batch, &mut rng, n, end, knots, 1.0);
     }
     batch
 }
@@ -76,7 +86,7 @@ pub fn mixed_unit(dim: usize, splines: usize, seed: u64) -> Batch {
 /// coordinates of magnitude `scale` around a random offset, end condition `ENDS[end % 6]`
 /// (natural, clamped, not-a-knot, periodic, catmull-rom, tangents; random slopes for
 /// clamped and tangents), knot spacing `knots % 4` (uniform, chordal, centripetal,
-/// explicit).
+/// explicit; [`KNOTS`]).
 pub fn push(batch: &mut Batch, rng: &mut Rng, n: usize, end: usize, knots: usize, scale: f64) {
     let dim = batch.dim();
     let offset: [f64; MAX_DIM] = std::array::from_fn(|_| rng.uniform(-2.0, 2.0) * scale);

@@ -34,23 +34,43 @@ impl Default for AdapterChoice {
 impl AdapterChoice {
     /// Whether `info` may be chosen.
     pub fn accepts(&self, info: &wgpu::AdapterInfo) -> bool {
-        let named = self
-            .name
-            .as_ref()
-            .is_none_or(|w| info.name.to_lowercase().contains(&w.to_lowercase()));
-        named && (!self.hardware_only || is_hardware(info))
+        self.refuses(info).is_none()
     }
 
     /// Every adapter on the chosen backends, best first (hardware before software), and
     /// the index of the one [`Device::open`] takes, if any.
     pub fn list(&self) -> (Vec<wgpu::AdapterInfo>, Option<usize>) {
-        let found: Vec<wgpu::AdapterInfo> = self
-            .enumerate()
+        let found = self.survey();
+        let chosen = found.iter().position(|a| self.accepts(&a.info));
+        (found.into_iter().map(|f| f.info).collect(), chosen)
+    }
+
+    /// Every adapter on the chosen backends, best first, with what it offers.
+    pub fn survey(&self) -> Vec<Found> {
+        self.enumerate()
             .iter()
-            .map(wgpu::Adapter::get_info)
-            .collect();
-        let chosen = found.iter().position(|a| self.accepts(a));
-        (found, chosen)
+            .map(|a| Found {
+                info: a.get_info(),
+                features: a.features(),
+                limits: a.limits(),
+            })
+            .collect()
+    }
+
+    /// Why `info` may not be chosen, if it may not (a phrase for reports).
+    pub fn refuses(&self, info: &wgpu::AdapterInfo) -> Option<String> {
+        if let Some(w) = &self.name
+            && !info.name.to_lowercase().contains(&w.to_lowercase())
+        {
+            return Some(format!("its name does not contain WGPU_ADAPTER_NAME={w:?}"));
+        }
+        if self.hardware_only && !is_hardware(info) {
+            return Some(format!(
+                "it is a {:?} adapter, not a hardware GPU",
+                info.device_type
+            ));
+        }
+        None
     }
 
     fn enumerate(&self) -> Vec<wgpu::Adapter> {
@@ -75,6 +95,17 @@ impl AdapterChoice {
     }
 }
 
+/// An adapter as found: what it is, offers and allows.
+#[derive(Debug, Clone)]
+pub struct Found {
+    /// Name, ids, type, driver, backend.
+    pub info: wgpu::AdapterInfo,
+    /// The features it offers (not only those a device asks for).
+    pub features: wgpu::Features,
+    /// Its best limits.
+    pub limits: wgpu::Limits,
+}
+
 /// Whether an adapter is a hardware GPU rather than a software one on the host's cores.
 pub fn is_hardware(info: &wgpu::AdapterInfo) -> bool {
     matches!(
@@ -95,7 +126,10 @@ fn maps_storage(info: &wgpu::AdapterInfo, features: wgpu::Features) -> bool {
     unified && features.contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS)
 }
 
-/// Hardware GPUs first, then virtual and software ones.
+/// How adapters are ranked, for reports.
+pub const RANKING: &str = "discrete GPU, integrated GPU, virtual GPU, other, CPU (software)";
+
+/// Hardware GPUs first, then virtual and software ones ([`RANKING`]).
 fn rank(info: &wgpu::AdapterInfo) -> u8 {
     match info.device_type {
         wgpu::DeviceType::DiscreteGpu => 0,
@@ -115,6 +149,8 @@ pub struct Device {
     /// Storage buffers can be mapped for reading and writing (`MAPPABLE_PRIMARY_BUFFERS`
     /// is enabled on a device that shares memory with the host).
     pub(crate) mappable_storage: bool,
+    /// Passes can write device timestamps (`TIMESTAMP_QUERY` is enabled).
+    pub(crate) timestamps: bool,
     /// Errors not caught by a scope, and the reason the device was lost, as they arrive
     /// (only on devices this crate opened: a caller's device keeps its own handlers).
     faults: Arc<Mutex<Vec<String>>>,
@@ -122,23 +158,39 @@ pub struct Device {
 }
 
 impl Device {
-    /// Opens the best adapter `choice` accepts, with its full limits, and
-    /// `MAPPABLE_PRIMARY_BUFFERS` where the adapter shares memory with the host.
+    /// Opens the best adapter `choice` accepts, with its full limits,
+    /// `MAPPABLE_PRIMARY_BUFFERS` where the adapter shares memory with the host, and
+    /// `TIMESTAMP_QUERY` where it offers it.
     pub fn open(choice: &AdapterChoice) -> Result<Self> {
         let adapter = choice
             .enumerate()
             .into_iter()
             .find(|a| choice.accepts(&a.get_info()))
             .ok_or_else(|| Error::NoAdapter(choice.refusal()))?;
+        Device::open_adapter(&adapter)
+    }
+
+    /// Opens every adapter `choice` accepts, best first: each with what [`Device::open`]
+    /// would give, or why it could not be opened.
+    pub fn open_each(choice: &AdapterChoice) -> Vec<(wgpu::AdapterInfo, Result<Self>)> {
+        choice
+            .enumerate()
+            .into_iter()
+            .filter(|a| choice.accepts(&a.get_info()))
+            .map(|a| (a.get_info(), Device::open_adapter(&a)))
+            .collect()
+    }
+
+    fn open_adapter(adapter: &wgpu::Adapter) -> Result<Self> {
         let info = adapter.get_info();
-        let mappable = maps_storage(&info, adapter.features());
+        let offered = adapter.features();
+        let mut features = wgpu::Features::TIMESTAMP_QUERY & offered;
+        if maps_storage(&info, offered) {
+            features |= wgpu::Features::MAPPABLE_PRIMARY_BUFFERS;
+        }
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("hermite"),
-            required_features: if mappable {
-                wgpu::Features::MAPPABLE_PRIMARY_BUFFERS
-            } else {
-                wgpu::Features::empty()
-            },
+            required_features: features,
             required_limits: adapter.limits(),
             ..Default::default()
         }))
@@ -169,6 +221,7 @@ impl Device {
         let info = device.adapter_info();
         let mappable_storage = maps_storage(&info, device.features());
         Device {
+            timestamps: device.features().contains(wgpu::Features::TIMESTAMP_QUERY),
             limits: device.limits(),
             device,
             queue,

@@ -16,9 +16,9 @@ mod twin;
 use std::time::Duration;
 
 pub use buffers::Transfer;
-pub use device::{AdapterChoice, DEFAULT_WAIT_BOUND, is_hardware};
+pub use device::{AdapterChoice, DEFAULT_WAIT_BOUND, Found, RANKING, is_hardware};
 pub use pipelines::{Kernel, Shape, shader};
-pub use stream::Timings;
+pub use stream::{KernelTime, Timings};
 
 use crate::curves::Curves;
 use crate::error::{Error, Result};
@@ -102,6 +102,15 @@ impl Gpu {
         Gpu::build(Device::open(&options.adapter)?, options)
     }
 
+    /// Opens every adapter `options` accept, best first: each with its `Gpu`, or why it
+    /// could not be opened.
+    pub fn open_each(options: &GpuOptions) -> Vec<(wgpu::AdapterInfo, Result<Self>)> {
+        Device::open_each(&options.adapter)
+            .into_iter()
+            .map(|(info, device)| (info, device.and_then(|d| Gpu::build(d, options))))
+            .collect()
+    }
+
     /// Evaluates on a device and queue the caller already owns (a renderer's, say). Its
     /// limits and features are used as they are; its error handlers are left alone.
     pub fn from_device(device: wgpu::Device, queue: wgpu::Queue) -> Result<Self> {
@@ -164,14 +173,15 @@ impl Gpu {
         self.context().stream(curves, sampling, derivatives, sink)
     }
 
-    /// For benchmarks: the wall time of `kernel`'s dispatches alone (positions only, on
-    /// control data already uploaded), summed over the chunks.
+    /// For benchmarks: the time of `kernel`'s dispatches alone (positions only, on control
+    /// data already uploaded), summed over the chunks, on the host's clock and, where the
+    /// device offers `TIMESTAMP_QUERY`, on the device's.
     pub fn time_kernel(
         &self,
         curves: &Curves,
         sampling: &Sampling,
         kernel: Kernel,
-    ) -> Result<Duration> {
+    ) -> Result<KernelTime> {
         self.context().time_kernel(curves, sampling, kernel)
     }
 
@@ -188,6 +198,11 @@ impl Gpu {
     /// The device's features.
     pub fn features(&self) -> wgpu::Features {
         self.device.device.features()
+    }
+
+    /// Whether [`Gpu::time_kernel`] reads the device's clock (`TIMESTAMP_QUERY`).
+    pub fn timestamps(&self) -> bool {
+        self.device.timestamps
     }
 
     /// The wgpu device (to share with a renderer).

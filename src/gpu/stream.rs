@@ -311,7 +311,7 @@ impl Context<'_> {
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                     label: Some("eval"),
                 });
-        dispatch(&mut encoder, pipeline, group, invocations);
+        dispatch(&mut encoder, pipeline, group, invocations, None);
         let arrays = derivatives.arrays();
         if let Some(copies) = &slot.staging {
             for (output, copy) in slot.outputs.iter().zip(copies).take(arrays) {
@@ -389,14 +389,14 @@ impl Context<'_> {
         Ok(())
     }
 
-    /// Times `kernel` alone, on control data already uploaded and without derivatives:
-    /// the summed wall time of each chunk's dispatch, from submit to completion.
+    /// The time of `kernel`'s dispatches alone, summed over the chunks: on the host's clock
+    /// from submit to done, and, where the device writes timestamps, on the device's.
     pub(crate) fn time_kernel(
         &self,
         curves: &Curves,
         sampling: &Sampling,
         kernel: Kernel,
-    ) -> Result<Duration> {
+    ) -> Result<KernelTime> {
         let job = self.job(curves, sampling, Derivatives::None)?;
         let (dim, work) = (curves.dim(), &job.work);
         let pipeline = self.pipeline(work, kernel, dim, Derivatives::None)?;
@@ -404,7 +404,11 @@ impl Context<'_> {
         let result = self.device.scoped("timing the kernel", || {
             let slot = &mut slots[0];
             let group = self.prepare(slot, work.sizes(dim, Derivatives::None));
-            let mut total = Duration::ZERO;
+            let clock = self.device.timestamps.then(|| Stopwatch::new(self.device));
+            let mut total = KernelTime {
+                wall: Duration::ZERO,
+                device: clock.as_ref().map(|_| Duration::ZERO),
+            };
             for i in 0..work.chunks() {
                 work.pack(slot, curves, i);
                 let (_, counts) = work.chunk(i);
@@ -417,12 +421,19 @@ impl Context<'_> {
                         .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                             label: Some("timed"),
                         });
-                dispatch(&mut encoder, &pipeline, &group, invocations);
+                let writes = clock.as_ref().map(Stopwatch::writes);
+                dispatch(&mut encoder, &pipeline, &group, invocations, writes);
+                if let Some(c) = &clock {
+                    c.resolve(&mut encoder);
+                }
                 let command = encoder.finish();
                 let t = Instant::now();
                 let submission = self.device.queue.submit([command]);
                 self.device.wait(submission)?;
-                total += t.elapsed();
+                total.wall += t.elapsed();
+                if let (Some(c), Some(d)) = (&clock, &mut total.device) {
+                    *d += c.read(self.device)?;
+                }
             }
             Ok(total)
         });
@@ -431,16 +442,104 @@ impl Context<'_> {
     }
 }
 
-/// One compute pass: a workgroup per [`TILE`] invocations (segments or queries).
+/// How long a kernel took: on the host's clock, and on the device's where it keeps one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KernelTime {
+    /// From submit to the end of the wait, on the host.
+    pub wall: Duration,
+    /// From the start to the end of the compute passes, by the device's timestamps
+    /// (`None` where the device offers no `TIMESTAMP_QUERY`).
+    pub device: Option<Duration>,
+}
+
+/// Two device timestamps around a compute pass, resolved into a buffer the host reads.
+struct Stopwatch {
+    queries: wgpu::QuerySet,
+    resolved: wgpu::Buffer,
+    read: wgpu::Buffer,
+    /// Nanoseconds per tick.
+    period: f64,
+}
+
+impl Stopwatch {
+    fn new(device: &Device) -> Self {
+        let d = &device.device;
+        let buffer = |label, usage| {
+            d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: 16,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        Stopwatch {
+            queries: d.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("kernel timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            }),
+            resolved: buffer(
+                "resolved timestamps",
+                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            ),
+            read: buffer(
+                "read timestamps",
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            ),
+            period: f64::from(device.queue.get_timestamp_period()),
+        }
+    }
+
+    fn writes(&self) -> wgpu::ComputePassTimestampWrites<'_> {
+        wgpu::ComputePassTimestampWrites {
+            query_set: &self.queries,
+            beginning_of_pass_write_index: Some(0),
+            end_of_pass_write_index: Some(1),
+        }
+    }
+
+    fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.resolve_query_set(&self.queries, 0..2, &self.resolved, 0);
+        encoder.copy_buffer_to_buffer(&self.resolved, 0, &self.read, 0, 16);
+    }
+
+    /// The time between the two timestamps of the pass that has finished.
+    fn read(&self, device: &Device) -> Result<Duration> {
+        let (tx, rx) = mpsc::channel();
+        self.read.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        device.wait(device.queue.submit([]))?;
+        match rx.recv_timeout(device.wait_bound) {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(Error::gpu_from("mapping the timestamps", e)),
+            Err(_) => return Err(Error::gpu("the timestamps were never mapped")),
+        }
+        let ticks: [u64; 2] = {
+            let view = self
+                .read
+                .get_mapped_range(..)
+                .map_err(|e| Error::gpu_from("reading the timestamps", e))?;
+            bytemuck::pod_read_unaligned(&view[..16])
+        };
+        self.read.unmap();
+        let ns = ticks[1].saturating_sub(ticks[0]) as f64 * self.period;
+        Ok(Duration::from_secs_f64(ns / 1e9))
+    }
+}
+
+/// One compute pass: a workgroup per [`TILE`] invocations (segments or queries), writing
+/// device timestamps at its start and end when asked.
 fn dispatch(
     encoder: &mut wgpu::CommandEncoder,
     pipeline: &wgpu::ComputePipeline,
     group: &wgpu::BindGroup,
     invocations: usize,
+    timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
 ) {
     let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
         label: Some("eval"),
-        timestamp_writes: None,
+        timestamp_writes,
     });
     pass.set_pipeline(pipeline);
     pass.set_bind_group(0, group, &[]);

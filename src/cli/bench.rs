@@ -699,8 +699,13 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
             ("gpu", Some(g)) => g.describe(),
             _ => format!("{} threads", rayon::current_num_threads()),
         };
+        let adapter = match (backend, &gpu) {
+            ("gpu", Some(g)) => Some(Adapter::of(g.info())),
+            _ => None,
+        };
         let f = serde_json::json!({
             "backend": backend, "device": device, "tolerance": t,
+            "hermite_version": VERSION, "host": Host::here(), "adapter": adapter,
             "splines": o.splines, "points": o.points, "dim": o.dim,
             "samples": layout.len(), "points_per_segment": per_segment,
             "uniform_bound_points_per_segment": uniform as f64 / segments as f64,
@@ -786,6 +791,8 @@ fn sweep(o: &Options) -> Result<ExitCode> {
                 println!(
                     "{}",
                     serde_json::json!({"sweep": true, "backend": backend, "samples": total, "seconds": s,
+                        "hermite_version": VERSION, "host": Host::here(),
+                        "adapter": (backend == "gpu").then(|| gpu.as_ref().map(|g| Adapter::of(g.info()))).flatten(),
                         "samples_per_s": total as f64 / s, "peak_memory_bytes": peak * 1e6})
                 );
             } else {

@@ -54,6 +54,86 @@ pub enum End {
     CatmullRom,
     /// No solve: the slope at every point is given (`dim` values per point, flat).
     Tangents(Vec<f64>),
+    /// One condition per end, as SciPy's `bc_type=(start, end)`.
+    Pair {
+        /// The condition at the first point.
+        start: Side,
+        /// The condition at the last point.
+        end: Side,
+    },
+    /// Shape-preserving local slopes, per coordinate (SciPy's `PchipInterpolator`): no
+    /// overshoot on monotone data, zero slope at local extrema.
+    Pchip,
+    /// Akima's local slopes, per coordinate (SciPy's `Akima1DInterpolator`).
+    Akima,
+    /// Modified Akima slopes, per coordinate (`Akima1DInterpolator(method="makima")`): no
+    /// overshoot on flat runs and steps.
+    Makima,
+}
+
+/// One end's row of the tridiagonal solve, its values borrowed (at least `dim` of them).
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Row<'a> {
+    Natural,
+    NotAKnot,
+    First(&'a [f64]),
+    Second(&'a [f64]),
+}
+
+/// The condition at one end of an [`End::Pair`], in SciPy's `bc_type` terms.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Side {
+    /// Second derivative zero.
+    Natural,
+    /// Third derivative continuous at the next knot in.
+    NotAKnot,
+    /// The first derivative there (`dim` values), as SciPy's `(1, value)`.
+    First(Vec<f64>),
+    /// The second derivative there (`dim` values), as SciPy's `(2, value)`.
+    Second(Vec<f64>),
+}
+
+impl Side {
+    /// Parses `"natural"`, `"not-a-knot"`, `{"first": [...]}` or `{"second": [...]}`.
+    pub fn from_json(v: &serde_json::Value) -> Result<Self, Problem> {
+        use serde_json::Value;
+        let numbers =
+            |v: &Value| -> Option<Vec<f64>> { v.as_array()?.iter().map(Value::as_f64).collect() };
+        match v {
+            Value::String(n) if n == "natural" => Ok(Side::Natural),
+            Value::String(n) if n == "not-a-knot" => Ok(Side::NotAKnot),
+            Value::Object(o) if o.len() == 1 => {
+                let (key, value) = o.iter().next().expect("one entry");
+                let values = numbers(value).ok_or_else(|| {
+                    Problem::Conflict(format!(
+                        "end condition {{\"{key}\": ...}} needs an array of numbers"
+                    ))
+                })?;
+                match key.as_str() {
+                    "first" => Ok(Side::First(values)),
+                    "second" => Ok(Side::Second(values)),
+                    _ => Err(Problem::UnknownEnd(v.to_string())),
+                }
+            }
+            _ => Err(Problem::UnknownEnd(v.to_string())),
+        }
+    }
+
+    pub(crate) fn code(&self) -> u8 {
+        match self {
+            Side::Natural => 0,
+            Side::First(_) => 1,
+            Side::Second(_) => 2,
+            Side::NotAKnot => 3,
+        }
+    }
+
+    pub(crate) fn values(&self) -> Option<&[f64]> {
+        match self {
+            Side::First(v) | Side::Second(v) => Some(v),
+            _ => None,
+        }
+    }
 }
 
 /// An end condition without its data: what the solve dispatches on, one byte a spline.
@@ -65,6 +145,10 @@ pub(crate) enum Kind {
     Periodic,
     CatmullRom,
     Tangents,
+    Pair,
+    Pchip,
+    Akima,
+    Makima,
 }
 
 impl End {
@@ -77,6 +161,66 @@ impl End {
             End::Periodic => Kind::Periodic,
             End::CatmullRom => Kind::CatmullRom,
             End::Tangents(_) => Kind::Tangents,
+            End::Pair { .. } => Kind::Pair,
+            End::Pchip => Kind::Pchip,
+            End::Akima => Kind::Akima,
+            End::Makima => Kind::Makima,
+        }
+    }
+
+    /// Whether the end condition carries data (kept beside the batch's kinds).
+    fn has_data(&self) -> bool {
+        matches!(
+            self,
+            End::Clamped { .. } | End::Tangents(_) | End::Pair { .. }
+        )
+    }
+
+    /// The conditions at the two ends of a tridiagonal solve (natural, clamped, not-a-knot
+    /// and pairs), borrowing their values.
+    pub(crate) fn rows(&self) -> Option<(Row<'_>, Row<'_>)> {
+        fn side(s: &Side) -> Row<'_> {
+            match s {
+                Side::Natural => Row::Natural,
+                Side::NotAKnot => Row::NotAKnot,
+                Side::First(v) => Row::First(v),
+                Side::Second(v) => Row::Second(v),
+            }
+        }
+        match self {
+            End::Natural => Some((Row::Natural, Row::Natural)),
+            End::NotAKnot => Some((Row::NotAKnot, Row::NotAKnot)),
+            End::Clamped { start, end } => Some((Row::First(start), Row::First(end))),
+            End::Pair { start, end } => Some((side(start), side(end))),
+            _ => None,
+        }
+    }
+
+    /// Parses `--end`'s text: a name, or a JSON `[START, END]` pair
+    /// (`'["natural", {"first": [1, 0]}]'`).
+    pub fn parse(text: &str) -> Result<Self, Problem> {
+        if text.trim_start().starts_with('[') {
+            let v: serde_json::Value = serde_json::from_str(text)
+                .map_err(|e| Problem::Conflict(format!("end pair {text:?}: {e}")))?;
+            End::from_json(&v)
+        } else {
+            End::from_name(text)
+        }
+    }
+
+    /// Parses an `end` from JSON: a name, or a `[START, END]` pair of [`Side`]s.
+    pub fn from_json(v: &serde_json::Value) -> Result<Self, Problem> {
+        match v {
+            serde_json::Value::String(name) => End::from_name(name),
+            serde_json::Value::Array(pair) if pair.len() == 2 => Ok(End::Pair {
+                start: Side::from_json(&pair[0])?,
+                end: Side::from_json(&pair[1])?,
+            }),
+            serde_json::Value::Array(pair) => Err(Problem::Conflict(format!(
+                "an end pair is [START, END], not {} conditions",
+                pair.len()
+            ))),
+            other => Err(Problem::UnknownEnd(other.to_string())),
         }
     }
 
@@ -89,6 +233,10 @@ impl End {
             End::Periodic => "periodic",
             End::CatmullRom => "catmull-rom",
             End::Tangents(_) => "tangents",
+            End::Pair { .. } => "pair",
+            End::Pchip => "pchip",
+            End::Akima => "akima",
+            End::Makima => "makima",
         }
     }
 
@@ -103,6 +251,9 @@ impl End {
             "not-a-knot" => End::NotAKnot,
             "periodic" => End::Periodic,
             "catmull-rom" => End::CatmullRom,
+            "pchip" => End::Pchip,
+            "akima" => End::Akima,
+            "makima" => End::Makima,
             _ => return Err(Problem::UnknownEnd(name.to_owned())),
         })
     }
@@ -112,9 +263,10 @@ impl End {
         matches!(self, End::Periodic)
     }
 
-    /// The fewest points this end condition accepts.
+    /// The fewest points this end condition accepts: 2 (for periodic, 2 distinct points
+    /// and the closing segment back, as SciPy's 3 points with the last equal to the first).
     pub fn min_points(&self) -> usize {
-        if self.is_closed() { 3 } else { 2 }
+        2
     }
 }
 
@@ -164,7 +316,10 @@ fn end_of(kind: Kind, data_ends: &[(usize, End)], s: usize) -> &End {
         Kind::NotAKnot => &End::NotAKnot,
         Kind::Periodic => &End::Periodic,
         Kind::CatmullRom => &End::CatmullRom,
-        Kind::Clamped | Kind::Tangents => {
+        Kind::Pchip => &End::Pchip,
+        Kind::Akima => &End::Akima,
+        Kind::Makima => &End::Makima,
+        Kind::Clamped | Kind::Tangents | Kind::Pair => {
             let i = data_ends.partition_point(|(t, _)| *t < s);
             &data_ends[i].1
         }
@@ -202,7 +357,7 @@ impl Batch {
         self.point_offsets.push(self.points.len() / self.dim);
         self.node_offsets.push(self.knots.len());
         self.kinds.push(end.kind());
-        if matches!(end, End::Clamped { .. } | End::Tangents(_)) {
+        if end.has_data() {
             self.data_ends.push((index, end));
         }
         self.uniform.push(*knots == Knots::Uniform);
@@ -240,6 +395,26 @@ impl Batch {
             End::Clamped { start, end } => {
                 finite("start_tangent", &start[..dim], dim)?;
                 finite("end_tangent", &end[..dim], dim)
+            }
+            End::Pair { start, end } => {
+                for (at_start, side) in [(true, start), (false, end)] {
+                    if let Some(v) = side.values() {
+                        let what = match (side.code(), at_start) {
+                            (1, true) => "first derivative at the start",
+                            (1, false) => "first derivative at the end",
+                            (_, true) => "second derivative at the start",
+                            (_, false) => "second derivative at the end",
+                        };
+                        if v.len() != dim {
+                            return Err(Problem::Conflict(format!(
+                                "the {what} has {} coordinates, expected {dim}",
+                                v.len()
+                            )));
+                        }
+                        finite(what, v, dim)?;
+                    }
+                }
+                Ok(())
             }
             _ => Ok(()),
         }

@@ -145,7 +145,11 @@ pub enum Problem {
         expected: usize,
     },
     /// An `end` name the library does not know.
-    #[error("unknown end '{0}' (expected natural, clamped, not-a-knot, periodic or catmull-rom)")]
+    #[error(
+        "unknown end '{0}' (expected natural, clamped, not-a-knot, periodic, catmull-rom, pchip, \
+         akima, makima, or a pair [START, END] of natural, not-a-knot, {{\"first\": [...]}} and \
+         {{\"second\": [...]}})"
+    )]
     UnknownEnd(String),
     /// A `knots` name the library does not know.
     #[error("unknown knots '{0}' (expected uniform, chordal, centripetal or an array)")]

@@ -49,7 +49,7 @@ pub mod tolerance;
 #[allow(dead_code, reason = "the unit tests use part of it")]
 mod random;
 
-pub use batch::{Batch, End};
+pub use batch::{Batch, End, Side};
 pub use curves::{Curves, Evaluation};
 pub use error::{Error, Problem, Result};
 pub use knots::Knots;

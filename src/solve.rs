@@ -5,9 +5,11 @@
 //! `h_i m_{i-1} + 2 (h_{i-1} + h_i) m_i + h_{i-1} m_{i+1} = 3 (h_i δ_{i-1} + h_{i-1} δ_i)`;
 //! the end rows follow SciPy's `CubicSpline`.
 
+mod local;
+
 use rayon::prelude::*;
 
-use crate::batch::{Batch, End, Kind, Parts};
+use crate::batch::{Batch, End, Kind, Parts, Row};
 use crate::curves::Curves;
 use crate::error::F32_LIMIT;
 
@@ -353,7 +355,12 @@ fn spline<const D: usize, G: Gaps>(
         End::Tangents(t) => mv.copy_from_slice(bytemuck::cast_slice(t)),
         End::CatmullRom => catmull_rom(g, p, mv),
         End::Periodic => periodic(g, p, mv, s),
-        End::Natural | End::Clamped { .. } | End::NotAKnot => open(end, g, p, mv, s, defer),
+        End::Natural | End::Clamped { .. } | End::NotAKnot | End::Pair { .. } => {
+            open(end, g, p, mv, s, defer)
+        }
+        End::Pchip => local::pchip(g, p, mv),
+        End::Akima => local::akima(g, p, mv, false),
+        End::Makima => local::akima(g, p, mv, true),
     }
     if defer {
         return None; // checked when its group is substituted
@@ -436,7 +443,8 @@ fn interior_rhs<const D: usize, G: Gaps>(
     }
 }
 
-/// Natural, clamped and not-a-knot splines: one tridiagonal system.
+/// Natural, clamped, not-a-knot and per-end pairs: one tridiagonal system, its end rows
+/// as SciPy's `CubicSpline` forms them for each condition.
 fn open<const D: usize, G: Gaps>(
     end: &End,
     g: G,
@@ -448,59 +456,74 @@ fn open<const D: usize, G: Gaps>(
     let n = m.len();
     let h = |i: usize| g.h(i);
     let delta = |i: usize| chord(&p[i], &p[i + 1], h(i));
-    if n == 2 && *end == End::NotAKnot {
-        // As SciPy: two points make a straight line.
-        m[0] = delta(0);
-        m[1] = m[0];
-        return;
-    }
+    let (start, finish) = end.rows().expect("an open end condition");
     let last = n - 1;
     interior_rhs(g, p, m, 1..last, n - 1);
-    // End rows: (diag, upper) of the first, (lower, diag) of the last, and their sides.
-    let kind;
-    let ((d0, u0), (ln, dn));
-    match end {
-        End::Clamped { start, end } => {
-            kind = 1;
-            ((d0, u0), (ln, dn)) = ((1.0, 0.0), (0.0, 1.0));
-            m[0] = std::array::from_fn(|c| start[c]);
-            m[last] = std::array::from_fn(|c| end[c]);
-        }
-        End::NotAKnot if n == 3 => {
-            // As SciPy: both conditions fall on the one interior knot; one parabola.
-            kind = 2;
-            ((d0, u0), (ln, dn)) = ((1.0, 1.0), (1.0, 1.0));
-            let (a, b) = (delta(0), delta(1));
-            m[0] = a.map(|v| 2.0 * v);
-            m[2] = b.map(|v| 2.0 * v);
-        }
-        End::NotAKnot => {
-            kind = 2;
-            let (h0, h1, a, b) = (h(0), h(1), delta(0), delta(1));
-            let d = h0 + h1;
-            m[0] = std::array::from_fn(|c| ((h0 + 2.0 * d) * h1 * a[c] + h0 * h0 * b[c]) / d);
-            let (ha, hb, a2, b2) = (h(n - 3), h(n - 2), delta(n - 3), delta(n - 2));
-            let e = ha + hb;
-            m[last] = std::array::from_fn(|c| (hb * hb * a2[c] + (2.0 * e + hb) * ha * b2[c]) / e);
-            ((d0, u0), (ln, dn)) = ((h1, d), (e, ha));
-        }
-        _ => {
-            // Natural: second derivative zero at both ends.
-            kind = 0;
-            ((d0, u0), (ln, dn)) = ((2.0, 1.0), (1.0, 2.0));
-            let (a, b) = (delta(0), delta(n - 2));
-            m[0] = a.map(|v| 3.0 * v);
-            m[last] = b.map(|v| 3.0 * v);
-        }
+    let given = |v: &[f64]| -> [f64; D] { std::array::from_fn(|c| v[c]) };
+    // End rows: (diag, upper) of the first, (lower, diag) of the last, and their sides; the
+    // matrix's code (for reusing its factorisation) from the kinds of row.
+    let ((d0, u0), (ln, dn), code);
+    if n == 3 && matches!((start, finish), (Row::NotAKnot, Row::NotAKnot)) {
+        // As SciPy: both conditions fall on the one interior knot; one parabola.
+        ((d0, u0), (ln, dn), code) = ((1.0, 1.0), (1.0, 1.0), 2);
+        let (a, b) = (delta(0), delta(1));
+        m[0] = a.map(|v| 2.0 * v);
+        m[2] = b.map(|v| 2.0 * v);
+    } else {
+        let (h0, hl) = (h(0), h(n - 2));
+        let (first, c0) = match start {
+            Row::Natural => ((2.0, 1.0), 0),
+            Row::Second(_) => ((2.0, 1.0), 1),
+            // As SciPy: with two points a not-a-knot end takes the chord's slope.
+            Row::First(_) | Row::NotAKnot if n == 2 => ((1.0, 0.0), 2),
+            Row::First(_) => ((1.0, 0.0), 2),
+            Row::NotAKnot => ((h(1), h0 + h(1)), 3),
+        };
+        m[0] = match start {
+            Row::Natural => delta(0).map(|v| 3.0 * v),
+            Row::Second(v) => {
+                let (d, v) = (delta(0), given(v));
+                std::array::from_fn(|c| 3.0 * d[c] - 0.5 * v[c] * h0)
+            }
+            Row::First(v) => given(v),
+            Row::NotAKnot if n == 2 => delta(0),
+            Row::NotAKnot => {
+                let (h1, a, b) = (h(1), delta(0), delta(1));
+                let d = h0 + h1;
+                std::array::from_fn(|c| ((h0 + 2.0 * d) * h1 * a[c] + h0 * h0 * b[c]) / d)
+            }
+        };
+        let (second, c1) = match finish {
+            Row::Natural => ((1.0, 2.0), 0),
+            Row::Second(_) => ((1.0, 2.0), 1),
+            Row::First(_) | Row::NotAKnot if n == 2 => ((0.0, 1.0), 2),
+            Row::First(_) => ((0.0, 1.0), 2),
+            Row::NotAKnot => ((h(n - 3) + hl, h(n - 3)), 3),
+        };
+        m[last] = match finish {
+            Row::Natural => delta(n - 2).map(|v| 3.0 * v),
+            Row::Second(v) => {
+                let (d, v) = (delta(n - 2), given(v));
+                std::array::from_fn(|c| 3.0 * d[c] + 0.5 * v[c] * hl)
+            }
+            Row::First(v) => given(v),
+            Row::NotAKnot if n == 2 => delta(0),
+            Row::NotAKnot => {
+                let (ha, a2, b2) = (h(n - 3), delta(n - 3), delta(n - 2));
+                let e = ha + hl;
+                std::array::from_fn(|c| (hl * hl * a2[c] + (2.0 * e + hl) * ha * b2[c]) / e)
+            }
+        };
+        ((d0, u0), (ln, dn), code) = (first, second, 16 + 4 * c0 + c1);
     }
-    if !s.holds(G::UNIFORM, kind, n) {
+    if !s.holds(G::UNIFORM, code, n) {
         s.rows(n);
         for i in 1..last {
             (s.lower[i], s.diag[i], s.upper[i]) = (h(i), 2.0 * (h(i - 1) + h(i)), h(i - 1));
         }
         (s.diag[0], s.upper[0], s.lower[last], s.diag[last]) = (d0, u0, ln, dn);
         s.factor();
-        s.cached = G::UNIFORM.then_some((kind, n));
+        s.cached = G::UNIFORM.then_some((code, n));
     }
     if !defer {
         s.substitute(m);
@@ -513,6 +536,15 @@ fn open<const D: usize, G: Gaps>(
 fn periodic<const D: usize, G: Gaps>(g: G, p: &[[f64; D]], m: &mut [[f64; D]], s: &mut Scratch) {
     let n = m.len() - 1;
     let h = |i: usize| g.h(i);
+    if n == 2 {
+        // Two points and the way back, as SciPy: one slope everywhere, the chords' mean
+        // weighted by the inverse gaps.
+        let (a, b) = (chord(&p[0], &p[1], h(0)), chord(&p[1], &p[2], h(1)));
+        let t: [f64; D] =
+            std::array::from_fn(|c| (a[c] / h(0) + b[c] / h(1)) / (1.0 / h(0) + 1.0 / h(1)));
+        m.fill(t);
+        return;
+    }
     interior_rhs(g, p, m, 0..n, n);
     if !s.holds(G::UNIFORM, 3, n) {
         s.rows(n);

@@ -99,6 +99,29 @@ fn seed_example_known_answer() {
     }
 }
 
+/// The other slope rules (per-end pairs, pchip, akima, makima; `random::rules`) on the
+/// GPU against the reference, every dimension, both kernel shapes and memory paths.
+#[test]
+fn every_slope_rule_on_the_gpu() {
+    let Some(mut gpu) = common::gpu() else { return };
+    for dim in 1..=4 {
+        let batch = common::random::rules(dim, 64, 300 + dim as u64);
+        let names: std::collections::HashSet<&str> =
+            (0..batch.len()).map(|s| batch.end(s).name()).collect();
+        assert_eq!(names.len(), 4, "{names:?}");
+        let curves = solve(batch);
+        for per in [1, 7, 32] {
+            check(
+                &mut gpu,
+                &curves,
+                per,
+                Derivatives::Second,
+                &format!("slope rules, dim {dim}, S = {per}"),
+            );
+        }
+    }
+}
+
 /// `random::mixed` gives spline `i` end `i % 6` and spacing `(i / 6) % 4`: 48 splines
 /// hold every one of the 24 combinations twice, in every dimension.
 #[test]

@@ -189,7 +189,7 @@ fn assert_check(r: &Value, splines: u64, tolerance: Option<f64>) {
     let total = count(r, "samples");
     let modes = r["sampling"].as_array().expect("sampling");
     let names: Vec<String> = modes.iter().map(|m| text(m, "sampling")).collect();
-    let mut want = vec!["per_segment", "at_parameters"];
+    let mut want = vec!["per_segment", "at_parameters", "slope_rules"];
     if tolerance.is_some() {
         want.push("tolerance");
     }
@@ -199,10 +199,21 @@ fn assert_check(r: &Value, splines: u64, tolerance: Option<f64>) {
         total
     );
     let groups = r["breakdown"].as_array().expect("breakdown");
-    assert_eq!(groups.len(), 6 * 4 * 4, "every end x knots x dim");
+    // Every end condition x knot spacing x dim, and every rule x spacing x dim once each
+    // batch has enough splines (flat rule splines take uniform knots for chordal ones).
+    if splines >= 200 {
+        assert_eq!(
+            groups.len(),
+            (6 + 4) * 4 * 4,
+            "every end or rule x knots x dim"
+        );
+    } else {
+        assert!(groups.len() >= 6 * 4 * 4, "{} groups", groups.len());
+    }
+    // Each spline counted once in the mixed batch and once in the rules batch.
     assert_eq!(
         groups.iter().map(|g| count(g, "splines")).sum::<u64>(),
-        splines
+        2 * splines
     );
     assert_eq!(
         groups.iter().map(|g| count(g, "samples")).sum::<u64>(),
@@ -220,6 +231,10 @@ fn assert_check(r: &Value, splines: u64, tolerance: Option<f64>) {
         "periodic",
         "catmull-rom",
         "tangents",
+        "pair",
+        "pchip",
+        "akima",
+        "makima",
     ];
     let spacings = ["uniform", "chordal", "centripetal", "explicit"];
     for g in groups {

@@ -1,5 +1,6 @@
 //! The f64 CPU solve and `Curves::eval` against SciPy (`CubicSpline`,
-//! `CubicHermiteSpline`): every case of `fixtures/scipy.json` (made by
+//! `CubicHermiteSpline`, `PchipInterpolator`, `Akima1DInterpolator`): every case of
+//! `fixtures/scipy.json` and `fixtures/scipy_rules.json` (made by
 //! `fixtures/make_fixtures.py`) must agree to 1e-12 relative to the data's magnitude.
 
 use hermite::io::Defaults;
@@ -125,6 +126,11 @@ fn check_case(case: &Value) -> Vec<String> {
         let at_knot = x.iter().position(|&k| k == t);
         let t = at_knot.map_or(t, |k| knots[k]);
         let e = curves.eval(0, t);
+        // A second derivative is the slopes' rounding divided by its segment's gap (it is
+        // `6 (P1 - P0) / h² - (4 m0 + 2 m1) / h` at the start): in a segment much shorter
+        // than the others its scale is the slopes' over that gap.
+        let k = x.partition_point(|&v| v <= t).clamp(1, x.len() - 1) - 1;
+        let d2_scale = d2_scale.max(d1_scale / (x[k + 1] - x[k]));
         for c in 0..dim {
             let at = format!("x={t} [{c}]");
             compare("value", at.clone(), e.value[c], values[j][c], v_scale);
@@ -135,17 +141,12 @@ fn check_case(case: &Value) -> Vec<String> {
     bad
 }
 
-#[test]
-fn every_case_matches_scipy() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/scipy.json");
-    let text = std::fs::read_to_string(path).expect("fixtures/scipy.json is readable");
+/// Checks every case of `fixtures/NAME`; returns how many there were.
+fn every_case_of(name: &str) -> usize {
+    let path = format!("{}/fixtures/{name}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).expect("the fixture is readable");
     let fixture: Value = serde_json::from_str(&text).expect("fixture is JSON");
     let cases = fixture["cases"].as_array().expect("cases");
-    assert!(
-        cases.len() > 100,
-        "only {} cases in the fixture",
-        cases.len()
-    );
     let mut failures = Vec::new();
     for case in cases {
         let name = case["name"].as_str().unwrap_or("?");
@@ -165,6 +166,21 @@ fn every_case_matches_scipy() {
         cases.len(),
         failures.join("\n")
     );
+    cases.len()
+}
+
+#[test]
+fn every_case_matches_scipy() {
+    let cases = every_case_of("scipy.json");
+    assert!(cases > 100, "only {cases} cases in the fixture");
+}
+
+/// Per-end pairs (every pair x knots x dim, and 2 and 3 points), pchip, akima and makima on
+/// monotone, flat, oscillating and sign-changing data, periodic with 2 points.
+#[test]
+fn every_slope_rule_matches_scipy() {
+    let cases = every_case_of("scipy_rules.json");
+    assert!(cases > 400, "only {cases} cases in the fixture");
 }
 
 /// The five-point example of DESIGN.md §1: the crate's solve gives its exact slopes, and

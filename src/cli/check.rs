@@ -78,7 +78,8 @@ struct Group {
 /// The samples of one way of sampling.
 #[derive(Debug, Serialize)]
 struct BySampling {
-    /// `per_segment`, `at_parameters` or `tolerance`.
+    /// `per_segment`, `at_parameters`, `slope_rules` (per-end pairs, pchip, akima, makima;
+    /// per segment) or `tolerance`.
     sampling: &'static str,
     #[serde(flatten)]
     errors: Errors,
@@ -143,20 +144,27 @@ impl Report {
 }
 
 /// Per end condition × knot spacing × dim: how many splines, and their errors.
-type Groups = BTreeMap<(usize, usize, usize), (usize, Comparison)>;
+type Groups = BTreeMap<(&'static str, &'static str, usize), (usize, Comparison)>;
 
-/// Folds per-spline comparisons of a `mixed` batch of dim `dim` into `groups`, and returns
-/// their total (spline indices offset by `offset`).
+/// The end condition and knot spacing of spline `s` of a `mixed` batch.
+fn mixed(s: usize) -> (&'static str, &'static str) {
+    let (end, knots) = random::mixed_kind(s);
+    (ENDS[end], KNOTS[knots])
+}
+
+/// Folds per-spline comparisons of a batch of dim `dim` whose spline `s` is of `kind(s)`
+/// into `groups`, and returns their total (spline indices offset by `offset`).
 fn fold(
     groups: &mut Groups,
     each: &[Comparison],
+    kind: fn(usize) -> (&'static str, &'static str),
     dim: usize,
     offset: usize,
     count: bool,
 ) -> Comparison {
     let mut total = Comparison::default();
     for (s, c) in each.iter().enumerate() {
-        let (end, knots) = random::mixed_kind(s);
+        let (end, knots) = kind(s);
         let (splines, g) = groups.entry((end, knots, dim)).or_default();
         *splines += usize::from(count);
         g.merge(c, offset);
@@ -176,7 +184,7 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
     say(format!("adapter: {}", gpu.describe()));
     let sampling = Sampling::per_segment(o.samples);
     let mut groups = Groups::new();
-    let mut modes: [Comparison; 3] = Default::default();
+    let mut modes: [Comparison; 4] = Default::default();
     let mut total = Comparison::default();
     let mut within = true;
     let mut polyline = o.tolerance.map(|t| Polyline {
@@ -200,7 +208,7 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
         {
             let got = gpu.evaluate(&curves, sampling, Derivatives::Second)?;
             let each = hermite::check::compare_each(&curves, &got)?;
-            let c = fold(&mut groups, &each, dim, offset, mode == 0);
+            let c = fold(&mut groups, &each, mixed, dim, offset, mode == 0);
             say(format!(
                 "dim {dim}, {what}: {} samples, max abs error {:.3e}, max relative error {:.3e}, {} outside tolerance",
                 c.samples, c.max_abs, c.max_rel, c.failures
@@ -208,6 +216,21 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
             modes[mode].merge(&c, 0);
             total.merge(&c, 0);
         }
+        // The other slope rules (per-end pairs, pchip, akima, makima), per segment.
+        let rules = hermite::solve(random::rules(
+            dim,
+            count,
+            o.seed.wrapping_add(30 + dim as u64),
+        ));
+        let got = gpu.evaluate(&rules, &sampling, Derivatives::Second)?;
+        let each = hermite::check::compare_each(&rules, &got)?;
+        let c = fold(&mut groups, &each, random::rules_kind, dim, offset, true);
+        say(format!(
+            "dim {dim}, slope rules: {} samples, max abs error {:.3e}, max relative error {:.3e}, {} outside tolerance",
+            c.samples, c.max_abs, c.max_rel, c.failures
+        ));
+        modes[2].merge(&c, 0);
+        total.merge(&c, 0);
         if let (Some(t), Some(p)) = (o.tolerance, &mut polyline) {
             // Splines of magnitude 1, so that one absolute tolerance suits them all.
             let seed = o.seed.wrapping_add(20 + dim as u64);
@@ -215,7 +238,7 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
             let started = Instant::now();
             let got = gpu.evaluate(&curves, &Sampling::Tolerance(t), Derivatives::First)?;
             let each = hermite::check::compare_each(&curves, &got)?;
-            let c = fold(&mut groups, &each, dim, offset, false);
+            let c = fold(&mut groups, &each, mixed, dim, offset, false);
             let (far, worst) = hermite::check::polyline_distance(&curves, &got.layout)?;
             say(format!(
                 "dim {dim}, tolerance {t:e}: {} samples ({:.2} per segment), largest distance {far:.3e} (spline {}), max relative error {:.3e}, {} outside tolerance, {:.2} s",
@@ -234,7 +257,7 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
             p.points_per_segment += (c.samples - curves.len()) as f64;
             segments += curves.total_segments();
             within &= far <= t;
-            modes[2].merge(&c, 0);
+            modes[3].merge(&c, 0);
             total.merge(&c, 0);
         }
         offset += count;
@@ -246,10 +269,10 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
     report.errors = Errors::from(&total);
     report.polyline = polyline;
     report.passed = total.passed() && within;
-    report.sampling = ["per_segment", "at_parameters", "tolerance"]
+    report.sampling = ["per_segment", "at_parameters", "slope_rules", "tolerance"]
         .into_iter()
         .zip(&modes)
-        .take(if o.tolerance.is_some() { 3 } else { 2 })
+        .take(if o.tolerance.is_some() { 4 } else { 3 })
         .map(|(sampling, c)| BySampling {
             sampling,
             errors: Errors::from(c),
@@ -258,8 +281,8 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
     report.breakdown = groups
         .iter()
         .map(|(&(end, knots, dim), (splines, c))| Group {
-            end: ENDS[end],
-            knots: KNOTS[knots],
+            end,
+            knots,
             dim,
             splines: *splines,
             errors: Errors::from(c),

@@ -80,7 +80,8 @@ struct EvalArgs {
     #[arg(long, value_name = "ORDER", num_args = 0..=1, default_missing_value = "1",
           value_parser = clap::value_parser!(u32).range(1..=2))]
     derivatives: Option<u32>,
-    /// End condition for splines that give none (all CSV splines).
+    /// End condition for splines that give none (all CSV and NPY splines): a name, or a
+    /// JSON pair such as '["not-a-knot", {"first": [1, 0]}]'.
     #[arg(long, default_value = "natural")]
     end: String,
     /// Knot spacing for splines that give none: uniform, chordal or centripetal.
@@ -262,7 +263,7 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
         (None, None) => Format::Csv,
     };
     let defaults = Defaults {
-        end: End::from_name(&args.end).map_err(|p| Error::Invalid(format!("--end: {p}")))?,
+        end: End::parse(&args.end).map_err(|p| Error::Invalid(format!("--end: {p}")))?,
         knots: Knots::from_name(&args.knots)
             .map_err(|p| Error::Invalid(format!("--knots: {p}")))?,
     };

@@ -3,7 +3,7 @@
 //! data).
 
 use hermite::batch::MAX_DIM;
-use hermite::{Batch, End, Knots};
+use hermite::{Batch, End, Knots, Side};
 
 /// SplitMix64: a small, fast, well-mixed generator.
 #[derive(Debug, Clone)]
@@ -128,6 +128,82 @@ pub fn push(batch: &mut Batch, rng: &mut Rng, n: usize, end: usize, knots: usize
     batch
         .push(&points, end, &knots)
         .expect("generated splines are valid");
+}
+
+/// The rules [`rules`] cycles through.
+pub const RULES: [&str; 4] = ["pair", "pchip", "akima", "makima"];
+
+/// The slope rule and knot spacing of spline `i` of a [`rules`] batch. Flat splines (every
+/// third) repeat points, which have no chord length: they take uniform knots for chordal
+/// and centripetal.
+pub fn rules_kind(i: usize) -> (&'static str, &'static str) {
+    let spacing = match ((i / 4) % 4, i.is_multiple_of(3)) {
+        (1 | 2, true) => "uniform",
+        (k, _) => KNOTS[k],
+    };
+    (RULES[i % 4], spacing)
+}
+
+/// A batch of the other slope rules: spline `i` takes a random `[START, END]` pair (of
+/// natural, not-a-knot, first and second derivatives), `pchip`, `akima` or `makima` as
+/// `i % 4`, and spacing `(i / 4) % 4`; 2 to 40 points, a third of them with runs of
+/// repeated coordinates (flat runs, steps).
+pub fn rules(dim: usize, splines: usize, seed: u64) -> Batch {
+    assert_eq!(RULES.len(), 4);
+    let mut rng = Rng::new(seed);
+    let mut batch = Batch::new(dim).expect("dim 1 to 4");
+    for i in 0..splines {
+        let scale = 10f64.powf(rng.uniform(-2.0, 3.0));
+        let n = rng.int(2, 40);
+        let (_, spacing) = rules_kind(i);
+        let flat = i.is_multiple_of(3);
+        let mut points = Vec::with_capacity(n * dim);
+        for j in 0..n {
+            for c in 0..dim {
+                let v = if flat {
+                    ((j / 3) as f64 + c as f64).sin().round() * scale
+                } else {
+                    rng.uniform(-1.0, 1.0) * scale
+                };
+                points.push(v);
+            }
+        }
+        let side = |rng: &mut Rng| match rng.int(0, 3) {
+            0 => Side::Natural,
+            1 => Side::NotAKnot,
+            2 => Side::First((0..dim).map(|_| rng.uniform(-1.0, 1.0) * scale).collect()),
+            _ => Side::Second((0..dim).map(|_| rng.uniform(-1.0, 1.0) * scale).collect()),
+        };
+        let end = match i % 4 {
+            0 => End::Pair {
+                start: side(&mut rng),
+                end: side(&mut rng),
+            },
+            1 => End::Pchip,
+            2 => End::Akima,
+            _ => End::Makima,
+        };
+        let knots = match spacing {
+            "chordal" => Knots::Chordal,
+            "centripetal" => Knots::Centripetal,
+            "uniform" => Knots::Uniform,
+            _ => {
+                let mut x = rng.uniform(-10.0, 10.0);
+                Knots::Explicit(
+                    (0..n)
+                        .map(|_| {
+                            x += rng.uniform(0.25, 2.0);
+                            x
+                        })
+                        .collect(),
+                )
+            }
+        };
+        batch
+            .push(&points, end, &knots)
+            .expect("generated splines are valid");
+    }
+    batch
 }
 
 /// `splines` natural splines of `points` random points each with uniform knots: the

@@ -24,7 +24,7 @@ struct InputFile {
 #[serde(deny_unknown_fields)]
 struct InputSpline {
     points: Vec<Vec<f64>>,
-    end: Option<String>,
+    end: Option<serde_json::Value>,
     start_tangent: Option<Vec<f64>>,
     end_tangent: Option<Vec<f64>>,
     tangents: Option<Vec<Vec<f64>>>,
@@ -141,7 +141,7 @@ fn convert(
             })?;
             End::Tangents(v)
         }
-        (None, Some(name)) => End::from_name(name)?,
+        (None, Some(end)) => End::from_json(end)?,
         (None, None) => defaults.end.clone(),
     };
     let end = match end {

@@ -516,10 +516,10 @@ mod tests {
             e.unwrap_err().to_string(),
             "spline 2: point 1 is not finite (NaN)"
         );
-        let e = b.push(&[0.0, 0.0, 1.0, 1.0], End::Periodic, &Knots::Uniform);
+        let e = b.push(&[0.0, 0.0], End::Periodic, &Knots::Uniform);
         assert_eq!(
             e.unwrap_err().to_string(),
-            "spline 2: periodic needs at least 3 points, got 2"
+            "spline 2: periodic needs at least 2 points, got 1"
         );
         assert_eq!(b.len(), 2);
         assert!(Batch::new(5).is_err());

@@ -122,6 +122,27 @@ fn blocked<const D: usize, const R: usize>(table: &[[f32; 12]]) -> Vec<Block<R>>
         .collect()
 }
 
+/// The f64 reference of `curves` under `sampling`, handed to `sink` (what `--precision
+/// f64` writes). It is computed whole and handed over as one chunk, so it needs memory
+/// for all of it (refused beforehand when that is more than the machine has).
+pub fn stream_reference(
+    curves: &Curves,
+    sampling: &Sampling,
+    derivatives: Derivatives,
+    sink: &mut (impl Sink<f64> + ?Sized),
+) -> Result<()> {
+    let layout = Layout::new(curves, sampling, derivatives)?;
+    sink.begin(&layout)?;
+    let len = layout.len();
+    let r = reference_in(curves, layout)?;
+    sink.chunk(&ChunkOut {
+        samples: 0..len,
+        points: &r.points,
+        derivatives: r.derivatives.as_deref(),
+        second_derivatives: r.second_derivatives.as_deref(),
+    })
+}
+
 /// The fast f32 path in pieces of whole splines of about [`CHUNK_SAMPLES`] samples (at
 /// least one spline), each handed to `sink` in order: memory stays bounded by the piece.
 pub fn stream(

@@ -75,23 +75,46 @@ impl Samples {
     }
 }
 
+/// A sample's number: `f32` (what the evaluators write) or `f64` (the reference).
+pub trait Value: bytemuck::Pod + Default + Send + Sync + std::fmt::Display + PartialEq {
+    /// NumPy's name for it: `<f4` or `<f8`.
+    const NPY: &'static str;
+    /// Whether it is NaN.
+    fn nan(self) -> bool;
+}
+
+impl Value for f32 {
+    const NPY: &'static str = "<f4";
+    fn nan(self) -> bool {
+        self.is_nan()
+    }
+}
+
+impl Value for f64 {
+    const NPY: &'static str = "<f8";
+    fn nan(self) -> bool {
+        self.is_nan()
+    }
+}
+
 /// One chunk of results: a contiguous range of the layout's samples, handed to a
-/// [`Sink`] in order by the streaming evaluators.
-pub struct ChunkOut<'a> {
+/// [`Sink`] in order by the streaming evaluators (`f32`; `f64` from
+/// [`crate::cpu::stream_reference`]).
+pub struct ChunkOut<'a, T = f32> {
     /// The chunk's range of the batch's samples.
     pub samples: std::ops::Range<usize>,
     /// Positions, `dim` per sample.
-    pub points: &'a [f32],
+    pub points: &'a [T],
     /// First derivatives, when the layout has them.
-    pub derivatives: Option<&'a [f32]>,
+    pub derivatives: Option<&'a [T]>,
     /// Second derivatives, when the layout has them.
-    pub second_derivatives: Option<&'a [f32]>,
+    pub second_derivatives: Option<&'a [T]>,
 }
 
 /// Where an evaluator's results go: told the layout once, then given every chunk in
 /// order. The writers of `io`, the in-memory [`Samples`] and any closure taking
 /// `&ChunkOut` are sinks.
-pub trait Sink {
+pub trait Sink<T = f32> {
     /// Called once, before the first chunk, with the layout of everything that follows.
     fn begin(&mut self, layout: &Layout) -> Result<()> {
         let _ = layout;
@@ -99,11 +122,11 @@ pub trait Sink {
     }
 
     /// Called with each chunk, in order of its samples.
-    fn chunk(&mut self, chunk: &ChunkOut<'_>) -> Result<()>;
+    fn chunk(&mut self, chunk: &ChunkOut<'_, T>) -> Result<()>;
 }
 
-impl<F: FnMut(&ChunkOut<'_>) -> Result<()>> Sink for F {
-    fn chunk(&mut self, chunk: &ChunkOut<'_>) -> Result<()> {
+impl<T, F: FnMut(&ChunkOut<'_, T>) -> Result<()>> Sink<T> for F {
+    fn chunk(&mut self, chunk: &ChunkOut<'_, T>) -> Result<()> {
         self(chunk)
     }
 }

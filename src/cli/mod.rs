@@ -69,6 +69,10 @@ struct EvalArgs {
     /// (the end value) or nan. Periodic splines wrap.
     #[arg(long, value_enum)]
     extrapolate: Option<ExtrapolateArg>,
+    /// The output's numbers: f32 (what the evaluators compute), or f64 (the CPU's f64
+    /// reference: NPY float64, CSV and JSON with round-trip digits).
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    precision: Precision,
     /// Where to evaluate: auto prefers a GPU and falls back to the CPU.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     backend: BackendChoice,
@@ -101,6 +105,15 @@ enum FormatArg {
     Json,
     /// OUT.npy (float32, samples x dim) with OUT.offsets.npy beside it.
     Npy,
+}
+
+/// `--precision`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Precision {
+    /// Single precision, from the GPU kernels or the fast CPU path.
+    F32,
+    /// Double precision, from the f64 CPU reference.
+    F64,
 }
 
 /// `--extrapolate`.
@@ -227,20 +240,20 @@ impl Backend {
 }
 
 /// Passes chunks on, showing progress on standard error.
-struct Progress<'a> {
-    inner: &'a mut dyn Sink,
+struct Progress<'a, T> {
+    inner: &'a mut dyn Sink<T>,
     total: usize,
     watch: bool,
 }
 
-impl Sink for Progress<'_> {
+impl<T> Sink<T> for Progress<'_, T> {
     fn begin(&mut self, layout: &hermite::Layout) -> Result<()> {
         self.total = layout.len();
         self.watch &= self.total >= PROGRESS_SAMPLES;
         self.inner.begin(layout)
     }
 
-    fn chunk(&mut self, chunk: &ChunkOut<'_>) -> Result<()> {
+    fn chunk(&mut self, chunk: &ChunkOut<'_, T>) -> Result<()> {
         self.inner.chunk(chunk)?;
         if self.watch {
             let end = chunk.samples.end;
@@ -298,26 +311,43 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
     let started = Instant::now();
     let batch = hermite::io::read_input(&args.input, &defaults)?;
     let curves = hermite::solve(batch);
-    let backend = Backend::open(args.backend)?;
     // Progress on standard error, chunk by chunk, when someone is watching a long run.
     let watch = std::io::stderr().is_terminal();
-    let written = hermite::io::write_samples(args.output.as_deref(), format, &curves, |sink| {
-        let mut progress = Progress {
-            inner: sink,
-            total: 0,
-            watch,
-        };
-        let result = backend.stream(&curves, &sampling, derivatives, &mut progress);
-        if progress.watch {
-            eprintln!();
+    let (backend, written) = if args.precision == Precision::F64 {
+        if args.backend == BackendChoice::Gpu {
+            return Err(Error::Invalid(
+                "--precision f64: the GPU kernels compute in f32; use --backend cpu for the \
+                 f64 reference"
+                    .into(),
+            ));
         }
-        result
-    })?;
+        let written =
+            hermite::io::write_samples(args.output.as_deref(), format, &curves, |sink| {
+                hermite::cpu::stream_reference(&curves, &sampling, derivatives, sink)
+            })?;
+        ("cpu (f64 reference)".to_string(), written)
+    } else {
+        let backend = Backend::open(args.backend)?;
+        let written =
+            hermite::io::write_samples(args.output.as_deref(), format, &curves, |sink| {
+                let mut progress = Progress {
+                    inner: sink,
+                    total: 0,
+                    watch,
+                };
+                let result = backend.stream(&curves, &sampling, derivatives, &mut progress);
+                if progress.watch {
+                    eprintln!();
+                }
+                result
+            })?;
+        (backend.describe(), written)
+    };
     if let Some(path) = &args.output {
         eprintln!(
             "hermite: {written} samples of {} splines on {} in {:.3} s -> {}",
             curves.len(),
-            backend.describe(),
+            backend,
             started.elapsed().as_secs_f64(),
             path.display()
         );

@@ -8,7 +8,7 @@ use super::{AXES, AtomicFile, Defaults};
 use crate::batch::{Batch, MAX_DIM};
 use crate::curves::Curves;
 use crate::error::{Error, Problem, Result};
-use crate::samples::{ChunkOut, Sink};
+use crate::samples::{ChunkOut, Sink, Value};
 use crate::sampling::{Derivatives, Layout};
 
 /// Parses CSV rows into a batch; rows with the same label in the first column form one
@@ -117,7 +117,7 @@ impl<'a> Writer<'a> {
     }
 }
 
-impl Sink for Writer<'_> {
+impl<T: Value> Sink<T> for Writer<'_> {
     fn begin(&mut self, layout: &Layout) -> Result<()> {
         write_header(self.out, layout.dim, layout.derivatives)
             .map_err(|e| Error::io(&self.name, e))?;
@@ -125,13 +125,13 @@ impl Sink for Writer<'_> {
         Ok(())
     }
 
-    fn chunk(&mut self, chunk: &ChunkOut<'_>) -> Result<()> {
+    fn chunk(&mut self, chunk: &ChunkOut<'_, T>) -> Result<()> {
         let layout = self.layout.as_ref().expect("begin comes first");
         write_chunk(self.out, self.curves, layout, chunk).map_err(|e| Error::io(&self.name, e))
     }
 }
 
-impl super::Writer for Writer<'_> {
+impl<T: Value> super::Writer<T> for Writer<'_> {
     fn finish(self: Box<Self>) -> Result<Vec<AtomicFile>> {
         Ok(Vec::new())
     }
@@ -150,11 +150,11 @@ fn write_header(out: &mut dyn Write, dim: usize, derivatives: Derivatives) -> st
 }
 
 /// Writes one row per sample of `chunk`.
-fn write_chunk(
+fn write_chunk<T: Value>(
     out: &mut dyn Write,
     curves: &Curves,
     layout: &Layout,
-    chunk: &ChunkOut<'_>,
+    chunk: &ChunkOut<'_, T>,
 ) -> std::io::Result<()> {
     use rayon::prelude::*;
     // Formatting numbers is the slow part: pieces are formatted in parallel, written in order.
@@ -178,11 +178,11 @@ fn write_chunk(
 const ROWS_PER_PIECE: usize = 1 << 15;
 
 /// Formats the rows of samples `rows` (a sub-range of `chunk.samples`).
-fn format_rows(
+fn format_rows<T: Value>(
     out: &mut Vec<u8>,
     curves: &Curves,
     layout: &Layout,
-    chunk: &ChunkOut<'_>,
+    chunk: &ChunkOut<'_, T>,
     rows: std::ops::Range<usize>,
 ) -> std::io::Result<()> {
     let dim = layout.dim;

@@ -11,7 +11,7 @@ use crate::batch::{Batch, End, MAX_DIM};
 use crate::curves::Curves;
 use crate::error::{Error, Problem, Result};
 use crate::knots::Knots;
-use crate::samples::{ChunkOut, Sink};
+use crate::samples::{ChunkOut, Sink, Value};
 use crate::sampling::Layout;
 
 #[derive(Deserialize)]
@@ -163,7 +163,7 @@ fn convert(
 /// JSON output, `{"splines": [{"t": [...], "points": [[...]], "derivatives": [[...]]}]}`,
 /// written spline by spline as chunks arrive: a spline's arrays are written once all of
 /// its samples are in, so only a spline that straddles two chunks is held back.
-pub struct Writer<'a> {
+pub struct Writer<'a, T = f32> {
     out: &'a mut dyn Write,
     name: PathBuf,
     curves: &'a Curves,
@@ -172,10 +172,10 @@ pub struct Writer<'a> {
     next: usize,
     /// The samples of spline `next` from earlier chunks: positions and each order of
     /// derivatives.
-    held: [Vec<f32>; 3],
+    held: [Vec<T>; 3],
 }
 
-impl<'a> Writer<'a> {
+impl<'a, T: Value> Writer<'a, T> {
     /// Writes to `out` (named `name` in errors) the samples of `curves`.
     pub fn new(out: &'a mut dyn Write, name: PathBuf, curves: &'a Curves) -> Self {
         Writer {
@@ -188,7 +188,7 @@ impl<'a> Writer<'a> {
         }
     }
 
-    fn take_chunk(&mut self, chunk: &ChunkOut<'_>) -> std::io::Result<()> {
+    fn take_chunk(&mut self, chunk: &ChunkOut<'_, T>) -> std::io::Result<()> {
         let layout = self.layout.as_ref().expect("begin comes first");
         let (dim, offsets) = (layout.dim, &layout.offsets);
         let arrays = [
@@ -227,12 +227,12 @@ impl<'a> Writer<'a> {
 
 /// Writes spline `s` whole: its parameters, positions and derivatives (`arrays`:
 /// positions, first and second derivatives, the last two where asked for).
-fn spline(
+fn spline<T: Value>(
     out: &mut dyn Write,
     curves: &Curves,
     layout: &Layout,
     s: usize,
-    arrays: [Option<&[f32]>; 3],
+    arrays: [Option<&[T]>; 3],
 ) -> std::io::Result<()> {
     if s > 0 {
         out.write_all(b",")?;
@@ -251,7 +251,7 @@ fn spline(
     out.write_all(b"}")
 }
 
-impl Sink for Writer<'_> {
+impl<T: Value> Sink<T> for Writer<'_, T> {
     fn begin(&mut self, layout: &Layout) -> Result<()> {
         self.layout = Some(layout.clone());
         self.out
@@ -259,12 +259,12 @@ impl Sink for Writer<'_> {
             .map_err(|e| Error::io(&self.name, e))
     }
 
-    fn chunk(&mut self, chunk: &ChunkOut<'_>) -> Result<()> {
+    fn chunk(&mut self, chunk: &ChunkOut<'_, T>) -> Result<()> {
         self.take_chunk(chunk).map_err(|e| Error::io(&self.name, e))
     }
 }
 
-impl super::Writer for Writer<'_> {
+impl<T: Value> super::Writer<T> for Writer<'_, T> {
     fn finish(self: Box<Self>) -> Result<Vec<AtomicFile>> {
         debug_assert!(
             self.layout
@@ -279,14 +279,14 @@ impl super::Writer for Writer<'_> {
 }
 
 /// `[[x, y], ...]`: the samples in `values`, `dim` a row (NaN as `null`).
-fn rows(out: &mut dyn Write, values: &[f32], dim: usize) -> std::io::Result<()> {
+fn rows<T: Value>(out: &mut dyn Write, values: &[T], dim: usize) -> std::io::Result<()> {
     out.write_all(b"[")?;
     for (i, row) in values.chunks_exact(dim).enumerate() {
         out.write_all(if i > 0 { b",[" } else { b"[" })?;
         for (c, v) in row.iter().enumerate() {
             let sep = if c > 0 { "," } else { "" };
             // JSON has no NaN: a value outside the knots under `--extrapolate nan` is null.
-            if v.is_nan() {
+            if v.nan() {
                 write!(out, "{sep}null")?;
             } else {
                 write!(out, "{sep}{v}")?;

@@ -16,7 +16,7 @@ use crate::batch::{Batch, End};
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::knots::Knots;
-use crate::samples::{ChunkOut, Sink};
+use crate::samples::{ChunkOut, Sink, Value};
 use crate::sampling::{Layout, Parameters};
 
 /// Defaults for splines that do not say (all CSV and NPY splines; JSON splines without the key).
@@ -129,7 +129,7 @@ impl Format {
 
 /// One output format: a [`Sink`] for the samples that, once every chunk is in, finishes
 /// its text and hands back the sibling files it wrote, for committing with the main one.
-trait Writer: Sink {
+trait Writer<T>: Sink<T> {
     fn finish(self: Box<Self>) -> Result<Vec<AtomicFile>>;
 }
 
@@ -138,11 +138,11 @@ trait Writer: Sink {
 /// streams its results into the sink it is given; every format is written chunk by chunk,
 /// so memory stays bounded by the chunk size (JSON holds back at most the one spline that
 /// straddles two chunks). Returns the number of samples written.
-pub fn write_samples(
+pub fn write_samples<T: Value>(
     path: Option<&Path>,
     format: Format,
     curves: &Curves,
-    evaluate: impl FnOnce(&mut dyn Sink) -> Result<()>,
+    evaluate: impl FnOnce(&mut dyn Sink<T>) -> Result<()>,
 ) -> Result<usize> {
     let name = path.map_or(PathBuf::from("standard output"), Path::to_path_buf);
     let mut main = path.map(AtomicFile::create).transpose()?;
@@ -162,7 +162,7 @@ pub fn write_samples(
     };
     let total;
     let siblings = {
-        let mut writer: Box<dyn Writer + '_> = match format {
+        let mut writer: Box<dyn Writer<T> + '_> = match format {
             Format::Csv => Box::new(csv::Writer::new(&mut *out, name.clone(), curves)),
             Format::Json => Box::new(json::Writer::new(&mut *out, name.clone(), curves)),
             Format::Npy => Box::new(npy::Writer::new(&mut *out, path.expect("npy has a path"))),
@@ -183,18 +183,18 @@ pub fn write_samples(
 }
 
 /// Passes everything on, noting the total from the layout.
-struct Counted<'a> {
-    inner: &'a mut dyn Writer,
+struct Counted<'a, T> {
+    inner: &'a mut dyn Writer<T>,
     total: usize,
 }
 
-impl Sink for Counted<'_> {
+impl<T> Sink<T> for Counted<'_, T> {
     fn begin(&mut self, layout: &Layout) -> Result<()> {
         self.total = layout.len();
         self.inner.begin(layout)
     }
 
-    fn chunk(&mut self, chunk: &ChunkOut<'_>) -> Result<()> {
+    fn chunk(&mut self, chunk: &ChunkOut<'_, T>) -> Result<()> {
         self.inner.chunk(chunk)
     }
 }

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use super::AtomicFile;
 use crate::error::{Error, Result};
-use crate::samples::{ChunkOut, Sink};
+use crate::samples::{ChunkOut, Sink, Value};
 use crate::sampling::Layout;
 
 /// Writes the `.npy` header for an array of `descr` (`<f4`, `<u8`) and `shape`.
@@ -41,14 +41,16 @@ pub fn write_f32(
     write_data(out, values)
 }
 
-/// Writes float32 values with no header (the body of an array, piece by piece).
-pub fn write_data(out: &mut (impl Write + ?Sized), values: &[f32]) -> std::io::Result<()> {
+/// Writes values with no header (the body of an array, piece by piece), little-endian.
+pub fn write_data<T: Value>(out: &mut (impl Write + ?Sized), values: &[T]) -> std::io::Result<()> {
     if cfg!(target_endian = "little") {
         out.write_all(bytemuck::cast_slice(values))
     } else {
-        values
-            .iter()
-            .try_for_each(|v| out.write_all(&v.to_le_bytes()))
+        values.iter().try_for_each(|v| {
+            let mut bytes = bytemuck::bytes_of(v).to_vec();
+            bytes.reverse();
+            out.write_all(&bytes)
+        })
     }
 }
 
@@ -115,7 +117,7 @@ fn into(
     f(file.writer()).map_err(|e| Error::io(path, e))
 }
 
-impl Sink for Writer<'_> {
+impl<T: Value> Sink<T> for Writer<'_> {
     fn begin(&mut self, layout: &Layout) -> Result<()> {
         let mut offsets = AtomicFile::create(self.sibling("offsets"))?;
         let starts: Vec<u64> = layout.offsets[..layout.splines()]
@@ -136,17 +138,17 @@ impl Sink for Writer<'_> {
         ];
         for (wanted, name) in orders.into_iter().filter(|o| o.0) {
             let mut d = AtomicFile::create(self.sibling(name))?;
-            into(&mut d, |w| header(w, "<f4", &shape))?;
+            into(&mut d, |w| header(w, T::NPY, &shape))?;
             if wanted && name == "derivatives" {
                 self.derivatives = Some(d);
             } else {
                 self.second_derivatives = Some(d);
             }
         }
-        header(self.out, "<f4", &shape).map_err(|e| Error::io(self.path, e))
+        header(self.out, T::NPY, &shape).map_err(|e| Error::io(self.path, e))
     }
 
-    fn chunk(&mut self, chunk: &ChunkOut<'_>) -> Result<()> {
+    fn chunk(&mut self, chunk: &ChunkOut<'_, T>) -> Result<()> {
         write_data(self.out, chunk.points).map_err(|e| Error::io(self.path, e))?;
         if let (Some(f), Some(d)) = (self.derivatives.as_mut(), chunk.derivatives) {
             into(f, |w| write_data(w, d))?;
@@ -159,7 +161,7 @@ impl Sink for Writer<'_> {
     }
 }
 
-impl super::Writer for Writer<'_> {
+impl<T: Value> super::Writer<T> for Writer<'_> {
     fn finish(self: Box<Self>) -> Result<Vec<AtomicFile>> {
         let files = self.offsets.into_iter().chain(self.parameters);
         let files = files.chain(self.derivatives);

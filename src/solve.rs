@@ -463,7 +463,12 @@ fn open<const D: usize, G: Gaps>(
     // End rows: (diag, upper) of the first, (lower, diag) of the last, and their sides; the
     // matrix's code (for reusing its factorisation) from the kinds of row.
     let ((d0, u0), (ln, dn), code);
-    if n == 3 && matches!((start, finish), (Row::NotAKnot, Row::NotAKnot)) {
+    if let (Row::Natural, Row::Natural) = (start, finish) {
+        // The common case, kept short (the general arm below gives the same).
+        ((d0, u0), (ln, dn), code) = ((2.0, 1.0), (1.0, 2.0), 16);
+        m[0] = delta(0).map(|v| 3.0 * v);
+        m[last] = delta(n - 2).map(|v| 3.0 * v);
+    } else if n == 3 && matches!((start, finish), (Row::NotAKnot, Row::NotAKnot)) {
         // As SciPy: both conditions fall on the one interior knot; one parabola.
         ((d0, u0), (ln, dn), code) = ((1.0, 1.0), (1.0, 1.0), 2);
         let (a, b) = (delta(0), delta(1));

@@ -155,19 +155,32 @@ fn eval(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) i
         tile[i] = segment(first_segment + i);
     }
     workgroupBarrier();
+    // Where S divides TILE, an invocation's samples all sit at one j = i mod S: its bases
+    // are read once, not once a sample (on lavapipe each table read is a loop over the
+    // SIMD lanes, dearer than the arithmetic it feeds). The condition is a constant.
+    let hoisted = TILE % SAMPLES == 0u;
+    let j0 = i % SAMPLES;
+    var w = table[3u * j0];
+    var dw = table[3u * j0 + 1u];
+    var ddw = table[3u * j0 + 2u];
     for (var r = i; r < count * SAMPLES; r += TILE) {
         let l = r / SAMPLES;
         let j = r - l * SAMPLES;
         let s = tile[l];
+        if !hoisted {
+            w = table[3u * j];
+            dw = table[3u * j + 1u];
+            ddw = table[3u * j + 2u];
+        }
         var derivative = Vec(0.0);
         var second = Vec(0.0);
         if DERIVATIVES >= 1u {
-            derivative = hermite_d1(table[3u * j + 1u], s);
+            derivative = hermite_d1(dw, s);
         }
         if DERIVATIVES >= 2u {
-            second = hermite_d2(table[3u * j + 2u], s);
+            second = hermite_d2(ddw, s);
         }
-        store(s.first + j, hermite(table[3u * j], s), derivative, second);
+        store(s.first + j, hermite(w, s), derivative, second);
     }
     // The final knot (u = 1) of a spline whose last segment is here.
     if i < count && tile[i].last {

@@ -6,7 +6,8 @@
 // per point), `TILE` (segments per workgroup and the workgroup size, from `TILE` in
 // src/gpu/layout.rs), `Vec` (a point: f32 or vecDIM<f32>), `NODE_VEC4S` (vec4 records per
 // node) and `head`/`tail` (a point and a slope out of them), the output's `Element` type, how many
-// make a sample (`ELEMENTS`) and `element(v, c)`. WGSL cannot choose a type by override
+// make a sample (`ELEMENTS`) and `element(v, c)`, and `Pair` (two points in one vector where
+// they fit) with `low`/`high`. WGSL cannot choose a type by override
 // constant, llvmpipe pays per store rather than per component, and the arithmetic should
 // cover DIM components without relying on the driver to drop the others: so the prelude
 // fixes them per dim.
@@ -145,14 +146,26 @@ fn sample_at(s: Segment, sample: u32, u: f32) {
     store(sample, hermite(bases(u), s), derivative, second);
 }
 
-var<workgroup> tile: array<Segment, TILE>;
+// What the samples of `eval` read of a staged segment: p0 and p1 - p0, d0 and d1 in a
+// `Pair` each (on lavapipe a workgroup-memory read is a loop over the SIMD lanes, one
+// per vector, so two reads rather than four).
+struct Staged {
+    p: Pair,
+    d: Pair,
+    inv_h: f32,
+    first: u32,
+}
+
+var<workgroup> tile: array<Staged, TILE>;
 
 @compute @workgroup_size(TILE)
 fn eval(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) i: u32) {
     let first_segment = wg.x * TILE;
     let count = min(TILE, params.segments - first_segment);
+    var own: Segment;
     if i < count {
-        tile[i] = segment(first_segment + i);
+        own = segment(first_segment + i);
+        tile[i] = Staged(Pair(own.p0, own.dp), Pair(own.d0, own.d1), own.inv_h, own.first);
     }
     workgroupBarrier();
     // Where S divides TILE, an invocation's samples all sit at one j = i mod S: its bases
@@ -166,7 +179,8 @@ fn eval(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) i
     for (var r = i; r < count * SAMPLES; r += TILE) {
         let l = r / SAMPLES;
         let j = r - l * SAMPLES;
-        let s = tile[l];
+        let t = tile[l];
+        let s = Segment(low(t.p), high(t.p), low(t.d), high(t.d), t.inv_h, t.first, false);
         if !hoisted {
             w = table[3u * j];
             dw = table[3u * j + 1u];
@@ -183,8 +197,8 @@ fn eval(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) i
         store(s.first + j, hermite(w, s), derivative, second);
     }
     // The final knot (u = 1) of a spline whose last segment is here.
-    if i < count && tile[i].last {
-        sample_at(tile[i], tile[i].first + SAMPLES, 1.0);
+    if i < count && own.last {
+        sample_at(own, own.first + SAMPLES, 1.0);
     }
 }
 

@@ -18,7 +18,9 @@ const AT: &str = include_str!("../../shaders/at.wgsl");
 /// fixes what WGSL cannot choose by override constant. `Vec`, a point's type, keeps the
 /// arithmetic to `dim` components without relying on the driver to drop unused ones;
 /// `Element` is the output's element type, one vector store per sample (three scalar
-/// stores for dim 3, whose vec3 array elements would be padded to 16 bytes);
+/// stores for dim 3, whose vec3 array elements would be padded to 16 bytes); `Pair`
+/// holds two points in one vector where they fit (`low`/`high` read them back), so that
+/// the tiles kernel reads a staged segment in few loads;
 /// `NODE_VEC4S` is the node record's size, and `head`/`tail` read a point and a slope out
 /// of its vec4s. `TILE` (the workgroup size) comes from [`TILE`] here, so the two cannot
 /// disagree.
@@ -39,6 +41,12 @@ fn prelude(dim: usize) -> String {
         3 => ("vec3<f32>", "v.xyz", "v.xyz", "f32", 3, "v[c]"),
         _ => ("vec4<f32>", "v", "v", "vec4<f32>", 1, "v"),
     };
+    // Two points in one vector where they fit (dim 1 and 2), else an array of two.
+    let (pair, low, high) = match dim {
+        1 => ("vec2<f32>", "p.x", "p.y"),
+        2 => ("vec4<f32>", "p.xy", "p.zw"),
+        _ => ("array<Vec, 2>", "p[0]", "p[1]"),
+    };
     format!(
         "// Prelude for dim {dim}, written by shader() in src/gpu/pipelines.rs.\n\
          const DIM: u32 = {dim}u;\n\
@@ -49,7 +57,10 @@ fn prelude(dim: usize) -> String {
          fn tail(v: vec4<f32>) -> Vec {{ return {tail}; }}\n\
          alias Element = {element};\n\
          const ELEMENTS: u32 = {elements}u;\n\
-         fn element(v: Vec, c: u32) -> Element {{ return {pick}; }}\n\n",
+         fn element(v: Vec, c: u32) -> Element {{ return {pick}; }}\n\
+         alias Pair = {pair};\n\
+         fn low(p: Pair) -> Vec {{ return {low}; }}\n\
+         fn high(p: Pair) -> Vec {{ return {high}; }}\n\n",
         vec4s = node_vec4s(dim),
     )
 }

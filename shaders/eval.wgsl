@@ -6,7 +6,8 @@
 // per point), `TILE` (segments per workgroup and the workgroup size, from `TILE` in
 // src/gpu/layout.rs), `Vec` (a point: f32 or vecDIM<f32>), `NODE_VEC4S` (vec4 records per
 // node) and `head`/`tail` (a point and a slope out of them), the output's `Element` type, how many
-// make a sample (`ELEMENTS`) and `element(v, c)`. WGSL cannot choose a type by override
+// make a sample (`ELEMENTS`) and `element(v, c)`, and `Pair` (two points in one vector where
+// they fit) with `low`/`high`. WGSL cannot choose a type by override
 // constant, llvmpipe pays per store rather than per component, and the arithmetic should
 // cover DIM components without relying on the driver to drop the others: so the prelude
 // fixes them per dim.
@@ -145,33 +146,59 @@ fn sample_at(s: Segment, sample: u32, u: f32) {
     store(sample, hermite(bases(u), s), derivative, second);
 }
 
-var<workgroup> tile: array<Segment, TILE>;
+// What the samples of `eval` read of a staged segment: p0 and p1 - p0, d0 and d1 in a
+// `Pair` each (on lavapipe a workgroup-memory read is a loop over the SIMD lanes, one
+// per vector, so two reads rather than four).
+struct Staged {
+    p: Pair,
+    d: Pair,
+    inv_h: f32,
+    first: u32,
+}
+
+var<workgroup> tile: array<Staged, TILE>;
 
 @compute @workgroup_size(TILE)
 fn eval(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) i: u32) {
     let first_segment = wg.x * TILE;
     let count = min(TILE, params.segments - first_segment);
+    var own: Segment;
     if i < count {
-        tile[i] = segment(first_segment + i);
+        own = segment(first_segment + i);
+        tile[i] = Staged(Pair(own.p0, own.dp), Pair(own.d0, own.d1), own.inv_h, own.first);
     }
     workgroupBarrier();
+    // Where S divides TILE, an invocation's samples all sit at one j = i mod S: its bases
+    // are read once, not once a sample (on lavapipe each table read is a loop over the
+    // SIMD lanes, dearer than the arithmetic it feeds). The condition is a constant.
+    let hoisted = TILE % SAMPLES == 0u;
+    let j0 = i % SAMPLES;
+    var w = table[3u * j0];
+    var dw = table[3u * j0 + 1u];
+    var ddw = table[3u * j0 + 2u];
     for (var r = i; r < count * SAMPLES; r += TILE) {
         let l = r / SAMPLES;
         let j = r - l * SAMPLES;
-        let s = tile[l];
+        let t = tile[l];
+        let s = Segment(low(t.p), high(t.p), low(t.d), high(t.d), t.inv_h, t.first, false);
+        if !hoisted {
+            w = table[3u * j];
+            dw = table[3u * j + 1u];
+            ddw = table[3u * j + 2u];
+        }
         var derivative = Vec(0.0);
         var second = Vec(0.0);
         if DERIVATIVES >= 1u {
-            derivative = hermite_d1(table[3u * j + 1u], s);
+            derivative = hermite_d1(dw, s);
         }
         if DERIVATIVES >= 2u {
-            second = hermite_d2(table[3u * j + 2u], s);
+            second = hermite_d2(ddw, s);
         }
-        store(s.first + j, hermite(table[3u * j], s), derivative, second);
+        store(s.first + j, hermite(w, s), derivative, second);
     }
     // The final knot (u = 1) of a spline whose last segment is here.
-    if i < count && tile[i].last {
-        sample_at(tile[i], tile[i].first + SAMPLES, 1.0);
+    if i < count && own.last {
+        sample_at(own, own.first + SAMPLES, 1.0);
     }
 }
 

@@ -105,6 +105,8 @@ enum FormatArg {
     Json,
     /// OUT.npy (float32, samples x dim) with OUT.offsets.npy beside it.
     Npy,
+    /// One SVG `<path>` per spline of its exact cubic Bézier segments (x and y; no samples).
+    Svg,
 }
 
 /// `--precision`.
@@ -272,6 +274,7 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
         (Some(FormatArg::Csv), _) => Format::Csv,
         (Some(FormatArg::Json), _) => Format::Json,
         (Some(FormatArg::Npy), _) => Format::Npy,
+        (Some(FormatArg::Svg), _) => Format::Svg,
         (None, Some(path)) => Format::from_path(path),
         (None, None) => Format::Csv,
     };
@@ -308,9 +311,33 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
     sampling.validate()?;
     let derivatives = Derivatives::from_order(args.derivatives.unwrap_or(0))
         .expect("clap keeps the order to 1 or 2");
+    if format == Format::Svg
+        && (given.iter().any(|&g| g)
+            || args.derivatives.is_some()
+            || args.precision == Precision::F64)
+    {
+        return Err(Error::Invalid(
+            "svg output writes the exact Bézier segments: --samples, --tolerance, --at, \
+             --derivatives and --precision do not apply"
+                .into(),
+        ));
+    }
     let started = Instant::now();
     let batch = hermite::io::read_input(&args.input, &defaults)?;
     let curves = hermite::solve(batch);
+    if format == Format::Svg {
+        hermite::io::write_svg(args.output.as_deref(), &curves)?;
+        if let Some(path) = &args.output {
+            eprintln!(
+                "hermite: {} splines ({} Bézier segments) in {:.3} s -> {}",
+                curves.len(),
+                curves.total_segments(),
+                started.elapsed().as_secs_f64(),
+                path.display()
+            );
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
     // Progress on standard error, chunk by chunk, when someone is watching a long run.
     let watch = std::io::stderr().is_terminal();
     let (backend, written) = if args.precision == Precision::F64 {

@@ -6,6 +6,7 @@ pub mod csv;
 pub mod json;
 pub mod npy;
 pub mod npy_read;
+pub mod svg;
 
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -114,6 +115,8 @@ pub enum Format {
     Json,
     /// One float32 array of shape (samples, dim), offsets in a sibling `.offsets.npy`.
     Npy,
+    /// The exact cubic Bézier segments of each spline as an SVG `<path>` (no samples).
+    Svg,
 }
 
 impl Format {
@@ -122,6 +125,7 @@ impl Format {
         match path.extension().and_then(|e| e.to_str()) {
             Some("json") => Format::Json,
             Some("npy") => Format::Npy,
+            Some("svg") => Format::Svg,
             _ => Format::Csv,
         }
     }
@@ -144,6 +148,11 @@ pub fn write_samples<T: Value>(
     curves: &Curves,
     evaluate: impl FnOnce(&mut dyn Sink<T>) -> Result<()>,
 ) -> Result<usize> {
+    if format == Format::Svg {
+        return Err(Error::Invalid(
+            "svg output has no samples: write it with write_svg".into(),
+        ));
+    }
     let name = path.map_or(PathBuf::from("standard output"), Path::to_path_buf);
     let mut main = path.map(AtomicFile::create).transpose()?;
     let stdout = std::io::stdout();
@@ -166,6 +175,7 @@ pub fn write_samples<T: Value>(
             Format::Csv => Box::new(csv::Writer::new(&mut *out, name.clone(), curves)),
             Format::Json => Box::new(json::Writer::new(&mut *out, name.clone(), curves)),
             Format::Npy => Box::new(npy::Writer::new(&mut *out, path.expect("npy has a path"))),
+            Format::Svg => unreachable!("refused above"),
         };
         let mut counted = Counted {
             inner: &mut *writer,
@@ -180,6 +190,30 @@ pub fn write_samples<T: Value>(
         .chain(siblings)
         .try_for_each(AtomicFile::commit)?;
     Ok(total)
+}
+
+/// Writes `curves` as SVG (see [`svg`]) to `path`, atomically, or to standard output.
+/// SVG draws x and y: splines of one coordinate are refused.
+pub fn write_svg(path: Option<&Path>, curves: &Curves) -> Result<()> {
+    if curves.dim() < 2 {
+        return Err(Error::Invalid(
+            "svg output draws x and y: these splines have 1 coordinate (it takes 2 to 4)".into(),
+        ));
+    }
+    match path {
+        Some(path) => {
+            let mut file = AtomicFile::create(path)?;
+            svg::write(file.writer(), curves).map_err(|e| Error::io(path, e))?;
+            file.commit()
+        }
+        None => {
+            let stdout = std::io::stdout();
+            let mut out = std::io::BufWriter::new(stdout.lock());
+            let name = Path::new("standard output");
+            svg::write(&mut out, curves).map_err(|e| Error::io(name, e))?;
+            out.flush().map_err(|e| Error::io(name, e))
+        }
+    }
 }
 
 /// Passes everything on, noting the total from the layout.

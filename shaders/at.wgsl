@@ -3,7 +3,8 @@
 // which has already wrapped (periodic) or clamped each parameter in f64.
 //
 // `shader(dim)` in src/gpu/pipelines.rs puts the same prelude before this file as before
-// eval.wgsl (`Vec`, `NODE_VEC4S`, `head`/`tail`, `Element`, `ELEMENTS`, `element`, `TILE`).
+// eval.wgsl (`Vec`, `node_point`/`node_slope`/`node_step`, `Element`, `ELEMENTS`, `element`,
+// `TILE`).
 //
 // A knot and a parameter are each an f32 pair (hi, lo) whose sum is the f64 value: the
 // segment is found by a binary search comparing pairs, and u = (t - x_k) / h is formed
@@ -23,7 +24,7 @@ struct Params {
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
-// Per node, NODE_VEC4S records: (point.xy, slope.xy) for DIM <= 2, else point, slope.
+// Per node, its point, slope and step to the next node (layout::node_fields), in vec4s.
 @group(0) @binding(1) var<storage, read> nodes: array<vec4<f32>>;
 // Per node its knot as (hi, lo).
 @group(0) @binding(2) var<storage, read> knots: array<vec2<f32>>;
@@ -32,20 +33,6 @@ struct Params {
 @group(0) @binding(4) var<storage, read_write> points: array<Element>;
 @group(0) @binding(5) var<storage, read_write> derivatives: array<Element>;
 @group(0) @binding(6) var<storage, read_write> second_derivatives: array<Element>;
-
-fn point(n: u32) -> Vec {
-    if NODE_VEC4S == 1u {
-        return head(nodes[n]);
-    }
-    return head(nodes[2u * n]);
-}
-
-fn slope(n: u32) -> Vec {
-    if NODE_VEC4S == 1u {
-        return tail(nodes[n]);
-    }
-    return head(nodes[2u * n + 1u]);
-}
 
 // a <= b for (hi, lo) pairs: hi is the rounded value, so pairs order as their sums do.
 fn at_most(a: vec2<f32>, b: vec2<f32>) -> bool {
@@ -82,8 +69,7 @@ fn piece(n: u32) -> Piece {
     let a = knots[n];
     let b = knots[n + 1u];
     let h = (b.x - a.x) + (b.y - a.y);
-    let p0 = point(n);
-    return Piece(a, h, p0, point(n + 1u) - p0, h * slope(n), h * slope(n + 1u));
+    return Piece(a, h, node_point(n), node_step(n), h * node_slope(n), h * node_slope(n + 1u));
 }
 
 // The last segment in start..count-1 of the spline from node `first` whose first knot is

@@ -4,8 +4,8 @@
 //
 // `shader(dim)` in src/gpu/pipelines.rs puts a prelude before this file: `DIM` (coordinates
 // per point), `TILE` (segments per workgroup and the workgroup size, from `TILE` in
-// src/gpu/layout.rs), `Vec` (a point: f32 or vecDIM<f32>), `NODE_VEC4S` (vec4 records per
-// node) and `head`/`tail` (a point and a slope out of them), the output's `Element` type, how many
+// src/gpu/layout.rs), `Vec` (a point: f32 or vecDIM<f32>), `node_point`, `node_slope`
+// and `node_step` (a node's fields out of its vec4 records), the output's `Element` type, how many
 // make a sample (`ELEMENTS`) and `element(v, c)`, and `Pair` (two points in one vector where
 // they fit) with `low`/`high`. WGSL cannot choose a type by override
 // constant, llvmpipe pays per store rather than per component, and the arithmetic should
@@ -31,7 +31,7 @@ struct Params {
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
-// Per node, NODE_VEC4S records: (point.xy, slope.xy) for DIM <= 2, else point, slope.
+// Per node, its point, slope and step to the next node (layout::node_fields), in vec4s.
 @group(0) @binding(1) var<storage, read> nodes: array<vec4<f32>>;
 // Per segment: its first node | LAST_SEGMENT for a spline's last, and the bits of its h.
 @group(0) @binding(2) var<storage, read> segments: array<vec2<u32>>;
@@ -43,19 +43,6 @@ struct Params {
 @group(0) @binding(6) var<storage, read_write> second_derivatives: array<Element>;
 
 // A node's point and slope.
-struct Node {
-    p: Vec,
-    m: Vec,
-}
-
-fn node(n: u32) -> Node {
-    if NODE_VEC4S == 1u {
-        let r = nodes[n];
-        return Node(head(r), tail(r));
-    }
-    return Node(head(nodes[2u * n]), head(nodes[2u * n + 1u]));
-}
-
 // What evaluating a segment needs: p0, p1 - p0, d0 = h m0, d1 = h m1, 1/h, the index of
 // its first sample, and whether it ends its spline.
 struct Segment {
@@ -72,11 +59,12 @@ fn segment(g: u32) -> Segment {
     let entry = segments[g];
     let n = entry.x & ~LAST_SEGMENT;
     let h = bitcast<f32>(entry.y);
-    let a = node(n);
-    let b = node(n + 1u);
     // Every spline finished before this segment added one final sample.
     let first = g * SAMPLES + (n - g);
-    return Segment(a.p, b.p - a.p, h * a.m, h * b.m, 1.0 / h, first, (entry.x & LAST_SEGMENT) != 0u);
+    // p1 - p0 is the node's packed step, formed in f64: subtracting two rounded points
+    // would lose the digits that close points far from zero share.
+    return Segment(node_point(n), node_step(n), h * node_slope(n), h * node_slope(n + 1u),
+        1.0 / h, first, (entry.x & LAST_SEGMENT) != 0u);
 }
 
 // (H0, H1, H2, H3)(u), as `bases` in src/basis.rs, factored:

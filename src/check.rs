@@ -6,7 +6,8 @@ use crate::samples::Samples;
 use crate::sampling::{Layout, Sampling};
 
 /// Largest accepted error of an f32 sample, relative to the magnitude of its segment's
-/// control data (`max |p0|, |p1|, |h m0|, |h m1|`; divided by `h` for derivatives).
+/// control data (`max |p0|, |p1|, |h m0|, |h m1|`; for derivatives `max |p1 - p0|, |h m0|,
+/// |h m1|` divided by `h`: see [`segment_scale`]).
 /// Not zero because the f32 paths round the control data, the bases and seven
 /// multiply-adds (each at most 2^-24 relative, about 6e-8); the sum of the bases'
 /// magnitudes is at most about 1.3 (1.5 for derivatives), so the worst case is near 1e-6:
@@ -46,35 +47,34 @@ impl Comparison {
     }
 }
 
-/// The scales samples of segment `k` of spline `s` are measured against: the largest
-/// magnitude of its control data (`p0`, `p1`, `h m0`, `h m1`), and that divided by `h` for
-/// derivatives.
+/// The scales samples of segment `k` of spline `s` are measured against: for positions
+/// the largest magnitude of its control data (`p0`, `p1`, `h m0`, `h m1`); for derivatives
+/// that of what they are made of, `p1 - p0`, `h m0` and `h m1`, over `h`. (The points
+/// themselves do not enter a derivative: the evaluators form `p1 - p0` in f64 before
+/// rounding, so close points far from zero keep their difference, and so must the check.)
 pub fn segment_scale(curves: &Curves, s: usize, k: usize) -> (f64, f64) {
     let dim = curves.dim();
     let (x, p, m) = (curves.knots(s), curves.points(s), curves.slopes(s));
     let h = x[k + 1] - x[k];
-    let scale = (0..dim)
-        .flat_map(|j| {
-            [
-                p[k * dim + j],
-                p[(k + 1) * dim + j],
-                h * m[k * dim + j],
-                h * m[(k + 1) * dim + j],
-            ]
-        })
-        .fold(f64::MIN_POSITIVE, |a, v| a.max(v.abs()));
-    (scale, scale / h)
+    let largest = |values: &mut dyn Iterator<Item = f64>| {
+        values.fold(f64::MIN_POSITIVE, |a, v| a.max(v.abs()))
+    };
+    let ends = (0..dim).flat_map(|j| [h * m[k * dim + j], h * m[(k + 1) * dim + j]]);
+    let steps = (0..dim).map(|j| p[(k + 1) * dim + j] - p[k * dim + j]);
+    let points = (0..dim).flat_map(|j| [p[k * dim + j], p[(k + 1) * dim + j]]);
+    let derivative = largest(&mut ends.clone().chain(steps));
+    (largest(&mut ends.chain(points)), derivative / h)
 }
 
 /// The scale second derivatives of segment `k` of spline `s` are measured against: the
-/// control data's magnitude times the largest second-derivative basis (|H0''| = |H3''| = 6
-/// at the ends), over `h²`. The f32 sum of three products of up to 18 times that magnitude
-/// keeps its error within [`F32_TOLERANCE`] of this scale.
+/// magnitude of what they are made of (`p1 - p0`, `h m0`, `h m1`) times the largest
+/// second-derivative basis (|H0''| = |H3''| = 6 at the ends), over `h²`. The f32 sum of
+/// three products of up to 18 times that magnitude keeps its error within
+/// [`F32_TOLERANCE`] of this scale.
 pub fn second_derivative_scale(curves: &Curves, s: usize, k: usize) -> f64 {
-    let (scale, _) = segment_scale(curves, s, k);
+    let (_, derivative) = segment_scale(curves, s, k);
     let x = curves.knots(s);
-    let h = x[k + 1] - x[k];
-    6.0 * scale / (h * h)
+    6.0 * derivative / (x[k + 1] - x[k])
 }
 
 /// The scales a sample of spline `s` at parameter `t` in segment `k` is measured against:

@@ -405,8 +405,9 @@ fn fast<const D: usize, const R: usize>(
 ) {
     let h = c.h as f32;
     let p0 = c.p0.map(|v| v as f32);
-    let p1 = c.p1.map(|v| v as f32);
-    let dp: [f32; D] = std::array::from_fn(|i| p1[i] - p0[i]);
+    // p1 - p0 formed in f64 and then rounded, as the GPU's packing does (close points far
+    // from zero keep their difference).
+    let dp: [f32; D] = std::array::from_fn(|i| (c.p1[i] - c.p0[i]) as f32);
     let d0 = c.m0.map(|v| v as f32 * h);
     let d1 = c.m1.map(|v| v as f32 * h);
     let inv_h = 1.0 / h;
@@ -485,10 +486,10 @@ mod tests {
                         let last = k + 2 == x.len();
                         for w in &table[..per as usize + usize::from(last)] {
                             for i in 0..dim {
-                                let (p0, p1) = (p[k * dim + i] as f32, p[(k + 1) * dim + i] as f32);
+                                let p0 = p[k * dim + i] as f32;
                                 let d0 = m[k * dim + i] as f32 * h;
                                 let d1 = m[(k + 1) * dim + i] as f32 * h;
-                                let dp = p1 - p0;
+                                let dp = (p[(k + 1) * dim + i] - p[k * dim + i]) as f32;
                                 points.push(p0 + w[3] * dp + w[1] * d0 + w[2] * d1);
                                 derivs.push((w[7] * dp + w[5] * d0 + w[6] * d1) * (1.0 / h));
                             }

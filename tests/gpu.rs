@@ -99,6 +99,61 @@ fn seed_example_known_answer() {
     }
 }
 
+/// SciPy's `test_small_dx`: 100 sorted random knots in [0, 1] (gaps from 1e-4 to 5e-2),
+/// values 1e4 plus a random fraction. Rounding each point to f32 before subtracting would
+/// lose about 3.6e-4 of the largest derivative (1 in 2 800); the packed p1 - p0, formed in
+/// f64, keeps the derivatives to f32 precision on the GPU, per segment and at parameters,
+/// and on the CPU path, under a check whose derivative scale does not include the points.
+#[test]
+fn close_points_far_from_zero_keep_their_derivatives() {
+    let Some(mut gpu) = common::gpu() else { return };
+    let mut rng = Rng::new(0);
+    let mut x: Vec<f64> = (0..100).map(|_| rng.uniform(0.0, 1.0)).collect();
+    x.sort_by(f64::total_cmp);
+    let y: Vec<f64> = (0..100).map(|_| 1e4 + rng.uniform(0.0, 1.0)).collect();
+    let mut batch = Batch::new(1).unwrap();
+    batch
+        .push(&y, End::NotAKnot, &Knots::Explicit(x.clone()))
+        .unwrap();
+    let curves = solve(batch);
+    let largest = (0..99)
+        .map(|k| curves.eval(0, x[k]).d1[0].abs())
+        .fold(0.0, f64::max);
+    let worst = |samples: &Samples, what: &str| {
+        let reference =
+            cpu::reference(&curves, &samples.layout.sampling, Derivatives::First).unwrap();
+        let got = samples.derivatives.as_ref().unwrap();
+        let want = reference.derivatives.as_ref().unwrap();
+        let err = got
+            .iter()
+            .zip(want)
+            .map(|(g, w)| (f64::from(*g) - w).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            err <= 1e-6 * largest,
+            "{what}: derivative off by {err:e} of {largest:e}"
+        );
+    };
+    let lists = vec![
+        (0..400)
+            .map(|_| rng.uniform(x[0], x[99]))
+            .collect::<Vec<f64>>(),
+    ];
+    let at = Sampling::at(Parameters::from_lists(&lists).unwrap(), Extrapolate::Extend);
+    for sampling in [Sampling::per_segment(8), at] {
+        let fast = cpu::evaluate(&curves, &sampling, Derivatives::First).unwrap();
+        worst(&fast, "cpu");
+        assert_matches_reference(&curves, &fast, "cpu, small dx");
+        common::for_each_configuration(&mut gpu, |gpu, config| {
+            let samples = gpu
+                .evaluate(&curves, &sampling, Derivatives::First)
+                .unwrap();
+            worst(&samples, &config);
+            assert_matches_reference(&curves, &samples, &format!("{config}, small dx"));
+        });
+    }
+}
+
 /// The other slope rules (per-end pairs, pchip, akima, makima; `random::rules`) on the
 /// GPU against the reference, every dimension, both kernel shapes and memory paths.
 #[test]
@@ -227,14 +282,14 @@ fn sizes_around_the_workgroup_tile() {
 }
 
 /// The smallest chunk limit that holds one segment for (dim, S): its `S + 1` samples of
-/// output, two nodes of control data (`2 dim + 1` f32 each), and the basis table
+/// output, two nodes of control data (`layout::node_floats` f32 each), and the basis table
 /// (`32 (S + 1)` bytes), which the evaluator holds to the same limit rounded down to
 /// whole samples.
 fn smallest_chunk(dim: usize, per: u32) -> u64 {
     let per = u64::from(per);
     let sample = 4 * dim as u64;
     ((per + 1) * sample)
-        .max(8 * (2 * dim as u64 + 1))
+        .max(8 * hermite::gpu::layout::node_floats(dim) as u64)
         .max((32 * (per + 1)).div_ceil(sample) * sample)
 }
 
@@ -332,7 +387,7 @@ fn tiny_chunk_limits_are_refused_or_work_never_panic() {
                         if bytes >= smallest_chunk(dim, per) {
                             panics.push(format!("{what}: refused although it is enough: {m}"));
                         } else if bytes >= u64::from(per + 1) * dim as u64 * 4
-                            && bytes >= 8 * (2 * dim as u64 + 1)
+                            && bytes >= 8 * hermite::gpu::layout::node_floats(dim) as u64
                         {
                             refused_above_output.push(what);
                         }

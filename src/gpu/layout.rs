@@ -27,16 +27,31 @@ pub const TILE: u32 = 64;
 /// Marks a spline's last segment in the segment table (the kernel's `LAST_SEGMENT`).
 pub const LAST_SEGMENT: u32 = 0x8000_0000;
 
-/// vec4 records per node in the node table: one (point in `.xy`, slope in `.zw`) for
-/// dim 1 and 2, two (point, slope) for dim 3 and 4, so that the kernel reads a node in one
-/// or two vector loads (llvmpipe pays per load, not per component).
+/// vec4 records per node in the node table, holding its point, its slope and its step
+/// `p_{k+1} − p_k` to the next node (formed in f64, then rounded, so that close points far
+/// from zero keep their difference): one vec4 (p, step, m, 0) for dim 1, two (p.xy, m.xy),
+/// (step.xy, 0, 0) for dim 2, three (p), (m), (step) for dim 3 and 4 (llvmpipe pays per
+/// vector load, not per component).
 pub fn node_vec4s(dim: usize) -> usize {
-    if dim <= 2 { 1 } else { 2 }
+    match dim {
+        1 => 1,
+        2 => 2,
+        _ => 3,
+    }
 }
 
 /// f32 values per node in the node table.
 pub fn node_floats(dim: usize) -> usize {
     4 * node_vec4s(dim)
+}
+
+/// Where a node's point, slope and step start in its record (in f32s).
+pub fn node_fields(dim: usize) -> [usize; 3] {
+    match dim {
+        1 => [0, 2, 1],
+        2 => [0, 2, 4],
+        _ => [0, 4, 8],
+    }
 }
 
 /// One segment in the segment table: its first node, local to the chunk (`| LAST_SEGMENT`
@@ -188,24 +203,28 @@ pub fn pack_at(
 /// Nodes packed by one parallel task.
 const NODES_PER_TASK: usize = 1 << 13;
 
-/// The node table from node `first` on: point and slope in f32, zero-padded to the record.
+/// The node table from node `first` on: point, slope and step to the next node in f32
+/// ([`node_fields`]), zero-padded to the record. A spline's last node has no next one in
+/// its spline; its step (to whatever follows, or zero) is never read.
 fn pack_nodes<const D: usize>(curves: &Curves, first: usize, nodes: &mut [f32]) {
     use rayon::prelude::*;
     let stride = node_floats(D);
-    let slope = stride / 2;
+    let [at_p, at_m, at_step] = node_fields(D);
+    let all: &[[f64; D]] = bytemuck::cast_slice(&curves.points);
     nodes
         .par_chunks_mut(stride * NODES_PER_TASK)
         .enumerate()
         .for_each(|(task, out)| {
             let start = first + task * NODES_PER_TASK;
             let end = start + out.len() / stride;
-            let p: &[[f64; D]] = bytemuck::cast_slice(&curves.points[start * D..end * D]);
             let m: &[[f64; D]] = bytemuck::cast_slice(&curves.slopes[start * D..end * D]);
-            for ((node, p), m) in out.chunks_exact_mut(stride).zip(p).zip(m) {
+            for ((node, g), m) in out.chunks_exact_mut(stride).zip(start..end).zip(m) {
                 node.fill(0.0);
+                let (p, next) = (all[g], all.get(g + 1).unwrap_or(&all[g]));
                 for c in 0..D {
-                    node[c] = p[c] as f32;
-                    node[slope + c] = m[c] as f32;
+                    node[at_p + c] = p[c] as f32;
+                    node[at_m + c] = m[c] as f32;
+                    node[at_step + c] = (next[c] - p[c]) as f32;
                 }
             }
         });

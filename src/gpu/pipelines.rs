@@ -5,7 +5,7 @@ use std::collections::HashMap;
 use std::sync::Mutex;
 
 use super::device::Device;
-use super::layout::{TILE, node_vec4s};
+use super::layout::TILE;
 use crate::error::Result;
 use crate::sampling::Derivatives;
 
@@ -21,8 +21,8 @@ const AT: &str = include_str!("../../shaders/at.wgsl");
 /// stores for dim 3, whose vec3 array elements would be padded to 16 bytes); `Pair`
 /// holds two points in one vector where they fit (`low`/`high` read them back), so that
 /// the tiles kernel reads a staged segment in few loads;
-/// `NODE_VEC4S` is the node record's size, and `head`/`tail` read a point and a slope out
-/// of its vec4s. `TILE` (the workgroup size) comes from [`TILE`] here, so the two cannot
+/// `node_point`, `node_slope` and `node_step` read a node's fields out of the node table's
+/// vec4s (`layout::node_fields`). `TILE` (the workgroup size) comes from [`TILE`] here, so the two cannot
 /// disagree.
 pub fn shader(dim: usize) -> String {
     prelude(dim) + EVAL
@@ -35,11 +35,27 @@ pub fn at_shader(dim: usize) -> String {
 }
 
 fn prelude(dim: usize) -> String {
-    let (vec, head, tail, element, elements, pick) = match dim {
-        1 => ("f32", "v.x", "v.z", "f32", 1, "v"),
-        2 => ("vec2<f32>", "v.xy", "v.zw", "vec2<f32>", 1, "v"),
-        3 => ("vec3<f32>", "v.xyz", "v.xyz", "f32", 3, "v[c]"),
-        _ => ("vec4<f32>", "v", "v", "vec4<f32>", 1, "v"),
+    let (vec, element, elements, pick) = match dim {
+        1 => ("f32", "f32", 1, "v"),
+        2 => ("vec2<f32>", "vec2<f32>", 1, "v"),
+        3 => ("vec3<f32>", "f32", 3, "v[c]"),
+        _ => ("vec4<f32>", "vec4<f32>", 1, "v"),
+    };
+    // A node's point, slope and step to the next node out of its records, as
+    // `node_fields` in src/gpu/layout.rs lays them out.
+    let (point, slope, step) = match dim {
+        1 => ("nodes[n].x", "nodes[n].z", "nodes[n].y"),
+        2 => (
+            "nodes[2u * n].xy",
+            "nodes[2u * n].zw",
+            "nodes[2u * n + 1u].xy",
+        ),
+        3 => (
+            "nodes[3u * n].xyz",
+            "nodes[3u * n + 1u].xyz",
+            "nodes[3u * n + 2u].xyz",
+        ),
+        _ => ("nodes[3u * n]", "nodes[3u * n + 1u]", "nodes[3u * n + 2u]"),
     };
     // Two points in one vector where they fit (dim 1 and 2), else an array of two.
     let (pair, low, high) = match dim {
@@ -51,17 +67,16 @@ fn prelude(dim: usize) -> String {
         "// Prelude for dim {dim}, written by shader() in src/gpu/pipelines.rs.\n\
          const DIM: u32 = {dim}u;\n\
          const TILE: u32 = {TILE}u;\n\
-         const NODE_VEC4S: u32 = {vec4s}u;\n\
          alias Vec = {vec};\n\
-         fn head(v: vec4<f32>) -> Vec {{ return {head}; }}\n\
-         fn tail(v: vec4<f32>) -> Vec {{ return {tail}; }}\n\
+         fn node_point(n: u32) -> Vec {{ return {point}; }}\n\
+         fn node_slope(n: u32) -> Vec {{ return {slope}; }}\n\
+         fn node_step(n: u32) -> Vec {{ return {step}; }}\n\
          alias Element = {element};\n\
          const ELEMENTS: u32 = {elements}u;\n\
          fn element(v: Vec, c: u32) -> Element {{ return {pick}; }}\n\
          alias Pair = {pair};\n\
          fn low(p: Pair) -> Vec {{ return {low}; }}\n\
          fn high(p: Pair) -> Vec {{ return {high}; }}\n\n",
-        vec4s = node_vec4s(dim),
     )
 }
 

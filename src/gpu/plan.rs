@@ -269,7 +269,11 @@ mod tests {
         };
         let b = Budget::for_limits(&limits, None, 2, 32).unwrap();
         assert_eq!(b.samples, (128 << 20) / 8);
-        assert_eq!(b.nodes, (128 << 20) / 16);
+        assert_eq!(
+            b.nodes,
+            (128 << 20) / 32,
+            "two vec4 records a node for dim 2"
+        );
         assert_eq!(b.segments, 65_535 * TILE as usize);
         let capped = Budget::for_limits(&limits, Some(4096), 3, 32).unwrap();
         assert_eq!(capped.samples, 4096 / 12);

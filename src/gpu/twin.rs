@@ -4,7 +4,7 @@
 //! f32 operations in the same order. It checks packing, chunking and the kernel's indexing
 //! without a GPU, against `cpu::evaluate`, bit for bit.
 
-use super::layout::{Chunk, LAST_SEGMENT, SegmentEntry, node_floats, pack};
+use super::layout::{Chunk, LAST_SEGMENT, SegmentEntry, node_fields, node_floats, pack};
 use super::plan::{Budget, plan};
 use crate::curves::Curves;
 use crate::sampling::{Derivatives, Layout, Sampling};
@@ -20,15 +20,11 @@ struct Segment<const D: usize> {
     last: bool,
 }
 
-/// `node(n)`: a point and a slope out of the node's records.
-fn node<const D: usize>(nodes: &[f32], n: usize) -> ([f32; D], [f32; D]) {
+/// `node_point(n)`, `node_slope(n)` and `node_step(n)` out of the node's records.
+fn node<const D: usize>(nodes: &[f32], n: usize) -> [[f32; D]; 3] {
     let stride = node_floats(D);
     let r = &nodes[n * stride..(n + 1) * stride];
-    let slope = stride / 2;
-    (
-        std::array::from_fn(|c| r[c]),
-        std::array::from_fn(|c| r[slope + c]),
-    )
+    node_fields(D).map(|at| std::array::from_fn(|c| r[at + c]))
 }
 
 /// `segment(g)`: `first = g·S + (n − g)`, every finished spline having added one sample.
@@ -41,11 +37,11 @@ fn segment<const D: usize>(
     let entry = segments[g];
     let n = (entry[0] & !LAST_SEGMENT) as usize;
     let h = f32::from_bits(entry[1]);
-    let (a, am) = node::<D>(nodes, n);
-    let (b, bm) = node::<D>(nodes, n + 1);
+    let [a, am, step] = node::<D>(nodes, n);
+    let [_, bm, _] = node::<D>(nodes, n + 1);
     Segment {
         p0: a,
-        dp: std::array::from_fn(|c| b[c] - a[c]),
+        dp: step,
         d0: std::array::from_fn(|c| h * am[c]),
         d1: std::array::from_fn(|c| h * bm[c]),
         inv_h: 1.0 / h,

@@ -1,8 +1,9 @@
 //! Is an f64 kernel worth having? The same Hermite evaluation written in f32 and in f64
 //! (one invocation per segment, S samples each, 2-D, positions stored in the kernel's own
 //! precision), timed side by side on the adapter's device clock where it has one, else
-//! from submit to done; medians of interleaved runs. Needs `SHADER_F64` (lavapipe offers
-//! it). `cargo bench --bench f64`.
+//! from submit to done, against what `--precision f64` runs today, the CPU's f64
+//! reference (`cpu::reference`) of as many segments; medians of interleaved runs. Needs
+//! `SHADER_F64` (lavapipe offers it). `cargo bench --bench f64`.
 
 use std::time::{Duration, Instant};
 
@@ -154,8 +155,32 @@ fn main() {
             Duration::from_secs_f64((ticks[1] - ticks[0]) as f64 * period / 1e9)
         })
     };
-    let mut kernels = [run("f32", 4), run("f64", 8)];
-    let mut times = [Vec::new(), Vec::new()];
+    // As many segments for the CPU: splines of 17 points (16 segments) each.
+    let splines = (SEGMENTS / 16) as usize;
+    let mut batch = hermite::Batch::new(2).unwrap();
+    let mut v = 0.0f64;
+    for _ in 0..splines {
+        let p: Vec<f64> = (0..34)
+            .map(|_| {
+                v = (v * 1.618 + 0.31).fract();
+                v
+            })
+            .collect();
+        batch
+            .push(&p, hermite::End::Natural, &hermite::Knots::Uniform)
+            .unwrap();
+    }
+    let curves = hermite::solve(batch);
+    let sampling = hermite::Sampling::per_segment(SAMPLES);
+    let cpu = Box::new(move || {
+        let t = Instant::now();
+        let r = hermite::cpu::reference(&curves, &sampling, hermite::Derivatives::None).unwrap();
+        let d = t.elapsed();
+        std::hint::black_box(r);
+        d
+    }) as Box<dyn FnMut() -> Duration>;
+    let mut kernels = [run("f32", 4), run("f64", 8), cpu];
+    let mut times = [Vec::new(), Vec::new(), Vec::new()];
     for k in &mut kernels {
         k(); // compile and touch
     }
@@ -168,7 +193,7 @@ fn main() {
         t.sort();
         t[t.len() / 2]
     };
-    let [a, b] = times.map(|mut t| median(&mut t));
+    let [a, b, c] = times.map(|mut t| median(&mut t));
     let samples = f64::from(SEGMENTS * SAMPLES);
     println!(
         "{} ({}): {} segments x {} samples, 2-D, {} clock",
@@ -188,5 +213,15 @@ fn main() {
         b.as_secs_f64() * 1e3,
         samples / b.as_secs_f64() / 1e6
     );
-    println!("f64 / f32 time: {:.2}", b.as_secs_f64() / a.as_secs_f64());
+    println!(
+        "cpu f64 reference ({} threads, into fresh memory): {:8.2} ms  {:7.0} M samples/s",
+        rayon::current_num_threads(),
+        c.as_secs_f64() * 1e3,
+        samples / c.as_secs_f64() / 1e6
+    );
+    println!(
+        "f64 / f32 kernel time: {:.2}; f64 kernel / cpu f64 reference time: {:.2}",
+        b.as_secs_f64() / a.as_secs_f64(),
+        b.as_secs_f64() / c.as_secs_f64()
+    );
 }

@@ -213,6 +213,79 @@ fn f64_output_agrees_with_scipy_in_every_format() {
     }
 }
 
+/// With `--at` and `--tolerance` the f64 output is `Curves::eval` at the parameters written
+/// beside it (`OUT.t.npy`), derivatives included, to the last bits.
+#[test]
+fn f64_output_at_given_and_placed_parameters() {
+    let dir = common::temp_dir();
+    let input = dir.path().join("in.json");
+    let batch = common::random::mixed(2, 24, 9);
+    let curves = common::write_input(&input, &batch, common::mixed_knots);
+    let text = std::fs::read_to_string(&input).unwrap();
+    let curves = {
+        let read = hermite::io::json::parse(&text, &hermite::io::Defaults::default()).unwrap();
+        assert_eq!(read.len(), curves.len());
+        hermite::solve(read)
+    };
+    let lists: Vec<Vec<f64>> = (0..curves.len())
+        .map(|s| {
+            let x = curves.knots(s);
+            (0..9)
+                .map(|i| x[0] + (x[x.len() - 1] - x[0]) * (f64::from(i) / 8.0 * 1.2 - 0.1))
+                .collect()
+        })
+        .collect();
+    let params = dir.path().join("at.json");
+    std::fs::write(&params, serde_json::json!({ "at": lists }).to_string()).unwrap();
+    for sampling in [["--at", params.to_str().unwrap()], ["--tolerance", "0.01"]] {
+        let out = dir.path().join("out.npy");
+        let mut args = vec![
+            "eval",
+            input.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--precision",
+            "f64",
+            "--backend",
+            "cpu",
+            "--derivatives",
+            "2",
+        ];
+        args.extend(sampling);
+        assert_success(&hermite(&args, &[]), &format!("{sampling:?}"));
+        let written = read_npy_f64(&out, 2);
+        let (_, _, t) = read_npy(&dir.path().join("out.t.npy"));
+        let t: Vec<f64> = t
+            .chunks_exact(8)
+            .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+            .collect();
+        let mut at = 0;
+        for (s, [p, d1, d2]) in written.iter().enumerate() {
+            let x = curves.knots(s);
+            for i in 0..p.len() / 2 {
+                let e = curves.eval(s, t[at]);
+                let scale = curves.points(s).iter().fold(1.0f64, |m, v| m.max(v.abs()))
+                    / (x[1] - x[0]).min(1.0).powi(2);
+                for c in 0..2 {
+                    for (got, want) in [
+                        (p[2 * i + c], e.value[c]),
+                        (d1[2 * i + c], e.d1[c]),
+                        (d2[2 * i + c], e.d2[c]),
+                    ] {
+                        assert!(
+                            (got - want).abs() <= 1e-12 * scale,
+                            "{sampling:?} spline {s} t {}: {got} vs {want}",
+                            t[at]
+                        );
+                    }
+                }
+                at += 1;
+            }
+        }
+        assert_eq!(at, t.len(), "{sampling:?}: one parameter a sample");
+    }
+}
+
 #[test]
 fn f64_from_the_gpu_is_refused_with_one_line() {
     let dir = common::temp_dir();

@@ -224,19 +224,12 @@ fn assert_check(r: &Value, splines: u64, tolerance: Option<f64>) {
         .map(|g| number(g, "max_relative_error"))
         .fold(0.0, f64::max);
     assert_eq!(worst, rel);
-    let ends = [
-        "natural",
-        "clamped",
-        "not-a-knot",
-        "periodic",
-        "catmull-rom",
-        "tangents",
-        "pair",
-        "pchip",
-        "akima",
-        "makima",
-    ];
-    let spacings = ["uniform", "chordal", "centripetal", "explicit"];
+    let ends: Vec<&str> = common::random::ENDS
+        .iter()
+        .chain(&common::random::RULES)
+        .copied()
+        .collect();
+    let spacings = common::random::KNOTS;
     for g in groups {
         assert!(ends.contains(&text(g, "end").as_str()), "{g}");
         assert!(spacings.contains(&text(g, "knots").as_str()), "{g}");

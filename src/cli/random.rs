@@ -112,22 +112,24 @@ pub fn push(batch: &mut Batch, rng: &mut Rng, n: usize, end: usize, knots: usize
         0 => Knots::Uniform,
         1 => Knots::Chordal,
         2 => Knots::Centripetal,
-        _ => {
-            let count = n + usize::from(end.is_closed());
-            let mut x = rng.uniform(-10.0, 10.0);
-            Knots::Explicit(
-                (0..count)
-                    .map(|_| {
-                        x += rng.uniform(0.25, 2.0);
-                        x
-                    })
-                    .collect(),
-            )
-        }
+        _ => explicit_knots(rng, n + usize::from(end.is_closed())),
     };
     batch
         .push(&points, end, &knots)
         .expect("generated splines are valid");
+}
+
+/// `count` increasing knots from a random start, gaps from 0.25 to 2.
+fn explicit_knots(rng: &mut Rng, count: usize) -> Knots {
+    let mut x = rng.uniform(-10.0, 10.0);
+    Knots::Explicit(
+        (0..count)
+            .map(|_| {
+                x += rng.uniform(0.25, 2.0);
+                x
+            })
+            .collect(),
+    )
 }
 
 /// The rules [`rules`] cycles through.
@@ -187,17 +189,7 @@ pub fn rules(dim: usize, splines: usize, seed: u64) -> Batch {
             "chordal" => Knots::Chordal,
             "centripetal" => Knots::Centripetal,
             "uniform" => Knots::Uniform,
-            _ => {
-                let mut x = rng.uniform(-10.0, 10.0);
-                Knots::Explicit(
-                    (0..n)
-                        .map(|_| {
-                            x += rng.uniform(0.25, 2.0);
-                            x
-                        })
-                        .collect(),
-                )
-            }
+            _ => explicit_knots(&mut rng, n),
         };
         batch
             .push(&points, end, &knots)

@@ -99,6 +99,80 @@ fn seed_example_known_answer() {
     }
 }
 
+/// Reads `floats` f32 back from a device buffer (here, only to check it).
+fn read_back(gpu: &Gpu, buffer: &wgpu::Buffer, floats: usize) -> Vec<f32> {
+    let d = gpu.device();
+    let bytes = (floats * 4) as u64;
+    let staging = d.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("test read-back"),
+        size: bytes.max(4),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = d.create_command_encoder(&Default::default());
+    encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, bytes);
+    gpu.queue().submit([encoder.finish()]);
+    staging.map_async(wgpu::MapMode::Read, .., |r| r.unwrap());
+    d.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+    let view = staging.get_mapped_range(..).unwrap();
+    bytemuck::cast_slice::<u8, f32>(&view[..floats * 4]).to_vec()
+}
+
+/// Samples kept on the device are the bits `evaluate` reads back, per segment and at
+/// parameters, in one chunk and in many, for every shape and memory path; their buffers
+/// serve as storage and as vertex input.
+#[test]
+fn resident_samples_are_the_read_back_ones() {
+    let Some(mut gpu) = common::gpu() else { return };
+    let curves = solve(mixed(2, 40, 900));
+    let mut rng = Rng::new(3);
+    let lists: Vec<Vec<f64>> = (0..curves.len())
+        .map(|s| {
+            let x = curves.knots(s);
+            (0..11)
+                .map(|_| rng.uniform(x[0] - 0.5, x[x.len() - 1] + 0.5))
+                .collect()
+        })
+        .collect();
+    let at = Sampling::at(Parameters::from_lists(&lists).unwrap(), Extrapolate::Clamp);
+    for (sampling, derivatives) in [
+        (Sampling::per_segment(7), Derivatives::Second),
+        (at, Derivatives::First),
+    ] {
+        for chunk in [None, Some(4099)] {
+            gpu.set_max_chunk_bytes(chunk);
+            common::for_each_configuration(&mut gpu, |gpu, config| {
+                let what = format!("{config}, chunks {chunk:?}, {:?}", sampling);
+                let want = gpu.evaluate(&curves, &sampling, derivatives).unwrap();
+                let got = gpu
+                    .evaluate_resident(&curves, &sampling, derivatives)
+                    .unwrap();
+                assert_eq!(got.layout, want.layout, "{what}");
+                let usage = got.points.usage();
+                assert!(usage.contains(wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::VERTEX));
+                let n = want.points.len();
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<u32>>();
+                assert_eq!(
+                    bits(&read_back(gpu, &got.points, n)),
+                    bits(&want.points),
+                    "{what}"
+                );
+                let pairs = [
+                    (&got.derivatives, &want.derivatives),
+                    (&got.second_derivatives, &want.second_derivatives),
+                ];
+                for (g, w) in pairs {
+                    assert_eq!(g.is_some(), w.is_some(), "{what}");
+                    if let (Some(g), Some(w)) = (g, w) {
+                        assert_eq!(bits(&read_back(gpu, g, n)), bits(w), "{what}");
+                    }
+                }
+            });
+        }
+    }
+    gpu.set_max_chunk_bytes(None);
+}
+
 /// SciPy's `test_small_dx`: 100 sorted random knots in [0, 1] (gaps from 1e-4 to 5e-2),
 /// values 1e4 plus a random fraction. Rounding each point to f32 before subtracting would
 /// lose about 3.6e-4 of the largest derivative (1 in 2 800); the packed p1 - p0, formed in

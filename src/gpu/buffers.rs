@@ -187,7 +187,8 @@ pub(crate) fn prepare(
     use wgpu::BufferUsages as U;
     let mapped = transfer == Transfer::Mapped;
     let read = U::STORAGE | if mapped { U::MAP_WRITE } else { U::COPY_DST };
-    let out = U::STORAGE | if mapped { U::MAP_READ } else { U::COPY_SRC };
+    // COPY_SRC on both paths: device-resident results are copied out on the device.
+    let out = U::STORAGE | U::COPY_SRC | if mapped { U::MAP_READ } else { U::empty() };
     let d = &device.device;
     for ((buffer, bytes), name) in slot
         .inputs

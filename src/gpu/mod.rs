@@ -18,7 +18,7 @@ use std::time::Duration;
 pub use buffers::Transfer;
 pub use device::{AdapterChoice, DEFAULT_WAIT_BOUND, Found, RANKING, is_hardware};
 pub use pipelines::{Kernel, Shape, shader};
-pub use stream::{KernelTime, Timings};
+pub use stream::{KernelTime, Resident, Timings};
 
 use crate::curves::Curves;
 use crate::error::{Error, Result};
@@ -171,6 +171,20 @@ impl Gpu {
         sink: &mut (impl Sink + ?Sized),
     ) -> Result<Timings> {
         self.context().stream(curves, sampling, derivatives, sink)
+    }
+
+    /// Samples every spline of `curves` into buffers that stay on this device, usable as
+    /// storage and as vertex input by the caller's own passes (a renderer's): no readback.
+    /// Per-segment sampling and given parameters alike; batches past the device's limits
+    /// are evaluated chunk by chunk into the one set of buffers (at most the device's
+    /// `max_buffer_size` each).
+    pub fn evaluate_resident(
+        &self,
+        curves: &Curves,
+        sampling: &Sampling,
+        derivatives: Derivatives,
+    ) -> Result<Resident> {
+        self.context().resident(curves, sampling, derivatives)
     }
 
     /// For benchmarks: the time of `kernel`'s dispatches alone (positions only, on control

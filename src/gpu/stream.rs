@@ -288,6 +288,91 @@ impl Context<'_> {
         result.map(|()| timings)
     }
 
+    /// Evaluates into buffers that stay on the device (see [`Resident`]): chunk by chunk,
+    /// each chunk's results copied on the device to its place in them.
+    pub(crate) fn resident(
+        &self,
+        curves: &Curves,
+        sampling: &Sampling,
+        derivatives: Derivatives,
+    ) -> Result<Resident> {
+        let job = self.job(curves, sampling, derivatives)?;
+        let (dim, work) = (curves.dim(), &job.work);
+        let bytes = (job.layout.floats() * 4) as u64;
+        let limit = self.device.limits.max_buffer_size;
+        if bytes > limit {
+            return Err(Error::TooLarge {
+                what: format!(
+                    "device-resident samples (the device's buffers hold at most {limit} bytes)"
+                ),
+                bytes: u128::from(bytes),
+            });
+        }
+        let d = &self.device.device;
+        let buffer = |label| {
+            d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes.max(16).next_multiple_of(16),
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::VERTEX
+                    | wgpu::BufferUsages::COPY_DST
+                    | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            })
+        };
+        let count = work.chunks();
+        let mut slots = self.pool.take(self.device);
+        let result = self.device.scoped("evaluating on the device", || {
+            let out = Resident {
+                points: buffer("resident points"),
+                derivatives: derivatives.first().then(|| buffer("resident derivatives")),
+                second_derivatives: derivatives
+                    .second()
+                    .then(|| buffer("resident second derivatives")),
+                layout: job.layout.clone(),
+            };
+            if count == 0 {
+                return Ok(out);
+            }
+            let pipeline = self.pipeline(work, Kernel::Eval, dim, derivatives)?;
+            let slot = &mut slots[0];
+            let group = self.prepare(slot, work.sizes(dim, derivatives));
+            let targets = [
+                Some(&out.points),
+                out.derivatives.as_ref(),
+                out.second_derivatives.as_ref(),
+            ];
+            for i in 0..count {
+                work.pack(slot, curves, i);
+                let (samples, counts) = work.chunk(i);
+                let invocations = work.invocations(counts, self.settings.shape);
+                upload(self.device, self.settings.transfer, slot, counts)?;
+                let mut encoder = d.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("eval, resident"),
+                });
+                dispatch(&mut encoder, &pipeline, &group, invocations, None);
+                let (at, size) = (
+                    (samples.start * dim * 4) as u64,
+                    (samples.len() * dim * 4) as u64,
+                );
+                for (output, target) in slot
+                    .outputs
+                    .iter()
+                    .zip(targets)
+                    .filter_map(|(o, t)| Some((o, t?)))
+                {
+                    encoder.copy_buffer_to_buffer(output.get(), 0, target, at, size);
+                }
+                // The slot's tables are rewritten for the next chunk: wait for this one.
+                self.device
+                    .wait(self.device.queue.submit([encoder.finish()]))?;
+            }
+            Ok(out)
+        });
+        self.pool.give_back(slots, result.is_ok());
+        result
+    }
+
     /// Dispatches one uploaded chunk (and its copies to staging), then asks for its
     /// results to be mapped.
     #[expect(
@@ -440,6 +525,21 @@ impl Context<'_> {
         self.pool.give_back(slots, result.is_ok());
         result
     }
+}
+
+/// Samples kept on the device: f32 arrays laid out as [`crate::Samples`]' (sample `i` at
+/// `i * dim` floats), in buffers usable as storage and as vertex input (`STORAGE | VERTEX |
+/// COPY_SRC | COPY_DST`), made on the [`crate::gpu::Gpu`]'s device. Nothing is read back.
+#[derive(Debug)]
+pub struct Resident {
+    /// Where each spline's samples are, and how they were taken.
+    pub layout: Layout,
+    /// Positions, `dim` f32 per sample.
+    pub points: wgpu::Buffer,
+    /// First derivatives, when asked for.
+    pub derivatives: Option<wgpu::Buffer>,
+    /// Second derivatives, when asked for.
+    pub second_derivatives: Option<wgpu::Buffer>,
 }
 
 /// How long a kernel took: on the host's clock, and on the device's where it keeps one.

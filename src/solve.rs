@@ -479,9 +479,9 @@ fn open<const D: usize, G: Gaps>(
         let (first, c0) = match start {
             Row::Natural => ((2.0, 1.0), 0),
             Row::Second(_) => ((2.0, 1.0), 1),
-            // As SciPy: with two points a not-a-knot end takes the chord's slope.
-            Row::First(_) | Row::NotAKnot if n == 2 => ((1.0, 0.0), 2),
             Row::First(_) => ((1.0, 0.0), 2),
+            // As SciPy: with two points a not-a-knot end takes the chord's slope.
+            Row::NotAKnot if n == 2 => ((1.0, 0.0), 2),
             Row::NotAKnot => ((h(1), h0 + h(1)), 3),
         };
         m[0] = match start {
@@ -501,8 +501,8 @@ fn open<const D: usize, G: Gaps>(
         let (second, c1) = match finish {
             Row::Natural => ((1.0, 2.0), 0),
             Row::Second(_) => ((1.0, 2.0), 1),
-            Row::First(_) | Row::NotAKnot if n == 2 => ((0.0, 1.0), 2),
             Row::First(_) => ((0.0, 1.0), 2),
+            Row::NotAKnot if n == 2 => ((0.0, 1.0), 2),
             Row::NotAKnot => ((h(n - 3) + hl, h(n - 3)), 3),
         };
         m[last] = match finish {

@@ -159,11 +159,7 @@ fn configuration(baseline: &[Value], o: &Options) -> std::result::Result<Options
         .transpose()?;
     let transfer = gpu
         .and_then(|g| g["transfer"].as_str())
-        .map(|t| match t {
-            "mapped" => Ok(Transfer::Mapped),
-            "staging" => Ok(Transfer::Staging),
-            _ => Err(format!("transfer {t:?}")),
-        })
+        .map(|t| Transfer::from_name(t).ok_or_else(|| format!("transfer {t:?}")))
         .transpose()?;
     Ok(Options {
         splines: count("splines")? as usize,

@@ -25,6 +25,17 @@ pub enum Transfer {
     Staging,
 }
 
+impl Transfer {
+    /// `mapped` or `staging`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "mapped" => Some(Transfer::Mapped),
+            "staging" => Some(Transfer::Staging),
+            _ => None,
+        }
+    }
+}
+
 /// A buffer that grows to the largest size asked of it.
 #[derive(Default)]
 pub(crate) struct Buffer(Option<wgpu::Buffer>);

@@ -60,12 +60,12 @@ impl GpuOptions {
             })
             .transpose()?;
         let transfer = var("HERMITE_TRANSFER")
-            .map(|v| match v.as_str() {
-                "mapped" => Ok(Transfer::Mapped),
-                "staging" => Ok(Transfer::Staging),
-                _ => Err(Error::Invalid(format!(
-                    "HERMITE_TRANSFER={v:?}: expected mapped or staging"
-                ))),
+            .map(|v| {
+                Transfer::from_name(&v).ok_or_else(|| {
+                    Error::Invalid(format!(
+                        "HERMITE_TRANSFER={v:?}: expected mapped or staging"
+                    ))
+                })
             })
             .transpose()?;
         Ok(GpuOptions {

@@ -257,14 +257,8 @@ impl Context<'_> {
                 if let Some(f) = in_flight[at].take() {
                     self.finish(&slots[at], f, derivatives, dim, &mut timings, sink)?;
                 }
-                let t = Instant::now();
-                work.pack(&mut slots[at], curves, i);
-                timings.pack += t.elapsed();
-                let (samples, counts) = work.chunk(i);
-                let invocations = work.invocations(counts, self.settings.shape);
-                let t = Instant::now();
-                upload(self.device, self.settings.transfer, &mut slots[at], counts)?;
-                timings.upload += t.elapsed();
+                let (samples, invocations) =
+                    self.load(work, &mut slots[at], curves, i, &mut timings)?;
                 let f = self.submit(
                     &slots[at],
                     &groups[at],
@@ -286,6 +280,26 @@ impl Context<'_> {
         });
         self.pool.give_back(slots, result.is_ok());
         result.map(|()| timings)
+    }
+
+    /// Packs chunk `i` into `slot` and hands its tables to the device, noting the time each
+    /// took; returns the chunk's samples and the invocations its dispatch needs.
+    fn load(
+        &self,
+        work: &Work,
+        slot: &mut Slot,
+        curves: &Curves,
+        i: usize,
+        timings: &mut Timings,
+    ) -> Result<(Range<usize>, usize)> {
+        let t = Instant::now();
+        work.pack(slot, curves, i);
+        timings.pack += t.elapsed();
+        let (samples, counts) = work.chunk(i);
+        let t = Instant::now();
+        upload(self.device, self.settings.transfer, slot, counts)?;
+        timings.upload += t.elapsed();
+        Ok((samples, work.invocations(counts, self.settings.shape)))
     }
 
     /// Evaluates into buffers that stay on the device (see [`Resident`]): chunk by chunk,
@@ -343,10 +357,8 @@ impl Context<'_> {
                 out.second_derivatives.as_ref(),
             ];
             for i in 0..count {
-                work.pack(slot, curves, i);
-                let (samples, counts) = work.chunk(i);
-                let invocations = work.invocations(counts, self.settings.shape);
-                upload(self.device, self.settings.transfer, slot, counts)?;
+                let (samples, invocations) =
+                    self.load(work, slot, curves, i, &mut Timings::default())?;
                 let mut encoder = d.create_command_encoder(&wgpu::CommandEncoderDescriptor {
                     label: Some("eval, resident"),
                 });
@@ -495,10 +507,7 @@ impl Context<'_> {
                 device: clock.as_ref().map(|_| Duration::ZERO),
             };
             for i in 0..work.chunks() {
-                work.pack(slot, curves, i);
-                let (_, counts) = work.chunk(i);
-                let invocations = work.invocations(counts, self.settings.shape);
-                upload(self.device, self.settings.transfer, slot, counts)?;
+                let (_, invocations) = self.load(work, slot, curves, i, &mut Timings::default())?;
                 self.device.wait(self.device.queue.submit([]))?;
                 let mut encoder =
                     self.device

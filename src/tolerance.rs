@@ -27,14 +27,21 @@
 //!
 //! **The placement.** Samples go at equal steps of `∫ sqrt(|c''⊥(u)|) du` (the normal
 //! component of `c''` against the tangent `c'`; `|c''|` for dim 1), the density that makes
-//! each piece's error about equal; the integral is taken on a fixed grid of
-//! [`DENSITY_STEPS`] midpoints and inverted piecewise-linearly. The count starts at
+//! each piece's error about equal; the integral is taken on [`DENSITY_STEPS`] equal steps,
+//! each at the larger of the density at its two ends (a step's midpoint can sit on an
+//! inflection, where the density vanishes, and would get no samples however many the
+//! segment had), and inverted piecewise-linearly. The count starts at
 //! `ceil(∫ / sqrt(8 T))`; every piece is then checked against the bound above, and the
 //! count grows by the square root of the worst piece's excess over `T` (a piece's bound
-//! goes with its length squared; at least by one, at most twofold) until all pass, falling
-//! back, after
-//! [`TRIES`] or past [`MAX_PER_SEGMENT`], to uniform steps by the full bound, `n = ceil(sqrt(max |c''| / (8 T)))`,
+//! goes with its length squared; at least by one, at most twofold, so the check of a try
+//! stops at the first piece past `4 T`) until all pass. The count is then the smallest
+//! that passes above the last that failed (bisection), or, where the first count passed,
+//! below it (stepping down): a boundary of the pass/fail comparison, not the end of a
+//! path of guesses, so that the device's placement in f32 (`shaders/place.wgsl`) lands on
+//! the same count or one apart. After [`TRIES`] counts grown, or past [`MAX_PER_SEGMENT`], it
+//! falls back to uniform steps by the full bound, `n = ceil(sqrt(max |c''| / (8 T)))`,
 //! which always passes. More than [`MAX_PER_SEGMENT`] samples in one segment is an error.
+//! Pieces are checked against [`checked_against`]`(T)`, a hair under `T`.
 
 use crate::curves::Curves;
 use crate::error::{Error, Result};
@@ -43,11 +50,19 @@ use crate::sampling::Parameters;
 /// The most samples one segment may get: a tolerance that needs more is refused.
 pub const MAX_PER_SEGMENT: usize = 1 << 16;
 
-/// Midpoints on which the density integral is taken.
+/// Steps on which the density integral is taken.
 pub const DENSITY_STEPS: usize = 16;
 
-/// Placements tried before the uniform fallback.
+/// Counts grown (and, where the first passed, steps down) before the uniform fallback.
 pub const TRIES: usize = 24;
+
+/// The tolerance each piece is checked against: `T` less 1/1024 of it, here in f64 as on
+/// the device in f32 (`shaders/place.wgsl`), so that rounding in the bound's arithmetic
+/// cannot let a piece over `T` pass, and so that the two decide alike except where a
+/// piece's bound lies within rounding of this threshold.
+pub fn checked_against(tolerance: f64) -> f64 {
+    tolerance * (1.0 - 1.0 / 1024.0)
+}
 
 /// Refuses a tolerance that is not positive and finite.
 pub fn validate(tolerance: f64) -> Result<()> {
@@ -149,8 +164,8 @@ impl<const D: usize> Local<D> {
         if D == 1 {
             return full;
         }
-        let (pa, pb) = (a.point, b.point);
-        let (a, b) = (a.u, b.u);
+        let (pa, pb, da, db) = (a.point, b.point, a.d1, b.d1);
+        let a = a.u;
         let d: [f64; D] = std::array::from_fn(|c| pb[c] - pa[c]);
         let len = norm(d);
         if len.is_nan() || len <= 0.0 {
@@ -159,7 +174,7 @@ impl<const D: usize> Local<D> {
         let n: [f64; D] = d.map(|v| v / len);
         // d̂ · c'(u) >= 0 on [a, b]: at both ends and where its derivative d̂ · c'' vanishes.
         let (ga, gb) = (dot(n, ca), dot(n, cb));
-        let mut lowest = dot(n, self.d1(a)).min(dot(n, self.d1(b)));
+        let mut lowest = dot(n, da).min(dot(n, db));
         if (ga < 0.0) != (gb < 0.0) && ga != gb {
             let u = a + delta * ga / (ga - gb);
             lowest = lowest.min(dot(n, self.d1(u)));
@@ -178,18 +193,19 @@ impl<const D: usize> Local<D> {
     /// the segment's end, `u = 1`, is the next segment's first sample), into `out`.
     /// Refused with the count it would need when that is over [`MAX_PER_SEGMENT`].
     pub fn place(&self, tolerance: f64, out: &mut Vec<f64>) -> std::result::Result<(), usize> {
+        let tolerance = checked_against(tolerance);
+        let edges: [f64; DENSITY_STEPS + 1] =
+            std::array::from_fn(|i| self.density(i as f64 / DENSITY_STEPS as f64));
         let mut cumulative = [0.0; DENSITY_STEPS + 1];
         for i in 0..DENSITY_STEPS {
-            let u = (i as f64 + 0.5) / DENSITY_STEPS as f64;
-            cumulative[i + 1] = cumulative[i] + self.density(u) / DENSITY_STEPS as f64;
+            let step = edges[i].max(edges[i + 1]);
+            cumulative[i + 1] = cumulative[i] + step / DENSITY_STEPS as f64;
         }
         let total = cumulative[DENSITY_STEPS];
         let step = (8.0 * tolerance).sqrt();
-        let mut n = ((total / step).ceil() as usize).max(1);
-        for _ in 0..TRIES {
-            if n > MAX_PER_SEGMENT {
-                break;
-            }
+        // The largest piece bound of n samples, placed into `out`; the walk stops at the
+        // first piece past `stop`.
+        let worst = |n: usize, stop: f64, out: &mut Vec<f64>| {
             out.clear();
             out.extend((0..n).map(|j| invert(&cumulative, total * j as f64 / n as f64)));
             let mut ends = Ends::at(self, 0.0);
@@ -198,11 +214,47 @@ impl<const D: usize> Local<D> {
                 let next = Ends::at(self, if j + 1 < n { out[j + 1] } else { 1.0 });
                 worst = worst.max(self.bound_between(&ends, &next));
                 ends = next;
+                if worst > stop {
+                    break;
+                }
             }
-            if worst <= tolerance {
+            worst
+        };
+        // Grow to a count that passes (past 4 T the count doubles whatever the rest of the
+        // pieces hold), then look for the smallest that passes below it.
+        let (mut n, mut failed) = (((total / step).ceil() as usize).max(1), 0);
+        for _ in 0..TRIES {
+            if n > MAX_PER_SEGMENT {
+                break;
+            }
+            let w = worst(n, 4.0 * tolerance, out);
+            if w <= tolerance {
+                if failed == 0 {
+                    // Passed at once: step down while the count below passes too.
+                    for _ in 0..TRIES {
+                        if n == 1 || worst(n - 1, tolerance, out) > tolerance {
+                            break;
+                        }
+                        n -= 1;
+                    }
+                    failed = n - 1;
+                }
+                // At most log2(MAX_PER_SEGMENT) steps.
+                while n - failed > 1 {
+                    let mid = failed + (n - failed) / 2;
+                    if worst(mid, tolerance, out) <= tolerance {
+                        n = mid;
+                    } else {
+                        failed = mid;
+                    }
+                }
+                if out.len() != n {
+                    worst(n, 0.0, out);
+                }
                 return Ok(());
             }
-            let grown = (n as f64 * (worst / tolerance).sqrt().min(2.0)).ceil() as usize;
+            failed = n;
+            let grown = (n as f64 * (w / tolerance).sqrt().min(2.0)).ceil() as usize;
             n = grown.max(n + 1);
         }
         let most = norm(self.d2(0.0)).max(norm(self.d2(1.0)));
@@ -216,10 +268,11 @@ impl<const D: usize> Local<D> {
     }
 }
 
-/// What a piece bound needs at one end of a piece: its parameter, point and `c''`.
+/// What a piece bound needs at one end of a piece: its parameter, point, `c'` and `c''`.
 struct Ends<const D: usize> {
     u: f64,
     point: [f64; D],
+    d1: [f64; D],
     d2: [f64; D],
     d2_norm: f64,
 }
@@ -230,6 +283,7 @@ impl<const D: usize> Ends<D> {
         Ends {
             u,
             point: l.at(u),
+            d1: l.d1(u),
             d2,
             d2_norm: norm(d2),
         }

@@ -796,28 +796,165 @@ fn at_parameters_far_from_zero() {
     assert_matches_reference(&curves, &got, "parameters near 1e4, 1e-2 apart");
 }
 
-/// Sampling by tolerance on the GPU (placed on the CPU, evaluated at those parameters by
-/// the `at` kernel): the CPU's layout, values within tolerance of the reference and of the
-/// CPU path, in every configuration, in one chunk and in many.
+/// Each segment's sample count in a layout placed within a tolerance.
+fn counts(layout: &hermite::Layout) -> Vec<usize> {
+    let placement = layout.placement.as_ref().expect("placed");
+    placement.segments.windows(2).map(|w| w[1] - w[0]).collect()
+}
+
+/// How far the device's counts are from the CPU's, segment by segment: [same, one apart,
+/// further].
+fn count_gaps(device: &hermite::Layout, host: &hermite::Layout) -> [usize; 3] {
+    let mut gaps = [0; 3];
+    for (a, b) in counts(device).into_iter().zip(counts(host)) {
+        gaps[a.abs_diff(b).min(2)] += 1;
+    }
+    gaps
+}
+
+/// Sampling by tolerance on the device (count, prefix sum, place), on every end condition
+/// and knot spacing in dims 1 to 4, near-straight, cusp-like, tiny and huge splines: every
+/// polyline within T of its curve (checked densely in f64 at the parameters the device
+/// placed), every value and derivative within tolerance of the reference there, each
+/// segment's count the CPU path's but for a few (f32 and f64 decide alike except where a
+/// piece's bound is within rounding of the threshold, and a count's pass or fail is not
+/// monotone in the count: such a tie can move the search by more than one), and the same
+/// bits in one chunk as under a cap that cuts the batch into many chunks and each chunk's
+/// output into many windows.
 #[test]
-fn tolerance_sampling_every_configuration() {
+fn tolerance_placed_on_the_device() {
     let Some(mut gpu) = common::gpu() else { return };
-    for dim in 1..=4 {
-        let curves = solve(uniform(dim, 40, 12, 900 + dim as u64));
-        let sampling = Sampling::Tolerance(1e-3);
-        let fast = cpu::evaluate(&curves, &sampling, Derivatives::First).unwrap();
-        for cap in [None, Some(4096)] {
-            gpu.set_max_chunk_bytes(cap);
-            common::for_each_configuration(&mut gpu, |gpu, config| {
-                let what = format!("dim {dim}, tolerance, {config}, chunk limit {cap:?}");
-                let got = gpu
-                    .evaluate(&curves, &sampling, Derivatives::First)
-                    .unwrap();
-                assert_eq!(got.layout, fast.layout, "{what}: layouts");
-                assert_matches_reference(&curves, &got, &what);
-                assert_agree(&curves, &got, &fast, F32_TOLERANCE, &what);
-            });
+    let mut gaps = [0; 3];
+    for (what, batch, tolerances) in common::tolerance_cases() {
+        let curves = solve(batch);
+        for t in tolerances {
+            let what = format!("{what}, T = {t:e}");
+            let sampling = Sampling::Tolerance(t);
+            gpu.set_max_chunk_bytes(None);
+            let got = gpu
+                .evaluate(&curves, &sampling, Derivatives::Second)
+                .unwrap();
+            got.layout.check_matches(&curves).unwrap();
+            assert_matches_reference(&curves, &got, &what);
+            let (far, spline) = hermite::check::polyline_distance(&curves, &got.layout).unwrap();
+            assert!(
+                far <= t * (1.0 + 1e-9),
+                "{what}: distance {far:e} at spline {spline}"
+            );
+            let host = hermite::Layout::new(&curves, &sampling, Derivatives::None).unwrap();
+            let g = count_gaps(&got.layout, &host);
+            assert!(
+                g[1] + g[2] <= g[0] / 50,
+                "{what}: counts apart from the CPU's: {g:?}"
+            );
+            (0..3).for_each(|i| gaps[i] += g[i]);
+            gpu.set_max_chunk_bytes(Some(4096));
+            let cut = gpu
+                .evaluate(&curves, &sampling, Derivatives::Second)
+                .unwrap();
+            assert_eq!(cut.layout, got.layout, "{what}: layouts under a chunk cap");
+            assert_eq!(cut.points, got.points, "{what}: points under a chunk cap");
+            assert_eq!(cut.derivatives, got.derivatives, "{what}: derivatives");
+            assert_eq!(
+                cut.second_derivatives, got.second_derivatives,
+                "{what}: second"
+            );
         }
-        gpu.set_max_chunk_bytes(None);
+    }
+    gpu.set_max_chunk_bytes(None);
+    eprintln!(
+        "device counts against the CPU's: {} equal, {} one apart, {} further",
+        gaps[0], gaps[1], gaps[2]
+    );
+    assert!(
+        gaps[2] * 1000 <= gaps[0],
+        "counts more than one apart: {gaps:?}"
+    );
+}
+
+/// More than a million segments in one chunk: a prefix sum of three levels (1024 values a
+/// block), whose every start the counts (their differences) check against the CPU's.
+#[test]
+fn tolerance_scan_over_a_million_segments() {
+    let Some(gpu) = common::gpu() else { return };
+    let curves = solve(uniform(2, 75_000, 16, 5));
+    assert!(curves.total_segments() > 1 << 20);
+    let sampling = Sampling::Tolerance(1e-2);
+    let got = gpu.evaluate(&curves, &sampling, Derivatives::None).unwrap();
+    got.layout.check_matches(&curves).unwrap();
+    let host = hermite::Layout::new(&curves, &sampling, Derivatives::None).unwrap();
+    let g = count_gaps(&got.layout, &host);
+    eprintln!("device counts against the CPU's: {g:?} (equal, one apart, further)");
+    assert!(
+        g[1] + g[2] <= g[0] / 1000 && g[2] * 10_000 <= g[0],
+        "the device's counts are the CPU's but for a few: {g:?}"
+    );
+}
+
+/// A tolerance that would need more than 65 536 samples in a segment is one error naming
+/// the spline and segment, from the device (refused at once) as from the host (a search
+/// too long for the device, deferred to it); a segment needing thousands of samples is
+/// placed on the host, exactly as the CPU path places it, and evaluated on the device.
+#[test]
+fn tolerance_too_fine_for_the_device() {
+    let Some(gpu) = common::gpu() else { return };
+    let curves = solve(uniform(2, 3, 5, 8));
+    for (t, says) in [
+        (1e-30, "needs more than 65536 samples"),
+        (1e-12, "more than 65536"),
+    ] {
+        let e = gpu
+            .evaluate(&curves, &Sampling::Tolerance(t), Derivatives::None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("spline 0: segment 0 needs") && e.contains(says),
+            "{t}: {e}"
+        );
+    }
+    let sampling = Sampling::Tolerance(1e-8);
+    let got = gpu
+        .evaluate(&curves, &sampling, Derivatives::First)
+        .unwrap();
+    let host = hermite::Layout::new(&curves, &sampling, Derivatives::First).unwrap();
+    assert!(
+        counts(&host).iter().all(|&n| n > 2000),
+        "{:?}",
+        counts(&host)
+    );
+    assert_eq!(got.layout, host, "deferred to the host's placement");
+    assert_matches_reference(&curves, &got, "deferred");
+}
+
+/// Invocations that loop long (one spline's run of 200 000 parameters in `at_lanes`, 60 000
+/// samples per segment) are not cut short: llvmpipe ends an invocation's loops after 65 535
+/// iterations in all. Both wrote wrong samples on lavapipe before runs were capped and
+/// lanes gave way to tiles past 16 384 samples a segment.
+#[test]
+fn long_invocations_are_not_cut_short() {
+    let Some(mut gpu) = common::gpu() else { return };
+    let curves = solve(uniform(2, 1, 5, 12));
+    let ts: Vec<f64> = (0..200_000)
+        .map(|i| 4.0 * f64::from(i) / 200_000.0)
+        .collect();
+    let sampling = Sampling::at(Parameters::from_lists(&[ts]).unwrap(), Extrapolate::Extend);
+    common::for_each_configuration(&mut gpu, |gpu, config| {
+        let got = gpu.evaluate(&curves, &sampling, Derivatives::None).unwrap();
+        assert_matches_reference(&curves, &got, &format!("200 000 parameters, {config}"));
+        let got = gpu
+            .evaluate(&curves, &Sampling::PerSegment(60_000), Derivatives::None)
+            .unwrap();
+        assert_matches_reference(&curves, &got, &format!("S = 60 000, {config}"));
+    });
+    // Past 65 000 a CPU adapter refuses rather than write a partial result.
+    let big = gpu.evaluate(&curves, &Sampling::PerSegment(300_000), Derivatives::None);
+    if gpu.info().device_type == wgpu::DeviceType::Cpu {
+        let e = big.unwrap_err().to_string();
+        assert!(
+            e.contains("at most 65000") && e.contains("--backend cpu"),
+            "{e}"
+        );
+    } else {
+        assert_matches_reference(&curves, &big.unwrap(), "S = 300 000");
     }
 }

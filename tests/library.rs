@@ -3,10 +3,9 @@
 
 use hermite::{Batch, Derivatives, End, Knots, Sampling};
 
-/// The command's reproducible random batches.
-#[path = "../src/cli/random.rs"]
-#[allow(dead_code, reason = "the tests use part of it")]
-mod random;
+mod common;
+
+use common::random;
 
 /// The crates a library user does not want from a spline library.
 const COMMAND_LINE_CRATES: [&str; 3] = ["clap", "ctrlc", "env_logger"];
@@ -198,59 +197,7 @@ fn given_parameters_are_curves_eval() {
 /// samples.
 #[test]
 fn tolerance_bound_holds_everywhere() {
-    // (what, batch, tolerances): every end condition x knot spacing, at magnitude 1.
-    let mut rng = random::Rng::new(77);
-    let mut cases: Vec<(String, Batch, Vec<f64>)> = (1..=4)
-        .map(|dim| {
-            let batch = random::mixed_unit(dim, 96, 30 + dim as u64);
-            (
-                format!("every end and spacing, dim {dim}"),
-                batch,
-                vec![1e-1, 1e-3, 1e-5],
-            )
-        })
-        .collect();
-    let mut special = Batch::new(2).unwrap();
-    for _ in 0..40 {
-        // Near-straight: points on a line, nudged by 1e-9 of its length.
-        let p: Vec<f64> = (0..8)
-            .flat_map(|i| {
-                let x = f64::from(i);
-                [x, 0.5 * x + 1e-9 * rng.uniform(-1.0, 1.0)]
-            })
-            .collect();
-        special.push(&p, End::Natural, &Knots::Chordal).unwrap();
-        // Cusp-like: explicit tangents reversing at a point, and zero tangents.
-        let t = [1.0, 0.0, -1.0, 0.0, 0.0, 0.0];
-        special
-            .push(
-                &[0.0, 0.0, 1.0, 0.0, 1.0, 1.0],
-                End::Tangents(t.to_vec()),
-                &Knots::Uniform,
-            )
-            .unwrap();
-    }
-    cases.push((
-        "near-straight and cusp-like".into(),
-        special,
-        vec![1e-2, 1e-4, 1e-6],
-    ));
-    for scale in [1e-6, 1e6] {
-        let mut batch = Batch::new(2).unwrap();
-        for _ in 0..40 {
-            let p: Vec<f64> = (0..6)
-                .flat_map(|_| {
-                    [
-                        rng.uniform(-1.0, 1.0) * scale,
-                        rng.uniform(-1.0, 1.0) * scale,
-                    ]
-                })
-                .collect();
-            batch.push(&p, End::NotAKnot, &Knots::Centripetal).unwrap();
-        }
-        let ts = [1e-1, 1e-3, 1e-5].map(|t| t * scale).to_vec();
-        cases.push((format!("magnitude {scale:e}"), batch, ts));
-    }
+    let cases = common::tolerance_cases();
     for (what, batch, tolerances) in cases {
         let curves = hermite::solve(batch);
         let mut last = 0;

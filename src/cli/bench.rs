@@ -643,7 +643,6 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
     let sampling = Sampling::Tolerance(t);
     let layout = Layout::new(&curves, &sampling, Derivatives::None)?;
     let segments = curves.total_segments();
-    let per_segment = (layout.len() - curves.len()) as f64 / segments as f64;
     let uniform: usize = hermite::with_dim!(o.dim, D => (0..curves.len())
         .map(|s| (0..curves.segments(s)).map(|k| {
             let l = hermite::tolerance::Local::<D>::of(&curves, s, k);
@@ -660,14 +659,26 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
         Some(gpu(o)?)
     };
     let dim = o.dim;
+    // The GPU places its own samples (in f32: a few more or fewer than the CPU's).
     let copy_into = |out: &mut Vec<f32>, gpu: &hermite::gpu::Gpu, c: &Curves| -> Result<()> {
         let mut copy = |chunk: &ChunkOut<'_>| {
             let range = chunk.samples.start * dim..chunk.samples.end * dim;
+            if out.len() < range.end {
+                out.resize(range.end, 0.0);
+            }
             hermite::samples::parallel_copy(&mut out[range], chunk.points);
             Ok(())
         };
         gpu.stream(c, &sampling, Derivatives::None, &mut copy)
             .map(|_| ())
+    };
+    let mut gpu_out = Vec::new();
+    let gpu_samples = match &gpu {
+        Some(g) => {
+            copy_into(&mut gpu_out, g, &curves)?;
+            gpu_out.len() / dim
+        }
+        None => 0,
     };
     // 0: store ceiling, 1: placement, 2: CPU whole, 3: GPU whole.
     let [ceiling, place, cpu, gpu_whole] = medians(o.runs, |i| {
@@ -682,19 +693,22 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
             }
             _ => {
                 if let Some(g) = &gpu {
-                    copy_into(&mut out, g, &hermite::solve(batch.clone()))?;
+                    copy_into(&mut gpu_out, g, &hermite::solve(batch.clone()))?;
                 }
             }
         }
         Ok(t0.elapsed())
     })?;
-    let points = layout.len() as f64;
-    let rate = |d: Duration| points / d.as_secs_f64();
-    let mut rows = vec![("cpu", cpu)];
+    let mut rows = vec![("cpu", cpu, layout.len())];
     if gpu.is_some() {
-        rows.push(("gpu", gpu_whole));
+        rows.push(("gpu", gpu_whole, gpu_samples));
     }
-    for (backend, d) in rows {
+    // The store ceiling is per CPU sample; the rates are per backend's own.
+    let ceiling_rate = layout.len() as f64 / ceiling.as_secs_f64();
+    for (backend, d, samples) in rows {
+        let rate = |d: Duration| samples as f64 / d.as_secs_f64();
+        let per_segment = (samples - curves.len()) as f64 / segments as f64;
+        let fraction = rate(d) / ceiling_rate;
         let device = match (backend, &gpu) {
             ("gpu", Some(g)) => g.describe(),
             _ => format!("{} threads", rayon::current_num_threads()),
@@ -707,12 +721,12 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
             "backend": backend, "device": device, "tolerance": t,
             "hermite_version": VERSION, "host": Host::here(), "adapter": adapter,
             "splines": o.splines, "points": o.points, "dim": o.dim,
-            "samples": layout.len(), "points_per_segment": per_segment,
+            "samples": samples, "points_per_segment": per_segment,
             "uniform_bound_points_per_segment": uniform as f64 / segments as f64,
             "place_s": place.as_secs_f64(),
             "end_to_end_s": d.as_secs_f64(), "end_to_end_points_per_s": rate(d),
-            "cpu_store_ceiling_samples_per_s": rate(ceiling),
-            "end_to_end_fraction_of_ceiling": ceiling.as_secs_f64() / d.as_secs_f64(),
+            "cpu_store_ceiling_samples_per_s": ceiling_rate,
+            "end_to_end_fraction_of_ceiling": fraction,
         });
         if o.json {
             println!("{f}");
@@ -725,7 +739,7 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
                 place.as_secs_f64() * 1e3,
                 d.as_secs_f64() * 1e3,
                 rate(d) / 1e6,
-                100.0 * ceiling.as_secs_f64() / d.as_secs_f64()
+                100.0 * fraction
             );
         }
     }

@@ -98,6 +98,11 @@ pub fn pack(curves: &Curves, chunk: &Chunk, nodes: &mut [f32], segments: &mut [S
 /// `shaders/at.wgsl`.
 pub type Query = [u32; 4];
 
+/// The most queries one invocation of `at_lanes` walks: llvmpipe ends an invocation's loops
+/// once 65 535 iterations have passed in them all, and each query may take a binary search
+/// of up to 32 steps besides its own (1024 · 33 < 65 535).
+pub const RUN: usize = 1024;
+
 /// Marks a query outside its spline's knots under `Extrapolate::Nan`.
 pub const OUTSIDE: u32 = 0x8000_0000;
 
@@ -129,7 +134,8 @@ pub struct AtChunk {
 /// Packs an `at` chunk: the node table as for [`pack`], one [`Knot`] per node, one
 /// [`Query`] per parameter, placed in the knot range (wrapped, clamped) in f64 first, and
 /// after them one run record per spline's run of queries: (its first query, its query
-/// count, its spline's first node, that spline's node count).
+/// count, its spline's first node, that spline's node count), at most [`RUN`] queries
+/// a run.
 pub fn pack_at(
     curves: &Curves,
     parameters: &Parameters,
@@ -189,9 +195,16 @@ pub fn pack_at(
         }
         let first = (curves.node_offsets[s] - chunk.nodes.start) as u32;
         let count = (curves.node_offsets[s + 1] - curves.node_offsets[s]) as u32;
-        let start = (q.start - chunk.samples.start) as u32;
-        runs[r] = [start, q.len() as u32, first, count];
-        r += 1;
+        for start in q.clone().step_by(RUN) {
+            let len = RUN.min(q.end - start);
+            runs[r] = [
+                (start - chunk.samples.start) as u32,
+                len as u32,
+                first,
+                count,
+            ];
+            r += 1;
+        }
     }
     assert_eq!(
         r,

@@ -8,6 +8,7 @@ pub mod buffers;
 pub mod device;
 pub mod layout;
 pub mod pipelines;
+mod place;
 pub mod plan;
 pub mod stream;
 #[cfg(test)]

@@ -13,6 +13,8 @@ use crate::sampling::Derivatives;
 /// parameters.
 const EVAL: &str = include_str!("../../shaders/eval.wgsl");
 const AT: &str = include_str!("../../shaders/at.wgsl");
+const PLACE: &str = include_str!("../../shaders/place.wgsl");
+const SCAN: &str = include_str!("../../shaders/scan.wgsl");
 
 /// The kernel for points of `dim` coordinates: `shaders/eval.wgsl` after a prelude that
 /// fixes what WGSL cannot choose by override constant. `Vec`, a point's type, keeps the
@@ -32,6 +34,19 @@ pub fn shader(dim: usize) -> String {
 /// prelude as [`shader`].
 pub fn at_shader(dim: usize) -> String {
     prelude(dim) + AT
+}
+
+/// The tolerance kernels (`count`, `place`) for points of `dim` coordinates:
+/// `shaders/place.wgsl` after the same prelude, and `vdot`, a dot product that also takes
+/// the scalars of dim 1.
+pub fn place_shader(dim: usize) -> String {
+    let dot = if dim == 1 { "a * b" } else { "dot(a, b)" };
+    prelude(dim) + &format!("fn vdot(a: Vec, b: Vec) -> f32 {{ return {dot}; }}\n\n") + PLACE
+}
+
+/// The prefix sum (`scan_blocks`, `add_blocks`): `shaders/scan.wgsl`, the same for every dim.
+pub fn scan_shader() -> String {
+    SCAN.to_string()
 }
 
 fn prelude(dim: usize) -> String {
@@ -143,7 +158,7 @@ type PipelineKey = (&'static str, usize, u32, u32);
 pub(crate) struct Pipelines {
     pub(crate) layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    modules: Mutex<HashMap<(bool, usize), wgpu::ShaderModule>>,
+    modules: Mutex<HashMap<(&'static str, usize), wgpu::ShaderModule>>,
     pipelines: Mutex<HashMap<PipelineKey, wgpu::ComputePipeline>>,
 }
 
@@ -212,30 +227,84 @@ impl Pipelines {
         // `at.wgsl` has no S.
         let constants = &all[..if kernel == Kernel::At { 1 } else { 2 }];
         let pipeline = device.scoped("creating the pipeline", || {
-            let mut modules = self.modules.lock().unwrap_or_else(|p| p.into_inner());
-            let at = kernel == Kernel::At;
-            let module = modules.entry((at, dim)).or_insert_with(|| {
-                let (label, source) = if at {
-                    ("at.wgsl", at_shader(dim))
-                } else {
-                    ("eval.wgsl", shader(dim))
-                };
-                device
-                    .device
-                    .create_shader_module(wgpu::ShaderModuleDescriptor {
-                        label: Some(label),
-                        source: wgpu::ShaderSource::Wgsl(source.into()),
-                    })
-            });
+            let module = if kernel == Kernel::At {
+                self.module(device, "at.wgsl", dim, at_shader)
+            } else {
+                self.module(device, "eval.wgsl", dim, shader)
+            };
             Ok(device
                 .device
                 .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some(key.0),
                     layout: Some(&self.pipeline_layout),
-                    module,
+                    module: &module,
                     entry_point: Some(key.0),
                     compilation_options: wgpu::PipelineCompilationOptions {
                         constants,
+                        zero_initialize_workgroup_memory: false,
+                    },
+                    cache: None,
+                }))
+        })?;
+        cache.insert(key, pipeline.clone());
+        Ok(pipeline)
+    }
+
+    /// The shader module `label` for `dim`, made by `source` on first use.
+    fn module(
+        &self,
+        device: &Device,
+        label: &'static str,
+        dim: usize,
+        source: impl FnOnce(usize) -> String,
+    ) -> wgpu::ShaderModule {
+        let mut modules = self.modules.lock().unwrap_or_else(|p| p.into_inner());
+        modules
+            .entry((label, dim))
+            .or_insert_with(|| {
+                device
+                    .device
+                    .create_shader_module(wgpu::ShaderModuleDescriptor {
+                        label: Some(label),
+                        source: wgpu::ShaderSource::Wgsl(source(dim).into()),
+                    })
+            })
+            .clone()
+    }
+
+    /// A tolerance kernel (`count`, `place`: `shaders/place.wgsl` for `dim`) or a prefix
+    /// sum kernel (`scan_blocks`, `add_blocks`: `shaders/scan.wgsl`), with the bind group
+    /// layout its entry point's bindings imply.
+    pub(crate) fn placing(
+        &self,
+        device: &Device,
+        entry: &'static str,
+        dim: usize,
+        derivatives: Derivatives,
+    ) -> Result<wgpu::ComputePipeline> {
+        let scan = entry.starts_with("scan") || entry.starts_with("add");
+        let dim = if scan { 0 } else { dim };
+        let key = (entry, dim, 0, derivatives.order());
+        let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(p) = cache.get(&key) {
+            return Ok(p.clone());
+        }
+        let constants = [("DERIVATIVES", f64::from(derivatives.order()))];
+        let pipeline = device.scoped("creating the pipeline", || {
+            let module = if scan {
+                self.module(device, "scan.wgsl", 0, |_| scan_shader())
+            } else {
+                self.module(device, "place.wgsl", dim, place_shader)
+            };
+            Ok(device
+                .device
+                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(entry),
+                    layout: None,
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: if scan { &[] } else { &constants },
                         zero_initialize_workgroup_memory: false,
                     },
                     cache: None,
@@ -267,6 +336,15 @@ mod tests {
                 .unwrap_or_else(|e| panic!("{name} for dim {dim}: {e:?}"));
                 module
             };
+            let place = validate(&place_shader(dim), "place.wgsl");
+            for entry in ["count", "place"] {
+                let e = place
+                    .entry_points
+                    .iter()
+                    .find(|e| e.name == entry)
+                    .expect(entry);
+                assert_eq!(e.workgroup_size, [TILE, 1, 1], "{entry}");
+            }
             let at = validate(&at_shader(dim), "at.wgsl");
             for entry in ["at", "at_lanes"] {
                 let e = at
@@ -286,6 +364,13 @@ mod tests {
                 assert_eq!(e.workgroup_size, [TILE, 1, 1], "{entry}: workgroup size");
             }
         }
+        let scan = naga::front::wgsl::parse_str(&scan_shader()).expect("scan.wgsl");
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::default(),
+        )
+        .validate(&scan)
+        .expect("scan.wgsl validates");
         let module = naga::front::wgsl::parse_str(&shader(2)).unwrap();
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).unwrap();

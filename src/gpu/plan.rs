@@ -2,7 +2,7 @@
 //! one dispatch may hold on a device ([`Budget`]), and the batch cut into [`Chunk`]s that
 //! respect it ([`plan`]).
 
-use super::layout::{AtChunk, Chunk, Query, SegmentEntry, TILE, node_floats};
+use super::layout::{AtChunk, Chunk, Query, RUN, SegmentEntry, TILE, node_floats};
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 
@@ -142,9 +142,6 @@ pub fn plan_at(curves: &Curves, offsets: &[usize], budget: Budget) -> Result<Vec
                 nodes: nodes.start..nodes.start,
                 runs: 0,
             });
-            if c.splines.end != s + 1 {
-                c.runs += 1;
-            }
             c.splines.end = s + 1;
             c.nodes.end = nodes.end;
             let take = (offsets[s + 1] - next).min(budget.queries - c.samples.len());
@@ -153,6 +150,16 @@ pub fn plan_at(curves: &Curves, offsets: &[usize], budget: Budget) -> Result<Vec
         }
     }
     chunks.extend(current);
+    for c in &mut chunks {
+        c.runs = c
+            .splines
+            .clone()
+            .map(|s| {
+                let own = offsets[s].max(c.samples.start)..offsets[s + 1].min(c.samples.end);
+                own.len().div_ceil(RUN)
+            })
+            .sum();
+    }
     Ok(chunks)
 }
 

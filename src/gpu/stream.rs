@@ -62,6 +62,13 @@ struct InFlight {
     bytes: u64,
 }
 
+/// The most samples per segment `eval_lanes` takes (one invocation loops over them).
+const LANES_MAX_SAMPLES: u32 = 16_384;
+
+/// The most samples per segment on a CPU adapter: `eval` loops over up to S of them in one
+/// invocation, and llvmpipe ends an invocation's loops after 65 535 iterations in all.
+const CPU_ADAPTER_MAX_SAMPLES: u32 = 65_000;
+
 /// What one call evaluates: the layout and the chunks, by kernel.
 struct Job {
     layout: Layout,
@@ -127,6 +134,16 @@ impl Work {
         }
     }
 
+    /// The shape this work runs in: `shape`, except that more than [`LANES_MAX_SAMPLES`]
+    /// samples per segment take the tiles (`eval_lanes` would loop over them all in one
+    /// invocation, and llvmpipe ends an invocation's loops after 65 535 iterations).
+    fn shape(&self, shape: Shape) -> Shape {
+        match self {
+            Work::Segments { per, .. } if *per > LANES_MAX_SAMPLES => Shape::Tiles,
+            _ => shape,
+        }
+    }
+
     /// The pipeline's kernel and S for `kernel` (eval or its ceiling) on this work.
     fn kernel(&self, kernel: Kernel) -> (Kernel, u32) {
         match self {
@@ -169,6 +186,16 @@ impl Context<'_> {
         );
         let work = match sampling {
             Sampling::PerSegment(per) => {
+                if *per > CPU_ADAPTER_MAX_SAMPLES
+                    && self.device.info.device_type == wgpu::DeviceType::Cpu
+                {
+                    return Err(Error::Invalid(format!(
+                        "{per} samples per segment: a CPU adapter ({}) takes at most \
+                         {CPU_ADAPTER_MAX_SAMPLES} (llvmpipe ends an invocation's loops after \
+                         65 535 iterations); use --backend cpu",
+                        self.device.info.name
+                    )));
+                }
                 let budget = Budget::for_limits(limits, cap, dim, *per)?;
                 Work::Segments {
                     per: *per,
@@ -187,7 +214,8 @@ impl Context<'_> {
                     chunks: plan_at(curves, &layout.offsets, budget)?,
                 }
             }
-            // Placed on the CPU (in `Layout::new`), evaluated here at those parameters.
+            // Placed on the CPU (in `Layout::new`), evaluated here at those parameters: for a
+            // batch `stream_placed` could not place on the device, and for `resident`.
             Sampling::Tolerance(_) => {
                 let budget = Budget::for_limits(limits, cap, dim, 1)?;
                 let placement = layout.placement.as_ref().expect("placed with the layout");
@@ -209,7 +237,7 @@ impl Context<'_> {
         derivatives: Derivatives,
     ) -> Result<wgpu::ComputePipeline> {
         let (kernel, per) = work.kernel(kernel);
-        let shape = self.settings.shape;
+        let shape = work.shape(self.settings.shape);
         self.pipelines
             .get(self.device, shape, kernel, dim, per, derivatives)
     }
@@ -228,6 +256,13 @@ impl Context<'_> {
         derivatives: Derivatives,
         sink: &mut (impl Sink + ?Sized),
     ) -> Result<Timings> {
+        // Placed on the device, unless a segment needs more samples than one invocation
+        // may place: then on the host, and evaluated at those parameters below.
+        if let Sampling::Tolerance(t) = sampling
+            && let Some(timings) = self.stream_placed(curves, *t, derivatives, sink)?
+        {
+            return Ok(timings);
+        }
         let job = self.job(curves, sampling, derivatives)?;
         let (dim, work) = (curves.dim(), &job.work);
         sink.begin(&job.layout)?;
@@ -299,7 +334,10 @@ impl Context<'_> {
         let t = Instant::now();
         upload(self.device, self.settings.transfer, slot, counts)?;
         timings.upload += t.elapsed();
-        Ok((samples, work.invocations(counts, self.settings.shape)))
+        Ok((
+            samples,
+            work.invocations(counts, work.shape(self.settings.shape)),
+        ))
     }
 
     /// Evaluates into buffers that stay on the device (see [`Resident`]): chunk by chunk,

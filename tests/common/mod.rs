@@ -10,7 +10,7 @@ use std::process::{Command, Output};
 
 use hermite::check::{F32_TOLERANCE, compare};
 use hermite::gpu::{Gpu, GpuOptions, Shape, Transfer};
-use hermite::{Batch, Curves, End, Samples};
+use hermite::{Batch, Curves, End, Knots, Samples};
 
 /// The command's reproducible random batches, shared with the tests.
 #[path = "../../src/cli/random.rs"]
@@ -436,4 +436,64 @@ pub fn stderr_lines(out: &Output) -> Vec<String> {
         .filter(|l| !l.contains("XDG_RUNTIME_DIR"))
         .map(str::to_owned)
         .collect()
+}
+
+/// Batches that sampling by tolerance must get right, with the tolerances to try on each:
+/// every end condition x knot spacing in dims 1 to 4 at magnitude 1; near-straight and
+/// cusp-like splines; tiny (1e-6) and huge (1e6) ones.
+pub fn tolerance_cases() -> Vec<(String, Batch, Vec<f64>)> {
+    // (what, batch, tolerances): every end condition x knot spacing, at magnitude 1.
+    let mut rng = random::Rng::new(77);
+    let mut cases: Vec<(String, Batch, Vec<f64>)> = (1..=4)
+        .map(|dim| {
+            let batch = random::mixed_unit(dim, 96, 30 + dim as u64);
+            (
+                format!("every end and spacing, dim {dim}"),
+                batch,
+                vec![1e-1, 1e-3, 1e-5],
+            )
+        })
+        .collect();
+    let mut special = Batch::new(2).unwrap();
+    for _ in 0..40 {
+        // Near-straight: points on a line, nudged by 1e-9 of its length.
+        let p: Vec<f64> = (0..8)
+            .flat_map(|i| {
+                let x = f64::from(i);
+                [x, 0.5 * x + 1e-9 * rng.uniform(-1.0, 1.0)]
+            })
+            .collect();
+        special.push(&p, End::Natural, &Knots::Chordal).unwrap();
+        // Cusp-like: explicit tangents reversing at a point, and zero tangents.
+        let t = [1.0, 0.0, -1.0, 0.0, 0.0, 0.0];
+        special
+            .push(
+                &[0.0, 0.0, 1.0, 0.0, 1.0, 1.0],
+                End::Tangents(t.to_vec()),
+                &Knots::Uniform,
+            )
+            .unwrap();
+    }
+    cases.push((
+        "near-straight and cusp-like".into(),
+        special,
+        vec![1e-2, 1e-4, 1e-6],
+    ));
+    for scale in [1e-6, 1e6] {
+        let mut batch = Batch::new(2).unwrap();
+        for _ in 0..40 {
+            let p: Vec<f64> = (0..6)
+                .flat_map(|_| {
+                    [
+                        rng.uniform(-1.0, 1.0) * scale,
+                        rng.uniform(-1.0, 1.0) * scale,
+                    ]
+                })
+                .collect();
+            batch.push(&p, End::NotAKnot, &Knots::Centripetal).unwrap();
+        }
+        let ts = [1e-1, 1e-3, 1e-5].map(|t| t * scale).to_vec();
+        cases.push((format!("magnitude {scale:e}"), batch, ts));
+    }
+    cases
 }

@@ -1,0 +1,389 @@
+// Sampling within a tolerance, on the device: `count` decides each segment's number of
+// samples, `scan_blocks` / `add_blocks` turn the counts into each segment's first sample
+// (an exclusive prefix sum, block by block), and `place` writes every sample at its place.
+// Its CPU counterpart, in f64, is `Local::place` in src/tolerance.rs, whose comment proves
+// the bound checked here: every piece [a, b] of a segment is within
+// δ²/8 · max |P c''(a)|, |P c''(b)| of its chord, P the projection off the chord where the
+// curve moves forward along it (d̂ · c' >= 0 on the piece), else the identity.
+//
+// The prelude of `place_shader(dim)` in src/gpu/place.rs (the one eval.wgsl has, and
+// `vdot`) comes before this file. A node table and segment table are eval.wgsl's.
+
+override DERIVATIVES: u32 = 0u;  // the order of derivatives written besides positions
+
+const LAST_SEGMENT: u32 = 0x80000000u;
+// In a segment's count: its samples were placed at uniform steps (the fallback).
+const UNIFORM: u32 = 0x80000000u;
+// Twins of DENSITY_STEPS, TRIES and MAX_PER_SEGMENT in src/tolerance.rs.
+const STEPS: u32 = 16u;
+const TRIES: u32 = 24u;
+const MAX_PER_SEGMENT: u32 = 65536u;
+// The loop iterations one invocation may take. llvmpipe ends every loop of an invocation
+// once 65 535 iterations have passed in all its loops together, and counts them per SIMD
+// vector (up to the sum over its 8 lanes), so a lane keeps under 1/8 of that; a real GPU's
+// watchdog wants bounded invocations too. A segment whose search would take more is
+// deferred: `count` says so, and the host places the batch itself.
+const LANE_WORK: u32 = 8000u;
+// What `decide` returns for such a segment.
+const DEFERRED: u32 = 0x7fffffffu;
+
+// The loop iterations this invocation has taken (against LANE_WORK).
+var<private> work: u32 = 0u;
+
+// Twin of `PlaceParams` in src/gpu/place.rs.
+struct Params {
+    segments: u32,
+    // The window of samples `place` writes: the chunk's samples first..first + count.
+    first: u32,
+    count: u32,
+    // The tolerance the pieces are checked against (`checked_against` in src/tolerance.rs).
+    tolerance: f32,
+}
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> nodes: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> segments: array<vec2<u32>>;
+// Per segment its sample count (the final knot included for a spline's last) | UNIFORM.
+@group(0) @binding(3) var<storage, read_write> counts: array<u32>;
+// The counts, then the scan's result: per segment its first sample, then the total.
+@group(0) @binding(4) var<storage, read_write> starts: array<u32>;
+// `count`: [0] !g for the first segment g that needs more than MAX_PER_SEGMENT samples,
+// or 0; [1] 1 where a segment's search would run past LANE_WORK, or 0.
+@group(0) @binding(5) var<storage, read_write> flags: array<atomic<u32>, 2>;
+@group(0) @binding(6) var<storage, read_write> us: array<f32>;
+@group(0) @binding(7) var<storage, read_write> points: array<Element>;
+@group(0) @binding(8) var<storage, read_write> derivatives: array<Element>;
+@group(0) @binding(9) var<storage, read_write> second_derivatives: array<Element>;
+
+// One segment in its local parameter u: c(u) = p0 + H3 dp + H1 d0 + H2 d1.
+struct Local {
+    p0: Vec,
+    dp: Vec,
+    d0: Vec,
+    d1: Vec,
+    h: f32,
+    last: bool,
+}
+
+fn local(g: u32) -> Local {
+    let entry = segments[g];
+    let n = entry.x & ~LAST_SEGMENT;
+    let h = bitcast<f32>(entry.y);
+    return Local(node_point(n), node_step(n), h * node_slope(n), h * node_slope(n + 1u), h,
+        (entry.x & LAST_SEGMENT) != 0u);
+}
+
+fn at(l: Local, u: f32) -> Vec {
+    let v = u - 1.0;
+    return l.p0 + u * u * (3.0 - 2.0 * u) * l.dp + u * v * v * l.d0 + u * u * v * l.d1;
+}
+
+fn d1(l: Local, u: f32) -> Vec {
+    return 6.0 * u * (1.0 - u) * l.dp + (u - 1.0) * (3.0 * u - 1.0) * l.d0
+        + u * (3.0 * u - 2.0) * l.d1;
+}
+
+fn d2(l: Local, u: f32) -> Vec {
+    return (6.0 - 12.0 * u) * l.dp + (6.0 * u - 4.0) * l.d0 + (6.0 * u - 2.0) * l.d1;
+}
+
+// sqrt(|c''⊥(u)|): the density whose integral places the samples.
+fn density(l: Local, u: f32) -> f32 {
+    let a = d2(l, u);
+    let aa = vdot(a, a);
+    if DIM == 1u {
+        return sqrt(sqrt(aa));
+    }
+    let t = d1(l, u);
+    let tt = vdot(t, t);
+    var normal = aa;
+    if tt > 0.0 {
+        let at = vdot(a, t);
+        normal = max(aa - at * at / tt, 0.0);
+    }
+    return sqrt(sqrt(normal));
+}
+
+// What a piece bound needs at one end: u, c(u), c'(u), c''(u).
+struct End {
+    u: f32,
+    point: Vec,
+    d1: Vec,
+    d2: Vec,
+}
+
+fn end_at(l: Local, u: f32) -> End {
+    return End(u, at(l, u), d1(l, u), d2(l, u));
+}
+
+// The bound on the distance between the piece [a, b] and its chord (`bound_between` in
+// src/tolerance.rs).
+fn bound(l: Local, a: End, b: End) -> f32 {
+    let delta = b.u - a.u;
+    let k = delta * delta / 8.0;
+    let full = k * sqrt(max(vdot(a.d2, a.d2), vdot(b.d2, b.d2)));
+    if DIM == 1u {
+        return full;
+    }
+    let d = b.point - a.point;
+    let len = sqrt(vdot(d, d));
+    if !(len > 0.0) {
+        return full;
+    }
+    let n = d / len;
+    let ga = vdot(n, a.d2);
+    let gb = vdot(n, b.d2);
+    var lowest = min(vdot(n, a.d1), vdot(n, b.d1));
+    if (ga < 0.0) != (gb < 0.0) && ga != gb {
+        lowest = min(lowest, vdot(n, d1(l, a.u + delta * ga / (ga - gb))));
+    }
+    if lowest < 0.0 {
+        return full;
+    }
+    let pa = a.d2 - vdot(a.d2, n) * n;
+    let pb = b.d2 - vdot(b.d2, n) * n;
+    return k * sqrt(max(vdot(pa, pa), vdot(pb, pb)));
+}
+
+// The density on step i of STEPS: the larger of its values at the step's two ends (`left`
+// the one at i / STEPS), as in `Local::place`.
+fn step_density(l: Local, i: u32, left: f32) -> vec2<f32> {
+    let right = density(l, f32(i + 1u) / f32(STEPS));
+    return vec2<f32>(max(left, right), right);
+}
+
+// The density's integral over [0, 1], step by step.
+fn integral(l: Local) -> f32 {
+    var sum = 0.0;
+    var left = density(l, 0.0);
+    work += STEPS;
+    for (var i = 0u; i < STEPS; i++) {
+        let step = step_density(l, i, left);
+        sum += step.x / f32(STEPS);
+        left = step.y;
+    }
+    return sum;
+}
+
+// The samples of a segment in order, at equal steps of the density's piecewise-linear
+// integral (as `invert` in src/tolerance.rs: the goal `total j / n` falls in the first step
+// whose cumulative end reaches it, the last step taking any rounding beyond), or at uniform
+// steps. `count` and `place` both take their u from `next_u`, so that the samples `place`
+// writes are those `count` checked. No table: the density is integrated step by step as the
+// walk advances (a lane-indexed array is a per-lane gather on a CPU adapter).
+struct Walk {
+    n: u32,
+    uniform: bool,
+    total: f32,
+    // The next sample, and the step it is looked for in, with that step's cumulative ends
+    // and the density at its right end.
+    j: u32,
+    i: u32,
+    lo: f32,
+    hi: f32,
+    right: f32,
+}
+
+fn walk(l: Local, n: u32, uniform: bool, total: f32) -> Walk {
+    let step = step_density(l, 0u, density(l, 0.0));
+    return Walk(n, uniform, total, 1u, 0u, 0.0, step.x / f32(STEPS), step.y);
+}
+
+// The u of sample w.j (1 <= j < n; 1 for j >= n: the segment's end), and on to the next.
+fn next_u(w: ptr<function, Walk>, l: Local) -> f32 {
+    let j = (*w).j;
+    (*w).j = j + 1u;
+    if j >= (*w).n {
+        return 1.0;
+    }
+    if (*w).uniform {
+        return f32(j) / f32((*w).n);
+    }
+    let goal = (*w).total * f32(j) / f32((*w).n);
+    loop {
+        if goal <= (*w).hi || (*w).i + 1u >= STEPS {
+            break;
+        }
+        (*w).i += 1u;
+        work += 1u;
+        let step = step_density(l, (*w).i, (*w).right);
+        (*w).lo = (*w).hi;
+        (*w).hi = (*w).lo + step.x / f32(STEPS);
+        (*w).right = step.y;
+    }
+    let lo = (*w).lo;
+    let hi = (*w).hi;
+    var within = 0.0;
+    if hi > lo {
+        within = clamp((goal - lo) / (hi - lo), 0.0, 1.0);
+    }
+    return min((f32((*w).i) + within) / f32(STEPS), 1.0);
+}
+
+// The largest bound over the pieces of n samples (their chords' distance to the curve);
+// the walk stops at the first piece past `stop`.
+fn worst_piece(l: Local, n: u32, total: f32, stop: f32) -> f32 {
+    var w = walk(l, n, false, total);
+    var a = end_at(l, 0.0);
+    var worst = 0.0;
+    for (var j = 0u; j < n; j++) {
+        let b = end_at(l, next_u(&w, l));
+        worst = max(worst, bound(l, a, b));
+        a = b;
+        work += 1u;
+        if worst > stop {
+            break;
+        }
+    }
+    return worst;
+}
+
+// The segment's sample count | UNIFORM, or 0 where it needs more than MAX_PER_SEGMENT:
+// grown to a count that passes, then the smallest that passes above the last that failed
+// (or below the first count, where that passed at once), as `Local::place` does.
+fn decide(l: Local) -> u32 {
+    let total = integral(l);
+    let t = params.tolerance;
+    var n = max(u32(ceil(total / sqrt(8.0 * t))), 1u);
+    var failed = 0u;
+    for (var tries = 0u; tries < TRIES; tries++) {
+        if n > MAX_PER_SEGMENT {
+            break;
+        }
+        if work + n > LANE_WORK {
+            return DEFERRED;
+        }
+        let w = worst_piece(l, n, total, 4.0 * t);
+        if w <= t {
+            if failed == 0u {
+                for (var down = 0u; down < TRIES; down++) {
+                    if work + n > LANE_WORK {
+                        return DEFERRED;
+                    }
+                    if n == 1u || worst_piece(l, n - 1u, total, t) > t {
+                        break;
+                    }
+                    n--;
+                }
+                failed = n - 1u;
+            }
+            // At most log2(MAX_PER_SEGMENT) steps.
+            while n - failed > 1u {
+                if work + n > LANE_WORK {
+                    return DEFERRED;
+                }
+                let mid = failed + (n - failed) / 2u;
+                if worst_piece(l, mid, total, t) <= t {
+                    n = mid;
+                } else {
+                    failed = mid;
+                }
+            }
+            return checked_count(n);
+        }
+        failed = n;
+        let grown = u32(ceil(f32(n) * min(sqrt(w / t), 2.0)));
+        n = max(grown, n + 1u);
+    }
+    let most = sqrt(max(vdot(d2(l, 0.0), d2(l, 0.0)), vdot(d2(l, 1.0), d2(l, 1.0))));
+    let uniform = max(u32(ceil(sqrt(most / (8.0 * t)))), 1u);
+    if !(f32(uniform) <= f32(MAX_PER_SEGMENT)) {
+        return 0u;
+    }
+    return checked_count(uniform) | UNIFORM;
+}
+
+// n, or DEFERRED where placing n samples would take `place` past LANE_WORK.
+fn checked_count(n: u32) -> u32 {
+    if n + 4u * STEPS > LANE_WORK {
+        return DEFERRED;
+    }
+    return n;
+}
+
+@compute @workgroup_size(TILE)
+fn count(@builtin(global_invocation_id) id: vec3<u32>) {
+    let g = id.x;
+    if g == 0u {
+        starts[params.segments] = 0u;
+    }
+    if g >= params.segments {
+        return;
+    }
+    let l = local(g);
+    var decided = decide(l);
+    if decided == 0u {
+        atomicMax(&flags[0], ~g);
+        decided = 1u;
+    } else if (decided & ~UNIFORM) == DEFERRED {
+        atomicMax(&flags[1], 1u);
+        decided = 1u;
+    }
+    let samples = (decided & ~UNIFORM) + select(0u, 1u, l.last);
+    counts[g] = samples | (decided & UNIFORM);
+    starts[g] = samples;
+}
+
+fn store(i: u32, value: Vec, derivative: Vec, second: Vec) {
+    for (var c = 0u; c < ELEMENTS; c++) {
+        points[i * ELEMENTS + c] = element(value, c);
+    }
+    if DERIVATIVES >= 1u {
+        for (var c = 0u; c < ELEMENTS; c++) {
+            derivatives[i * ELEMENTS + c] = element(derivative, c);
+        }
+    }
+    if DERIVATIVES >= 2u {
+        for (var c = 0u; c < ELEMENTS; c++) {
+            second_derivatives[i * ELEMENTS + c] = element(second, c);
+        }
+    }
+}
+
+// Sample `i` of the window at u: its u, position and derivatives.
+fn emit(l: Local, i: u32, u: f32) {
+    var derivative = Vec(0.0);
+    var second = Vec(0.0);
+    if DERIVATIVES >= 1u {
+        derivative = d1(l, u) / l.h;
+    }
+    if DERIVATIVES >= 2u {
+        second = d2(l, u) / (l.h * l.h);
+    }
+    us[i] = u;
+    store(i, at(l, u), derivative, second);
+}
+
+@compute @workgroup_size(TILE)
+fn place(@builtin(global_invocation_id) id: vec3<u32>) {
+    let g = id.x;
+    if g >= params.segments {
+        return;
+    }
+    let start = starts[g];
+    let end = starts[g + 1u];
+    let lo = max(start, params.first);
+    let hi = min(end, params.first + params.count);
+    if lo >= hi {
+        return;
+    }
+    let l = local(g);
+    let uniform = (counts[g] & UNIFORM) != 0u;
+    // The samples before the final knot.
+    let n = end - start - select(0u, 1u, l.last);
+    var total = 0.0;
+    if !uniform {
+        total = integral(l);
+    }
+    var w = walk(l, n, uniform, total);
+    // Samples before the window are walked past, not written.
+    for (var j = 0u; j < hi - start; j++) {
+        var u = 0.0;
+        if j > 0u {
+            u = next_u(&w, l);
+        }
+        if j + start >= lo {
+            emit(l, j + start - params.first, u);
+        }
+    }
+}

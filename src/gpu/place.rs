@@ -1,0 +1,628 @@
+//! Sampling within a tolerance on the device (`shaders/place.wgsl`, `shaders/scan.wgsl`).
+//! Per chunk of segments: `count` decides how many samples each segment needs (the
+//! placement of [`crate::tolerance`], in f32, against a tolerance a hair under `T`), a
+//! parallel prefix sum turns the counts into each segment's first sample, and only those
+//! starts (4 bytes a segment) come back; then `place` writes every sample, its local
+//! parameter and its derivatives at its place, one window of the chunk's samples at a
+//! time, each window sized to the device's bindings, and each read back once.
+//!
+//! The layout (and its f64 parameters `t = x_k + u h`, from the `u` the device used) is
+//! known only when every sample has been placed, so this path holds its output in memory
+//! before handing it to the sink in one chunk.
+
+use std::ops::Range;
+use std::sync::{Arc, mpsc};
+use std::time::Instant;
+
+use super::layout::{Chunk, SegmentEntry, TILE, node_floats, pack};
+use super::plan::{Budget, plan};
+use super::stream::{Context, Timings};
+use crate::curves::Curves;
+use crate::error::{Error, Result};
+use crate::samples::{ChunkOut, Sink};
+use crate::sampling::{Derivatives, Layout, Parameters, Sampling};
+use crate::tolerance::{MAX_PER_SEGMENT, Placement, checked_against, validate};
+
+/// Twin of `Params` in `shaders/place.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+struct PlaceParams {
+    segments: u32,
+    first: u32,
+    count: u32,
+    tolerance: f32,
+}
+
+/// Values one workgroup of `scan_blocks` scans (twin of `SCAN_BLOCK`).
+const SCAN_BLOCK: usize = 1024;
+
+/// The device buffers of a call, sized for its largest chunk.
+struct Buffers {
+    params: wgpu::Buffer,
+    nodes: wgpu::Buffer,
+    segments: wgpu::Buffer,
+    counts: wgpu::Buffer,
+    starts: wgpu::Buffer,
+    /// `count`'s flags: the first segment refused (as `!g`), and whether one was deferred.
+    flags: wgpu::Buffer,
+    /// The prefix sum's levels: each one's parameters, and above `starts` (level 0) its
+    /// values, the block sums of the level below.
+    scan: Vec<(wgpu::Buffer, Option<wgpu::Buffer>)>,
+    /// Where the top level's one block writes its sum.
+    spare: wgpu::Buffer,
+    /// The window's outputs: `u`, positions, first and second derivatives.
+    outputs: [wgpu::Buffer; 4],
+    /// Their `MAP_READ` copies, and that of the starts with the flags after them.
+    readback: [wgpu::Buffer; 4],
+    starts_readback: wgpu::Buffer,
+}
+
+fn buffer(
+    device: &wgpu::Device,
+    label: &str,
+    bytes: u64,
+    usage: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: bytes.max(16).next_multiple_of(16),
+        usage,
+        mapped_at_creation: false,
+    })
+}
+
+/// Sizes of each level of the prefix sum over `n` values: `n`, then its block sums, and
+/// so on up to a level of one block.
+fn scan_levels(n: usize) -> Vec<usize> {
+    let mut levels = vec![n];
+    while *levels.last().expect("non-empty") > SCAN_BLOCK {
+        levels.push(levels.last().expect("non-empty").div_ceil(SCAN_BLOCK));
+    }
+    levels
+}
+
+impl Context<'_> {
+    /// Samples `curves` within `tolerance` on the device and hands the result to `sink`;
+    /// `None`, with nothing handed over, where a segment needs a search longer than one
+    /// invocation may take (`LANE_WORK` in `shaders/place.wgsl`: a few thousand samples in
+    /// one segment), for the caller to place on the host instead.
+    pub(crate) fn stream_placed(
+        &self,
+        curves: &Curves,
+        tolerance: f64,
+        derivatives: Derivatives,
+        sink: &mut (impl Sink + ?Sized),
+    ) -> Result<Option<Timings>> {
+        validate(tolerance)?;
+        curves.check_f32()?;
+        let dim = curves.dim();
+        let budget =
+            Budget::for_limits(&self.device.limits, self.settings.max_chunk_bytes, dim, 1)?;
+        // Chunks of segments as for one sample a segment: a node and segment table each,
+        // and per segment a count and a start (4 bytes each, within the same bindings).
+        let per_one = Layout::new(curves, &Sampling::PerSegment(1), Derivatives::None)?;
+        let chunks = plan(curves, 1, &per_one.offsets, budget);
+        let window = budget.samples;
+        let mut timings = Timings {
+            chunks: 0,
+            ..Timings::default()
+        };
+        let mut out = Placed::default();
+        out.segment_starts.push(0);
+        if !chunks.is_empty() {
+            let placed = self.device.scoped("placing samples on the device", || {
+                let b = self.buffers(&chunks, dim, window, derivatives);
+                for chunk in &chunks {
+                    if !self.place_chunk(
+                        curves,
+                        chunk,
+                        &b,
+                        tolerance,
+                        derivatives,
+                        window,
+                        &mut out,
+                        &mut timings,
+                    )? {
+                        return Ok(false);
+                    }
+                }
+                Ok(true)
+            })?;
+            if !placed {
+                return Ok(None);
+            }
+        }
+        let layout = out.layout(curves, tolerance, derivatives)?;
+        sink.begin(&layout)?;
+        if !layout.is_empty() {
+            sink.chunk(&ChunkOut {
+                samples: 0..layout.len(),
+                points: &out.points,
+                derivatives: derivatives.first().then_some(&out.derivatives[..]),
+                second_derivatives: derivatives.second().then_some(&out.second_derivatives[..]),
+            })?;
+        }
+        Ok(Some(timings))
+    }
+
+    fn buffers(
+        &self,
+        chunks: &[Chunk],
+        dim: usize,
+        window: usize,
+        derivatives: Derivatives,
+    ) -> Buffers {
+        use wgpu::BufferUsages as U;
+        let d = &self.device.device;
+        let nodes = chunks.iter().map(|c| c.nodes.len()).max().unwrap_or(0) as u64;
+        let segments = chunks.iter().map(|c| c.segments).max().unwrap_or(0);
+        // Level i's parameters, and its values for i >= 1 (level 0 is `starts`).
+        let scan = scan_levels(segments + 1)
+            .iter()
+            .enumerate()
+            .map(|(i, &n)| {
+                (
+                    buffer(d, "scan params", 16, U::UNIFORM | U::COPY_DST),
+                    (i > 0).then(|| buffer(d, "block sums", n as u64 * 4, U::STORAGE)),
+                )
+            })
+            .collect();
+        let bytes = window as u64 * 4 * dim as u64;
+        let output = |i: usize| {
+            let size = match i {
+                0 => window as u64 * 4,
+                _ if i - 1 <= derivatives.order() as usize => bytes,
+                _ => 16,
+            };
+            (
+                buffer(d, "placed output", size, U::STORAGE | U::COPY_SRC),
+                buffer(d, "placed readback", size, U::MAP_READ | U::COPY_DST),
+            )
+        };
+        let [o0, o1, o2, o3] = [output(0), output(1), output(2), output(3)];
+        let starts_bytes = (segments as u64 + 1) * 4;
+        Buffers {
+            params: buffer(d, "place params", 16, U::UNIFORM | U::COPY_DST),
+            nodes: buffer(
+                d,
+                "nodes",
+                nodes * 4 * node_floats(dim) as u64,
+                U::STORAGE | U::COPY_DST,
+            ),
+            segments: buffer(
+                d,
+                "segments",
+                segments as u64 * size_of::<SegmentEntry>() as u64,
+                U::STORAGE | U::COPY_DST,
+            ),
+            counts: buffer(d, "counts", segments as u64 * 4, U::STORAGE),
+            starts: buffer(d, "starts", starts_bytes, U::STORAGE | U::COPY_SRC),
+            flags: buffer(d, "flags", 8, U::STORAGE | U::COPY_SRC | U::COPY_DST),
+            scan,
+            spare: buffer(d, "top block sum", 16, U::STORAGE),
+            outputs: [o0.0, o1.0, o2.0, o3.0],
+            readback: [o0.1, o1.1, o2.1, o3.1],
+            starts_readback: buffer(
+                d,
+                "starts readback",
+                starts_bytes + 16,
+                U::MAP_READ | U::COPY_DST,
+            ),
+        }
+    }
+
+    /// Counts, scans and places one chunk of segments, appending to `out`.
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "one chunk's whole context; private"
+    )]
+    fn place_chunk(
+        &self,
+        curves: &Curves,
+        chunk: &Chunk,
+        b: &Buffers,
+        tolerance: f64,
+        derivatives: Derivatives,
+        window: usize,
+        out: &mut Placed,
+        timings: &mut Timings,
+    ) -> Result<bool> {
+        let (d, q, dim) = (&self.device.device, &self.device.queue, curves.dim());
+        let t = Instant::now();
+        let mut nodes = vec![0f32; chunk.nodes.len() * node_floats(dim)];
+        let mut segments = vec![[0u32; 2]; chunk.segments];
+        pack(curves, chunk, &mut nodes, &mut segments);
+        timings.pack += t.elapsed();
+        let t = Instant::now();
+        q.write_buffer(&b.nodes, 0, bytemuck::cast_slice(&nodes));
+        q.write_buffer(&b.segments, 0, bytemuck::cast_slice(&segments));
+        let params = |first: usize, count: usize| PlaceParams {
+            segments: chunk.segments as u32,
+            first: first as u32,
+            count: count as u32,
+            tolerance: checked_against(tolerance) as f32,
+        };
+        q.write_buffer(&b.params, 0, bytemuck::bytes_of(&params(0, 0)));
+        timings.upload += t.elapsed();
+
+        // Count, scan, and bring the starts back.
+        let count = self.placing("count", dim, Derivatives::None)?;
+        let group = self.group(
+            &count,
+            &[
+                (0, &b.params),
+                (1, &b.nodes),
+                (2, &b.segments),
+                (3, &b.counts),
+                (4, &b.starts),
+                (5, &b.flags),
+            ],
+        );
+        let mut encoder = d.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("count"),
+        });
+        encoder.clear_buffer(&b.flags, 0, None);
+        pass(
+            &mut encoder,
+            &count,
+            &group,
+            (chunk.segments as u32).div_ceil(TILE),
+        );
+        self.scan(&mut encoder, b, chunk.segments + 1)?;
+        let starts_bytes = (chunk.segments as u64 + 1) * 4;
+        encoder.copy_buffer_to_buffer(&b.starts, 0, &b.starts_readback, 0, starts_bytes);
+        encoder.copy_buffer_to_buffer(
+            &b.flags,
+            0,
+            &b.starts_readback,
+            starts_bytes.next_multiple_of(16),
+            8,
+        );
+        let t = Instant::now();
+        self.device.wait(q.submit([encoder.finish()]))?;
+        timings.wait += t.elapsed();
+        eprintln!("PROBE count+scan {:?}", t.elapsed());
+        let t = Instant::now();
+        let (starts, [refused, deferred]) = self.read(
+            &b.starts_readback,
+            starts_bytes.next_multiple_of(16) + 16,
+            |bytes| {
+                let words: &[u32] = bytemuck::cast_slice(bytes);
+                let flags = starts_bytes.next_multiple_of(16) as usize / 4;
+                (
+                    words[..=chunk.segments].to_vec(),
+                    [words[flags], words[flags + 1]],
+                )
+            },
+        )?;
+        timings.readback += t.elapsed();
+        let segment_of = |g: usize| locate(curves, chunk.start, g);
+        if refused != 0 {
+            let (s, k) = segment_of(!refused as usize);
+            return Err(Error::Invalid(format!(
+                "spline {s}: segment {k} needs more than {MAX_PER_SEGMENT} samples for tolerance {tolerance}"
+            )));
+        }
+        if deferred != 0 {
+            return Ok(false);
+        }
+        if starts.windows(2).any(|w| w[1] <= w[0]) {
+            return Err(Error::TooLarge {
+                what: format!("samples within tolerance {tolerance}"),
+                bytes: u128::MAX,
+            });
+        }
+        let total = starts[chunk.segments] as usize;
+        let base = out.points.len() / dim;
+        out.reserve(total, dim, derivatives)?;
+        out.segment_starts
+            .extend(starts[1..].iter().map(|&s| base + s as usize));
+
+        // Place the samples, a window at a time.
+        let place = self.placing("place", dim, derivatives)?;
+        let group = self.group(
+            &place,
+            &[
+                (0, &b.params),
+                (1, &b.nodes),
+                (2, &b.segments),
+                (3, &b.counts),
+                (4, &b.starts),
+                (6, &b.outputs[0]),
+                (7, &b.outputs[1]),
+                (8, &b.outputs[2]),
+                (9, &b.outputs[3]),
+            ],
+        );
+        let arrays = 1 + derivatives.arrays();
+        let mut cursor = Cursor::new(chunk.start);
+        for first in (0..total).step_by(window) {
+            let samples = window.min(total - first);
+            q.write_buffer(&b.params, 0, bytemuck::bytes_of(&params(first, samples)));
+            let mut encoder = d.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("place"),
+            });
+            pass(
+                &mut encoder,
+                &place,
+                &group,
+                (chunk.segments as u32).div_ceil(TILE),
+            );
+            for i in 0..arrays {
+                let bytes = (samples * if i == 0 { 1 } else { dim } * 4) as u64;
+                encoder.copy_buffer_to_buffer(&b.outputs[i], 0, &b.readback[i], 0, bytes);
+            }
+            let t = Instant::now();
+            self.device.wait(q.submit([encoder.finish()]))?;
+            timings.wait += t.elapsed();
+            eprintln!("PROBE place window {:?}", t.elapsed());
+            let t = Instant::now();
+            let window_range = first..first + samples;
+            self.read(&b.readback[0], (samples * 4) as u64, |bytes| {
+                cursor.parameters(
+                    curves,
+                    &starts,
+                    window_range.clone(),
+                    bytemuck::cast_slice(bytes),
+                    &mut out.t,
+                );
+            })?;
+            let floats = samples * dim;
+            for (i, target) in [
+                &mut out.points,
+                &mut out.derivatives,
+                &mut out.second_derivatives,
+            ]
+            .into_iter()
+            .enumerate()
+            .take(arrays - 1)
+            {
+                self.read(&b.readback[i + 1], (floats * 4) as u64, |bytes| {
+                    target.extend_from_slice(&bytemuck::cast_slice::<u8, f32>(bytes)[..floats]);
+                })?;
+            }
+            timings.readback += t.elapsed();
+            timings.chunks += 1;
+            timings.chunk_bytes = timings.chunk_bytes.max(floats as u64 * 4);
+        }
+        Ok(true)
+    }
+
+    fn placing(
+        &self,
+        entry: &'static str,
+        dim: usize,
+        derivatives: Derivatives,
+    ) -> Result<wgpu::ComputePipeline> {
+        self.pipelines.placing(self.device, entry, dim, derivatives)
+    }
+
+    fn group(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        entries: &[(u32, &wgpu::Buffer)],
+    ) -> wgpu::BindGroup {
+        let entries: Vec<wgpu::BindGroupEntry> = entries
+            .iter()
+            .map(|&(binding, buffer)| wgpu::BindGroupEntry {
+                binding,
+                resource: buffer.as_entire_binding(),
+            })
+            .collect();
+        self.device
+            .device
+            .create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("place"),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &entries,
+            })
+    }
+
+    /// Records the exclusive prefix sum of the first `n` values of `starts`: each level's
+    /// blocks scanned with their sums written to the level above, up to one block, then
+    /// each level's scanned sums added back from the top down.
+    fn scan(&self, encoder: &mut wgpu::CommandEncoder, b: &Buffers, n: usize) -> Result<()> {
+        let blocks = self.placing("scan_blocks", 0, Derivatives::None)?;
+        let add = self.placing("add_blocks", 0, Derivatives::None)?;
+        let levels = scan_levels(n);
+        let data = |i: usize| b.scan[i].1.as_ref().unwrap_or(&b.starts);
+        let mut groups = Vec::new();
+        for (i, &len) in levels.iter().enumerate() {
+            let sums = if i + 1 < levels.len() {
+                data(i + 1)
+            } else {
+                &b.spare
+            };
+            let uniform = &b.scan[i].0;
+            self.device
+                .queue
+                .write_buffer(uniform, 0, bytemuck::bytes_of(&[len as u32, 0, 0, 0]));
+            let entries = [(0, uniform), (1, data(i)), (2, sums)];
+            let scan_group = self.group(&blocks, &entries);
+            let add_group = self.group(&add, &entries);
+            groups.push((scan_group, add_group, len.div_ceil(SCAN_BLOCK) as u32));
+        }
+        for (scan_group, _, workgroups) in &groups {
+            pass(encoder, &blocks, scan_group, *workgroups);
+        }
+        for (_, add_group, workgroups) in groups.iter().rev().skip(1) {
+            pass(encoder, &add, add_group, *workgroups);
+        }
+        Ok(())
+    }
+
+    /// Maps `bytes` of `buffer`, hands them to `f`, and unmaps.
+    fn read<T>(&self, buffer: &wgpu::Buffer, bytes: u64, f: impl FnOnce(&[u8]) -> T) -> Result<T> {
+        let (tx, rx) = mpsc::channel();
+        buffer.map_async(wgpu::MapMode::Read, ..bytes, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device.wait(self.device.queue.submit([]))?;
+        match rx.recv_timeout(self.device.wait_bound) {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(Error::gpu_from("reading placed samples back", e)),
+            Err(_) => {
+                return Err(Error::gpu(
+                    "reading placed samples back: the mapping never completed",
+                ));
+            }
+        }
+        let value = {
+            let view = buffer
+                .get_mapped_range(..bytes)
+                .map_err(|e| Error::gpu_from("reading placed samples back", e))?;
+            f(&view)
+        };
+        buffer.unmap();
+        Ok(value)
+    }
+}
+
+/// One compute pass of `workgroups` workgroups.
+fn pass(
+    encoder: &mut wgpu::CommandEncoder,
+    pipeline: &wgpu::ComputePipeline,
+    group: &wgpu::BindGroup,
+    workgroups: u32,
+) {
+    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some("place"),
+        timestamp_writes: None,
+    });
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, group, &[]);
+    pass.dispatch_workgroups(workgroups, 1, 1);
+}
+
+/// Spline and segment of a chunk's segment `g`, the chunk starting at segment `start.1`
+/// of spline `start.0`.
+fn locate(curves: &Curves, start: (usize, usize), g: usize) -> (usize, usize) {
+    let (mut s, mut k) = (start.0, start.1 + g);
+    while k >= curves.segments(s) {
+        k -= curves.segments(s);
+        s += 1;
+    }
+    (s, k)
+}
+
+/// Walks a chunk's segments in order, turning the local parameters `u` the device placed
+/// into knot parameters.
+struct Cursor {
+    /// The chunk's segment, and its spline and segment in it.
+    g: usize,
+    s: usize,
+    k: usize,
+}
+
+impl Cursor {
+    fn new(start: (usize, usize)) -> Self {
+        Cursor {
+            g: 0,
+            s: start.0,
+            k: start.1,
+        }
+    }
+
+    /// Appends `t = x_k + u h` for the samples `window` of the chunk (`starts` the
+    /// chunk's scanned counts): exactly `x_k` at `u = 0` and the final knot at `u = 1`.
+    fn parameters(
+        &mut self,
+        curves: &Curves,
+        starts: &[u32],
+        window: Range<usize>,
+        us: &[f32],
+        t: &mut Vec<f64>,
+    ) {
+        for (i, &u) in window.zip(us) {
+            while i >= starts[self.g + 1] as usize {
+                self.g += 1;
+                self.k += 1;
+                if self.k == curves.segments(self.s) {
+                    (self.s, self.k) = (self.s + 1, 0);
+                }
+            }
+            let x = curves.knots(self.s);
+            let (a, b) = (x[self.k], x[self.k + 1]);
+            t.push(if u >= 1.0 {
+                b
+            } else {
+                a + f64::from(u) * (b - a)
+            });
+        }
+    }
+}
+
+/// Everything placed so far: the knot parameter and values of every sample, and the first
+/// sample of every segment (then the total).
+#[derive(Default)]
+struct Placed {
+    t: Vec<f64>,
+    points: Vec<f32>,
+    derivatives: Vec<f32>,
+    second_derivatives: Vec<f32>,
+    segment_starts: Vec<usize>,
+}
+
+impl Placed {
+    /// Room for `samples` more, refused (not aborted) when memory cannot hold them.
+    fn reserve(&mut self, samples: usize, dim: usize, derivatives: Derivatives) -> Result<()> {
+        let too_large = |_| Error::TooLarge {
+            what: "samples placed within the tolerance".into(),
+            bytes: samples as u128 * (8 + 4 * dim as u128 * (1 + derivatives.arrays() as u128)),
+        };
+        self.t.try_reserve(samples).map_err(too_large)?;
+        self.points.try_reserve(samples * dim).map_err(too_large)?;
+        if derivatives.first() {
+            self.derivatives
+                .try_reserve(samples * dim)
+                .map_err(too_large)?;
+        }
+        if derivatives.second() {
+            self.second_derivatives
+                .try_reserve(samples * dim)
+                .map_err(too_large)?;
+        }
+        Ok(())
+    }
+
+    fn layout(
+        &mut self,
+        curves: &Curves,
+        tolerance: f64,
+        derivatives: Derivatives,
+    ) -> Result<Layout> {
+        // Spline s's first sample is that of its first segment.
+        let mut offsets = Vec::with_capacity(curves.len() + 1);
+        let mut g = 0;
+        for s in 0..curves.len() {
+            offsets.push(self.segment_starts[g]);
+            g += curves.segments(s);
+        }
+        offsets.push(self.segment_starts[g]);
+        let t = std::mem::take(&mut self.t);
+        let placement = Placement {
+            parameters: Parameters::new(t, offsets.clone())?,
+            segments: std::mem::take(&mut self.segment_starts),
+        };
+        Ok(Layout {
+            sampling: Sampling::Tolerance(tolerance),
+            derivatives,
+            dim: curves.dim(),
+            offsets,
+            placement: Some(Arc::new(placement)),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scan_levels_reach_one_block() {
+        assert_eq!(scan_levels(1), [1]);
+        assert_eq!(scan_levels(1024), [1024]);
+        assert_eq!(scan_levels(1025), [1025, 2]);
+        assert_eq!(scan_levels(4_194_305), [4_194_305, 4097, 5]);
+    }
+}

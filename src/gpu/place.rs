@@ -281,7 +281,6 @@ impl Context<'_> {
         let t = Instant::now();
         self.device.wait(q.submit([encoder.finish()]))?;
         timings.wait += t.elapsed();
-        eprintln!("PROBE count+scan {:?}", t.elapsed());
         let t = Instant::now();
         let (starts, [refused, deferred]) = self.read(
             &b.starts_readback,
@@ -355,7 +354,6 @@ impl Context<'_> {
             let t = Instant::now();
             self.device.wait(q.submit([encoder.finish()]))?;
             timings.wait += t.elapsed();
-            eprintln!("PROBE place window {:?}", t.elapsed());
             let t = Instant::now();
             let window_range = first..first + samples;
             self.read(&b.readback[0], (samples * 4) as u64, |bytes| {

@@ -1,7 +1,7 @@
 //! Solved curves: knots, points and slopes at every node — the control data every
 //! evaluator reads.
 
-use crate::basis::{bases, bases_d1, bases_d2, combine};
+use crate::basis::{bases, bases_d1, bases_d2, bezier, combine};
 use crate::batch::MAX_DIM;
 use crate::error::{Error, Problem, Result};
 
@@ -105,6 +105,62 @@ impl Curves {
         self.knots.len() - self.len()
     }
 
+    /// The drawn Bézier control points of segment `k` of spline `s` (DESIGN §1:
+    /// b1 = P_k + h_k m_k / 3, b2 = P_{k+1} − h_k m_{k+1} / 3): x and y for dims 2 to 4,
+    /// and for dim 1 the graph (t, x), whose t is exactly linear in the segment's parameter.
+    pub fn bezier_xy(&self, s: usize, k: usize) -> [[f64; 2]; 4] {
+        let (x, p, m, d) = (self.knots(s), self.points(s), self.slopes(s), self.dim);
+        let h = x[k + 1] - x[k];
+        let axis = |c: usize| {
+            bezier(
+                p[k * d + c],
+                h * m[k * d + c],
+                h * m[(k + 1) * d + c],
+                p[(k + 1) * d + c],
+            )
+        };
+        let (bx, by) = if d == 1 {
+            (bezier(x[k], h, h, x[k + 1]), axis(0))
+        } else {
+            (axis(0), axis(1))
+        };
+        std::array::from_fn(|i| [bx[i], by[i]])
+    }
+
+    /// The exact bounding box of the drawn curves ([`Curves::bezier_xy`]): `(low, high)`
+    /// corners. Never empty: an empty batch gets the unit square, and a side of zero
+    /// extent (a batch of points, or of one horizontal line) a thousandth of the other's,
+    /// or of the magnitude, so that there is an area to show.
+    pub fn bounds_xy(&self) -> ([f64; 2], [f64; 2]) {
+        let mut lo = [f64::INFINITY; 2];
+        let mut hi = [f64::NEG_INFINITY; 2];
+        for s in 0..self.len() {
+            for k in 0..self.segments(s) {
+                let b = self.bezier_xy(s, k);
+                for c in 0..2 {
+                    let (a, z) = bezier_range(b.map(|p| p[c]));
+                    lo[c] = lo[c].min(a);
+                    hi[c] = hi[c].max(z);
+                }
+            }
+        }
+        if self.is_empty() {
+            (lo, hi) = ([0.0; 2], [1.0; 2]);
+        }
+        let size = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+        let size = if size > 0.0 {
+            size
+        } else {
+            lo[0].abs().max(lo[1].abs()).max(1.0)
+        };
+        for c in 0..2 {
+            if hi[c] - lo[c] < 1e-6 * size {
+                (lo[c], hi[c]) = (lo[c] - 0.5e-3 * size, hi[c] + 0.5e-3 * size);
+            }
+        }
+        (lo, hi)
+    }
+
     /// Evaluates spline `s` at knot parameter `x`: beyond the ends an open spline continues
     /// its end cubics (as SciPy extrapolates); a periodic one wraps around.
     ///
@@ -141,4 +197,37 @@ impl Curves {
         }
         e
     }
+}
+
+/// The range of one coordinate of a cubic Bézier over [0, 1]: its ends and the zeros of
+/// its derivative inside.
+fn bezier_range(b: [f64; 4]) -> (f64, f64) {
+    let at = |u: f64| {
+        let v = 1.0 - u;
+        v * v * v * b[0] + 3.0 * v * v * u * b[1] + 3.0 * v * u * u * b[2] + u * u * u * b[3]
+    };
+    // B'(u) / 3 = a u² + 2 c u + e.
+    let (a, c, e) = (
+        b[3] - 3.0 * b[2] + 3.0 * b[1] - b[0],
+        b[2] - 2.0 * b[1] + b[0],
+        b[1] - b[0],
+    );
+    let mut roots = Vec::with_capacity(2);
+    if a.abs() > 1e-12 * (c.abs() + e.abs()) {
+        let disc = c * c - a * e;
+        if disc >= 0.0 {
+            let r = disc.sqrt();
+            roots.extend([(-c + r) / a, (-c - r) / a]);
+        }
+    } else if c != 0.0 {
+        roots.push(-e / (2.0 * c));
+    }
+    roots
+        .into_iter()
+        .filter(|u| *u > 0.0 && *u < 1.0)
+        .map(at)
+        .chain([b[0], b[3]])
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        })
 }

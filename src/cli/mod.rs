@@ -1,10 +1,11 @@
-//! The subcommands: `eval`, `check`, `bench`, `info`, `demo` (DESIGN.md §3). Everything
+//! The subcommands: `eval`, `render`, `check`, `bench`, `info`, `demo` (DESIGN.md §3). Everything
 //! that prints, reads the environment or parses arguments lives here, in the binary.
 
 mod bench;
 mod check;
 mod compare;
 mod random;
+mod render;
 mod report;
 
 use std::io::IsTerminal;
@@ -35,6 +36,9 @@ enum Command {
     /// Compare the GPU with the f64 CPU reference on a random batch, sampled per segment and
     /// at random parameters inside and outside the knots; exit 1 on mismatch.
     Check(check::Options),
+    /// Draw the splines of INPUT on the GPU into a PNG: a colour per spline, anti-aliased
+    /// strokes, the batch's bounding box fitted with a 5 % margin.
+    Render(render::Options),
     /// Measure solve, upload, kernel, readback and end-to-end against this machine's ceilings.
     Bench(bench::Options),
     /// List the adapters, what each offers, and which one is chosen and why.
@@ -146,6 +150,7 @@ pub fn run(cli: Cli) -> ExitCode {
     let result = match cli.command {
         Command::Eval(args) => eval(&args),
         Command::Check(options) => check::check(&options),
+        Command::Render(options) => render::run(&options),
         Command::Bench(options) => bench::run(&options),
         Command::Info { json } => report::info(json),
         Command::Demo => demo(),

@@ -9,6 +9,7 @@ pub mod device;
 pub mod layout;
 pub mod pipelines;
 pub mod plan;
+pub mod render;
 pub mod stream;
 #[cfg(test)]
 mod twin;

@@ -6,6 +6,7 @@ pub mod csv;
 pub mod json;
 pub mod npy;
 pub mod npy_read;
+pub mod png;
 pub mod svg;
 
 use std::io::{Read, Write};

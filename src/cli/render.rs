@@ -1,0 +1,100 @@
+//! `hermite render INPUT -o OUT.png`: the splines drawn on the GPU from samples that stay
+//! on the device, read back once and written as an RGBA8 PNG (DESIGN.md §3, Render).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use hermite::gpu::render::{self, Picture, Style};
+use hermite::{Error, Result, Sampling};
+
+/// Options of `hermite render`.
+#[derive(Debug, clap::Args)]
+pub struct Options {
+    /// Input file: .json, .csv or .npy, or - for standard input.
+    input: String,
+    /// The PNG to write.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Picture size in pixels, WIDTHxHEIGHT.
+    #[arg(long, value_name = "WxH", default_value = "1024x1024", value_parser = parse_size)]
+    size: [u32; 2],
+    /// Stroke width in pixels.
+    #[arg(long, value_name = "PX", default_value_t = render::LINE_WIDTH, allow_negative_numbers = true)]
+    line_width: f32,
+    /// Samples per segment, instead of sampling within a quarter pixel of the curve.
+    #[arg(long, conflicts_with = "tolerance")]
+    samples: Option<u32>,
+    /// Sample within this distance of the curve, in the points' units (default: a
+    /// quarter pixel).
+    #[arg(long, value_name = "T", allow_negative_numbers = true)]
+    tolerance: Option<f64>,
+}
+
+/// `WxH`, each side a whole number (0 is refused later, with the device's limit).
+pub fn parse_size(text: &str) -> std::result::Result<[u32; 2], String> {
+    let (w, h) = text
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("{text:?}: expected WIDTHxHEIGHT, e.g. 1024x1024"))?;
+    let side = |s: &str| {
+        s.trim()
+            .parse::<u32>()
+            .map_err(|e| format!("{text:?}: {s:?} is not a size in pixels ({e})"))
+    };
+    Ok([side(w)?, side(h)?])
+}
+
+/// The GPU, or an error saying that render needs one and how to get a software one.
+pub fn open_gpu() -> Result<hermite::gpu::Gpu> {
+    super::open_gpu().map_err(|e| match e {
+        Error::NoAdapter(why) => Error::Invalid(format!(
+            "render draws on the GPU and no GPU adapter was found{why}; install a Vulkan \
+             driver (for a software one: apt-get install mesa-vulkan-drivers)"
+        )),
+        e => e,
+    })
+}
+
+/// Runs `hermite render`.
+pub fn run(o: &Options) -> Result<ExitCode> {
+    let style = Style {
+        line_width: o.line_width,
+        ..Style::default()
+    };
+    style.validate()?;
+    if o.size.contains(&0) {
+        return Err(Error::Invalid(format!(
+            "picture size {}x{}: each side must be at least 1 pixel",
+            o.size[0], o.size[1]
+        )));
+    }
+    let sampling = match (o.samples, o.tolerance) {
+        (Some(s), _) => Some(Sampling::per_segment(s)),
+        (None, Some(t)) => Some(Sampling::Tolerance(t)),
+        (None, None) => None,
+    };
+    if let Some(s) = &sampling {
+        s.validate()?;
+    }
+    let started = Instant::now();
+    let batch = hermite::io::read_input(&o.input, &Default::default())?;
+    let curves = hermite::solve(batch);
+    let gpu = open_gpu()?;
+    let picture = Picture {
+        size: o.size,
+        style,
+        sampling,
+    };
+    let image = render::render(&gpu, &curves, &picture)?;
+    hermite::io::png::write(&o.output, image.width, image.height, &image.rgba)?;
+    eprintln!(
+        "hermite: {} splines drawn {}x{} on {} in {:.3} s -> {}",
+        curves.len(),
+        image.width,
+        image.height,
+        gpu.describe(),
+        started.elapsed().as_secs_f64(),
+        o.output.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}

@@ -16,9 +16,10 @@ use crate::sampling::{Derivatives, Layout, Sampling};
 /// stage `fs_stroke`.
 const SHADER: &str = include_str!("../../shaders/render.wgsl");
 
-/// The top bit of a sample's span word: the last sample of its spline (as `LAST` in the
-/// shader). The other bits are the spline's index.
+/// The top bits of a sample's span word: the last and the first sample of its spline (as
+/// `LAST` and `FIRST` in the shader). The other bits are the spline's index.
 const LAST: u32 = 1 << 31;
+const FIRST: u32 = 1 << 30;
 
 /// The texture format [`render`] draws into and [`Target`] makes.
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
@@ -145,14 +146,15 @@ impl Style {
     }
 }
 
-/// What a [`Renderer`] needs besides the positions, made once per [`Layout`]: per sample,
-/// its spline's index with the top bit set on each spline's last sample (so that no
-/// segment joins two splines, and each spline gets its colour, in one draw), and for 1-D
-/// splines the knot parameter of every sample, the graph's abscissa.
+/// What a [`Renderer`] needs besides the positions, made once per [`Layout`]: per sample
+/// a span word, its spline's index with a bit on each spline's first sample and one on its
+/// last (so that no segment joins two splines, and each spline gets its colour, in one
+/// draw); for 1-D splines each word goes beside the sample's knot parameter, the graph's
+/// abscissa.
 #[derive(Debug)]
 pub struct Spans {
+    /// `u32` per sample; for dim 1, `(f32 t, u32 span)` per sample.
     spans: wgpu::Buffer,
-    abscissa: Option<wgpu::Buffer>,
     samples: usize,
     dim: usize,
 }
@@ -161,39 +163,40 @@ impl Spans {
     /// The spans of `layout` (the layout of `curves`' samples), uploaded to `device`.
     pub fn new(device: &wgpu::Device, curves: &Curves, layout: &Layout) -> Result<Self> {
         layout.check_matches(curves)?;
-        if layout.splines() >= LAST as usize {
+        if layout.splines() >= FIRST as usize {
             return Err(Error::Invalid(format!(
-                "{} splines: the renderer draws at most 2^31 - 1 in one batch",
+                "{} splines: the renderer draws at most 2^30 - 1 in one batch",
                 layout.splines()
             )));
         }
         let mut spans = vec![0u32; layout.len().max(1)];
         for s in 0..layout.splines() {
             let r = layout.spline(s);
-            if let Some(last) = r.end.checked_sub(1).filter(|&l| l >= r.start) {
+            if !r.is_empty() {
                 spans[r.clone()].fill(s as u32);
-                spans[last] |= LAST;
+                spans[r.start] |= FIRST;
+                spans[r.end - 1] |= LAST;
             }
         }
-        let abscissa = (layout.dim == 1).then(|| {
-            let mut t = Vec::with_capacity(layout.len().max(1));
+        let words: Vec<u32> = if layout.dim == 1 {
+            let mut words = Vec::with_capacity(2 * spans.len());
             for s in 0..layout.splines() {
-                t.extend(layout.parameters(curves, s).map(|(_, t)| t as f32));
+                let r = layout.spline(s);
+                for ((_, t), span) in layout.parameters(curves, s).zip(&spans[r]) {
+                    words.extend([(t as f32).to_bits(), *span]);
+                }
             }
-            t.resize(t.len().max(1), 0.0);
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("graph abscissa"),
-                contents: bytemuck::cast_slice(&t),
-                usage: wgpu::BufferUsages::VERTEX,
-            })
-        });
+            words.resize(words.len().max(2), 0);
+            words
+        } else {
+            spans
+        };
         Ok(Spans {
             spans: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("spans"),
-                contents: bytemuck::cast_slice(&spans),
+                contents: bytemuck::cast_slice(&words),
                 usage: wgpu::BufferUsages::VERTEX,
             }),
-            abscissa,
             samples: layout.len(),
             dim: layout.dim,
         })
@@ -220,7 +223,9 @@ struct Uniforms {
 }
 
 /// Draws polylines of samples as anti-aliased strokes into a texture view of the format it
-/// was made for: one draw call for a whole batch, reading the samples as vertex input.
+/// was made for, reading the samples as vertex input: three draw calls for a whole batch
+/// (its first segment, the middle ones, its last, each instance reading samples i - 1 to
+/// i + 2).
 #[derive(Debug)]
 pub struct Renderer {
     /// For dims 2, 3 and 4 (the positions' stride).
@@ -263,24 +268,6 @@ impl Renderer {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let attribute = |location, format| {
-            [wgpu::VertexAttribute {
-                format,
-                offset: 0,
-                shader_location: location,
-            }]
-        };
-        let buffer = |stride, attributes| wgpu::VertexBufferLayout {
-            array_stride: stride,
-            step_mode: wgpu::VertexStepMode::Instance,
-            attributes,
-        };
-        let (f2, f1, u1) = (
-            wgpu::VertexFormat::Float32x2,
-            wgpu::VertexFormat::Float32,
-            wgpu::VertexFormat::Uint32,
-        );
-        // A pipeline per stride: the xy pipelines for dims 2, 3 and 4, the graph's.
         let make = |entry: &str, buffers: &[Option<wgpu::VertexBufferLayout<'_>>]| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(entry),
@@ -311,41 +298,48 @@ impl Renderer {
                 cache: None,
             })
         };
-        let (p0, p1, span) = (attribute(0, f2), attribute(1, f2), attribute(2, u1));
+        let attribute = |shader_location, format, offset| wgpu::VertexAttribute {
+            format,
+            offset,
+            shader_location,
+        };
+        let buffer = |array_stride, attributes| wgpu::VertexBufferLayout {
+            array_stride,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes,
+        };
+        let (f2, f1, u1) = (
+            wgpu::VertexFormat::Float32x2,
+            wgpu::VertexFormat::Float32,
+            wgpu::VertexFormat::Uint32,
+        );
+        // Samples i - 1, i, i + 1, i + 2, then the span words of i and i + 1.
+        let points = [0, 1, 2, 3].map(|l| [attribute(l, f2, 0)]);
+        let span = [4, 5].map(|l| [attribute(l, u1, 0)]);
         let xy = [2u64, 3, 4].map(|dim| {
-            make(
-                "vs_xy",
-                &[
-                    Some(buffer(4 * dim, &p0)),
-                    Some(buffer(4 * dim, &p1)),
-                    Some(buffer(4, &span)),
-                ],
-            )
+            let mut buffers: Vec<_> = points.iter().map(|a| Some(buffer(4 * dim, a))).collect();
+            buffers.extend(span.iter().map(|a| Some(buffer(4, a))));
+            make("vs_xy", &buffers)
         });
-        let (t0, t1, x0, x1, graph_span) = (
-            attribute(0, f1),
-            attribute(1, f1),
-            attribute(2, f1),
-            attribute(3, f1),
-            attribute(4, u1),
-        );
-        let graph = make(
-            "vs_graph",
-            &[
-                Some(buffer(4, &t0)),
-                Some(buffer(4, &t1)),
-                Some(buffer(4, &x0)),
-                Some(buffer(4, &x1)),
-                Some(buffer(4, &graph_span)),
-            ],
-        );
+        // The graph: t of samples i - 1 to i + 2 with the span words of i and i + 1 from
+        // the (t, span) buffer, then x of the four samples.
+        let ts = [
+            vec![attribute(0, f1, 0)],
+            vec![attribute(1, f1, 0), attribute(4, u1, 4)],
+            vec![attribute(2, f1, 0), attribute(5, u1, 4)],
+            vec![attribute(3, f1, 0)],
+        ];
+        let xs = [6, 7, 8, 9].map(|l| [attribute(l, f1, 0)]);
+        let mut buffers: Vec<_> = ts.iter().map(|a| Some(buffer(8, a))).collect();
+        buffers.extend(xs.iter().map(|a| Some(buffer(4, a))));
+        let graph = make("vs_graph", &buffers);
         Renderer { xy, graph, layout }
     }
 
     /// Records a render pass into `encoder` that draws, into `target`, the polylines of
     /// `points` (positions laid out as `spans`' layout says: `dim` f32 per sample, as a
-    /// [`Resident`](super::Resident)'s) mapped by `view`, with `style`. `clear` fills the target first
-    /// (e.g. white); `None` draws over what is there.
+    /// [`Resident`](super::Resident)'s) mapped by `view`, with `style`. `clear` fills the
+    /// target first (e.g. white); `None` draws over what is there.
     #[expect(
         clippy::too_many_arguments,
         reason = "a draw's whole context, as wgpu's own draw calls take it"
@@ -416,26 +410,41 @@ impl Renderer {
         if n < 2 {
             return Ok(());
         }
-        let segments = (n - 1) as u32;
         pass.set_bind_group(0, &group, &[]);
-        let spans_slice = spans.spans.slice(..(n - 1) * 4);
-        match &spans.abscissa {
-            Some(t) => {
-                pass.set_pipeline(&self.graph);
-                pass.set_vertex_buffer(0, t.slice(..(n - 1) * 4));
-                pass.set_vertex_buffer(1, t.slice(4..n * 4));
-                pass.set_vertex_buffer(2, points.slice(..(n - 1) * 4));
-                pass.set_vertex_buffer(3, points.slice(4..n * 4));
-                pass.set_vertex_buffer(4, spans_slice);
+        pass.set_pipeline(match spans.dim {
+            1 => &self.graph,
+            d => &self.xy[d - 2],
+        });
+        // Segments `first..first + count`, instance j reading samples `at[0] + j` to
+        // `at[3] + j`: where a neighbour would fall outside the buffer its slot repeats
+        // a sample, which the span words say is not used (the batch's first sample starts
+        // a spline, its last ends one).
+        let mut segments = |first: u64, count: u64, at: [u64; 4]| {
+            for (slot, &i) in at.iter().enumerate() {
+                let slot = slot as u32;
+                if spans.dim == 1 {
+                    let t = spans.spans.slice(i * 8..(i + count) * 8);
+                    pass.set_vertex_buffer(slot, t);
+                    pass.set_vertex_buffer(4 + slot, points.slice(i * 4..(i + count) * 4));
+                } else {
+                    pass.set_vertex_buffer(slot, points.slice(i * stride..(i + count) * stride));
+                }
             }
-            None => {
-                pass.set_pipeline(&self.xy[spans.dim - 2]);
-                pass.set_vertex_buffer(0, points.slice(..(n - 1) * stride));
-                pass.set_vertex_buffer(1, points.slice(stride..n * stride));
-                pass.set_vertex_buffer(2, spans_slice);
+            if spans.dim != 1 {
+                for (slot, i) in [(4, first), (5, first + 1)] {
+                    pass.set_vertex_buffer(slot, spans.spans.slice(i * 4..(i + count) * 4));
+                }
             }
+            pass.draw(0..4, 0..count as u32);
+        };
+        let last = n - 1;
+        segments(0, 1, [0, 0, 1, 2.min(last)]);
+        if n >= 4 {
+            segments(1, n - 3, [0, 1, 2, 3]);
         }
-        pass.draw(0..4, 0..segments);
+        if n >= 3 {
+            segments(n - 2, 1, [n - 3, n - 2, n - 1, n - 1]);
+        }
         Ok(())
     }
 }
@@ -645,11 +654,11 @@ impl Canvas {
         style: &Style,
     ) -> Result<Image> {
         let buffer = gpu.device.scoped("drawing", || {
-            let mut encoder = gpu
-                .device()
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("strokes"),
-                });
+            let mut encoder =
+                gpu.device()
+                    .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                        label: Some("strokes"),
+                    });
             renderer.draw(
                 gpu.device(),
                 &mut encoder,

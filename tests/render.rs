@@ -1,0 +1,402 @@
+//! `hermite render` and `gpu::render`: the GPU's picture against an independent one —
+//! tiny-skia stroking the splines' exact Bézier segments at the same size, width and
+//! colours — for the seed example, closed periodic curves, near-degenerate and very small
+//! curves, 1-D graphs and thick lines; no golden file made by the code under test. And
+//! the command's errors: one line, exit 2, no output file.
+
+mod common;
+
+#[path = "../src/cli/skia.rs"]
+#[allow(dead_code, reason = "the tests use part of it")]
+mod skia;
+
+use std::path::Path;
+
+use common::random::Rng;
+use hermite::gpu::Gpu;
+use hermite::gpu::render::{self, Image, Picture, Style};
+use hermite::{Batch, Curves, End, Knots, Sampling};
+
+/// A pixel differs when a channel differs by more than this (of 255): a quarter of full
+/// scale. Edge pixels legitimately differ a little between analytic coverage (a box
+/// filter of the distance) and tiny-skia's supersampling, and by the quarter pixel the
+/// polyline may stray from the curve: about 1 in 1 000 channels by more than 32 on these
+/// batches, none by more than 96.
+const THRESHOLD: u8 = 64;
+
+/// At most this fraction of the stroked pixels may differ.
+const MOST: f64 = 0.01;
+
+/// Pixels that differ (over [`THRESHOLD`]) and pixels stroked (not white, in either).
+fn difference(gpu: &Image, reference: &tiny_skia::Pixmap) -> (usize, usize) {
+    assert_eq!(
+        (gpu.width, gpu.height),
+        (reference.width(), reference.height())
+    );
+    let (mut bad, mut stroked) = (0, 0);
+    for (a, b) in gpu
+        .rgba
+        .chunks_exact(4)
+        .zip(reference.data().chunks_exact(4))
+    {
+        let ink = |p: &[u8]| p[..3].iter().any(|&c| c < 250);
+        if ink(a) || ink(b) {
+            stroked += 1;
+        }
+        if a.iter().zip(b).any(|(x, y)| x.abs_diff(*y) > THRESHOLD) {
+            bad += 1;
+        }
+    }
+    (bad, stroked)
+}
+
+/// Draws `curves` on the GPU as `picture` says and with tiny-skia, and compares.
+fn compare(gpu: &Gpu, curves: &Curves, picture: &Picture, what: &str) {
+    let image = render::render(gpu, curves, picture).unwrap_or_else(|e| panic!("{what}: {e}"));
+    let view = render::view_of(curves, picture.size);
+    let reference = skia::draw(curves, &view, &picture.style, 1);
+    let (bad, stroked) = difference(&image, &reference);
+    let ink = |d: &[u8]| d.iter().map(|&v| 255.0 - f64::from(v)).sum::<f64>();
+    let ratio = ink(&image.rgba) / ink(reference.data());
+    eprintln!("{what}: {bad} of {stroked} stroked pixels differ; ink ratio {ratio:.4}");
+    // The same amount of ink overall, give or take: the same width, the same coverage at
+    // the edges. (Strokes under a pixel differ most: tiny-skia draws them as hairlines
+    // with their coverage scaled by the width, 15 % less ink at 0.7 px than the box filter.)
+    assert!((ratio - 1.0).abs() < 0.2, "{what}: ink ratio {ratio}");
+    assert!(stroked > 0, "{what}: nothing drawn");
+    assert!(
+        (bad as f64) < MOST * stroked as f64,
+        "{what}: {bad} of {stroked} stroked pixels differ by more than {THRESHOLD}"
+    );
+}
+
+/// The README's example: the five-point spline, a periodic chordal loop, a clamped
+/// spline and explicit tangents.
+const SEED: &str = r#"{"splines": [
+  {"points": [[0, 0], [1, 2], [3, 3], [6, 3], [8, 0]]},
+  {"points": [[0, 0], [1, 1], [2, 0]], "end": "periodic", "knots": "chordal"},
+  {"points": [[0, 0], [1, 1], [4, 0]], "end": "clamped", "start_tangent": [1, 0], "end_tangent": [0, -1]},
+  {"points": [[0, 0], [1, 0]], "tangents": [[0, 1], [0, -1]], "knots": [0, 2]}
+]}"#;
+
+fn seed() -> Curves {
+    hermite::solve(hermite::io::json::parse(SEED, &Default::default()).unwrap())
+}
+
+/// Closed curves: periodic splines of 3 to 9 points around random centres.
+fn periodic() -> Curves {
+    let mut rng = Rng::new(5);
+    let mut batch = Batch::new(2).unwrap();
+    for _ in 0..12 {
+        let n = rng.int(3, 9);
+        let (cx, cy, r) = (
+            rng.uniform(-5.0, 5.0),
+            rng.uniform(-5.0, 5.0),
+            rng.uniform(0.3, 3.0),
+        );
+        let points: Vec<f64> = (0..n)
+            .flat_map(|i| {
+                let a = std::f64::consts::TAU * (i as f64 + rng.uniform(0.0, 0.5)) / n as f64;
+                let rr = r * rng.uniform(0.6, 1.0);
+                [cx + rr * a.cos(), cy + rr * a.sin()]
+            })
+            .collect();
+        let knots = if n % 2 == 0 {
+            Knots::Chordal
+        } else {
+            Knots::Uniform
+        };
+        batch.push(&points, End::Periodic, &knots).unwrap();
+    }
+    hermite::solve(batch)
+}
+
+/// A large curve that sets the box, and curves a pixel or less across, nearly coincident
+/// points, a cusp and a straight line.
+fn degenerate() -> Curves {
+    let mut batch = Batch::new(2).unwrap();
+    let knots = Knots::Uniform;
+    batch
+        .push(&[0.0, 0.0, 40.0, 90.0, 100.0, 100.0], End::Natural, &knots)
+        .unwrap();
+    // About 0.4 px and 2 px across at this scale (100 units over about 360 px).
+    batch
+        .push(
+            &[50.0, 20.0, 50.1, 20.05, 50.05, 20.12],
+            End::Natural,
+            &knots,
+        )
+        .unwrap();
+    batch
+        .push(
+            &[70.0, 10.0, 70.3, 10.4, 70.6, 10.0, 70.2, 9.8],
+            End::Periodic,
+            &knots,
+        )
+        .unwrap();
+    // Nearly coincident points inside a normal spline.
+    batch
+        .push(
+            &[10.0, 60.0, 20.0, 70.0, 20.0 + 1e-7, 70.0 + 1e-7, 30.0, 60.0],
+            End::Natural,
+            &knots,
+        )
+        .unwrap();
+    // A cusp: explicit zero tangents at a corner.
+    batch
+        .push(
+            &[60.0, 60.0, 75.0, 85.0, 90.0, 60.0],
+            End::Tangents(vec![10.0, 0.0, 0.0, 0.0, 10.0, 0.0]),
+            &knots,
+        )
+        .unwrap();
+    batch
+        .push(&[5.0, 95.0, 95.0, 5.0], End::Natural, &knots)
+        .unwrap();
+    hermite::solve(batch)
+}
+
+/// 1-D splines, drawn as graphs (t, x): explicit knots over [0, 10], values in [0, 6].
+fn graphs() -> Curves {
+    let mut rng = Rng::new(9);
+    let mut batch = Batch::new(1).unwrap();
+    for i in 0..6 {
+        let n = rng.int(3, 12);
+        let mut t: Vec<f64> = (0..n).map(|j| 10.0 * j as f64 / (n - 1) as f64).collect();
+        for x in &mut t[1..n - 1] {
+            *x += rng.uniform(-0.3, 0.3) * 10.0 / n as f64;
+        }
+        let values: Vec<f64> = (0..n).map(|_| rng.uniform(0.0, 6.0)).collect();
+        let end = [End::Natural, End::NotAKnot, End::Pchip][i % 3].clone();
+        batch.push(&values, end, &Knots::Explicit(t)).unwrap();
+    }
+    hermite::solve(batch)
+}
+
+#[test]
+fn the_seed_example_matches_tiny_skia() {
+    let Some(gpu) = common::gpu() else { return };
+    let picture = Picture {
+        size: [400, 300],
+        ..Picture::default()
+    };
+    compare(&gpu, &seed(), &picture, "seed, quarter-pixel tolerance");
+    let per_segment = Picture {
+        sampling: Some(Sampling::per_segment(64)),
+        ..picture
+    };
+    compare(&gpu, &seed(), &per_segment, "seed, 64 samples per segment");
+}
+
+#[test]
+fn closed_small_degenerate_and_thick_curves_match_tiny_skia() {
+    let Some(gpu) = common::gpu() else { return };
+    let picture = Picture {
+        size: [360, 400],
+        ..Picture::default()
+    };
+    compare(&gpu, &periodic(), &picture, "periodic");
+    compare(&gpu, &degenerate(), &picture, "near-degenerate and small");
+    let thick = Picture {
+        style: Style {
+            line_width: 7.0,
+            ..Style::default()
+        },
+        ..picture.clone()
+    };
+    compare(&gpu, &periodic(), &thick, "periodic, 7 px");
+    let thin = Picture {
+        style: Style {
+            line_width: 0.7,
+            ..Style::default()
+        },
+        ..picture
+    };
+    compare(&gpu, &periodic(), &thin, "periodic, 0.7 px");
+}
+
+#[test]
+fn graphs_of_one_dimensional_splines_match_tiny_skia() {
+    let Some(gpu) = common::gpu() else { return };
+    let picture = Picture {
+        size: [500, 320],
+        ..Picture::default()
+    };
+    compare(&gpu, &graphs(), &picture, "1-D graphs");
+}
+
+/// Many splines in one draw: no segment joins the end of one spline to the start of the
+/// next (those would cross the picture), whatever the dimension's stride.
+#[test]
+fn no_segment_joins_two_splines() {
+    let Some(gpu) = common::gpu() else { return };
+    for dim in [2, 3, 4] {
+        let mut rng = Rng::new(dim as u64);
+        let mut batch = Batch::new(dim).unwrap();
+        // Short splines scattered over the box: a joining segment would be long.
+        for _ in 0..200 {
+            let (cx, cy) = (rng.uniform(0.0, 100.0), rng.uniform(0.0, 100.0));
+            let points: Vec<f64> = (0..4)
+                .flat_map(|_| {
+                    let mut p = vec![cx + rng.uniform(-1.0, 1.0), cy + rng.uniform(-1.0, 1.0)];
+                    p.extend((2..dim).map(|_| rng.uniform(-50.0, 50.0)));
+                    p
+                })
+                .collect();
+            batch.push(&points, End::Natural, &Knots::Uniform).unwrap();
+        }
+        let picture = Picture {
+            size: [300, 300],
+            sampling: Some(Sampling::per_segment(8)),
+            ..Picture::default()
+        };
+        compare(
+            &gpu,
+            &hermite::solve(batch),
+            &picture,
+            &format!("200 splines, dim {dim}"),
+        );
+    }
+}
+
+/// Runs the binary in `dir`.
+fn hermite(dir: &Path, args: &[&str], envs: &[(&str, &str)]) -> std::process::Output {
+    std::fs::create_dir_all("/tmp/xdg").ok();
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_hermite"));
+    command
+        .current_dir(dir)
+        .env("XDG_RUNTIME_DIR", "/tmp/xdg")
+        .args(args);
+    for (k, v) in envs {
+        command.env(k, v);
+    }
+    command.output().expect("hermite runs")
+}
+
+/// Reads a PNG back with the `png` crate: (width, height, RGBA8).
+fn read_png(path: &Path) -> (u32, u32, Vec<u8>) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgba, "RGBA");
+    assert_eq!(info.bit_depth, png::BitDepth::Eight, "8 bits");
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+/// The command: an RGBA8 PNG of the asked size, the same picture as tiny-skia's.
+#[test]
+fn the_command_writes_the_picture() {
+    let Some(_gpu) = common::gpu() else { return };
+    let dir = common::temp_dir();
+    std::fs::write(dir.path().join("in.json"), SEED).unwrap();
+    let o = hermite(
+        dir.path(),
+        &[
+            "render",
+            "in.json",
+            "-o",
+            "out.png",
+            "--size",
+            "320x200",
+            "--line-width",
+            "2",
+        ],
+        &[],
+    );
+    common::assert_success(&o, "render");
+    let (width, height, rgba) = read_png(&dir.path().join("out.png"));
+    assert_eq!((width, height), (320, 200));
+    let curves = seed();
+    let style = Style {
+        line_width: 2.0,
+        ..Style::default()
+    };
+    let reference = skia::draw(&curves, &render::view_of(&curves, [320, 200]), &style, 2);
+    let (bad, stroked) = difference(
+        &Image {
+            width,
+            height,
+            rgba,
+        },
+        &reference,
+    );
+    assert!(
+        stroked > 500 && (bad as f64) < MOST * stroked as f64,
+        "{bad} of {stroked}"
+    );
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left.len(), 2, "only the input and the picture: {left:?}");
+}
+
+/// Bad uses: one line on standard error naming the problem, exit status 2, no output
+/// file (and an existing one keeps its bytes).
+#[test]
+fn bad_uses_are_one_line_errors_that_write_nothing() {
+    let dir = common::temp_dir();
+    std::fs::write(dir.path().join("in.json"), SEED).unwrap();
+    std::fs::write(dir.path().join("old.png"), "precious").unwrap();
+    let gpu = common::gpu().is_some();
+    let mut cases: Vec<(Vec<&str>, Vec<(&str, &str)>, &str)> = vec![
+        (vec!["--size", "0x100"], vec![], "size"),
+        (vec!["--size", "100x0"], vec![], "size"),
+        (vec!["--line-width", "0"], vec![], "line width"),
+        (vec!["--line-width", "-2"], vec![], "line width"),
+        (vec!["--line-width", "NaN"], vec![], "line width"),
+        (vec!["--samples", "0"], vec![], "samples"),
+        (vec!["--tolerance", "-1"], vec![], "tolerance"),
+        (
+            vec![],
+            vec![("WGPU_ADAPTER_NAME", "no-such-adapter")],
+            "mesa-vulkan-drivers",
+        ),
+    ];
+    if gpu {
+        cases.push((vec!["--size", "100000x100"], vec![], "16384"));
+    }
+    for (args, envs, expect) in &cases {
+        for out in ["new.png", "old.png"] {
+            let mut all = vec!["render", "in.json", "-o", out];
+            all.extend(args);
+            let o = hermite(dir.path(), &all, envs);
+            let lines = common::stderr_lines(&o);
+            assert_eq!(o.status.code(), Some(2), "{all:?}: {lines:?}");
+            assert_eq!(lines.len(), 1, "{all:?}: {lines:?}");
+            assert!(
+                lines[0].starts_with("hermite: ") || lines[0].starts_with("error: "),
+                "{lines:?}"
+            );
+            assert!(
+                lines[0].to_lowercase().contains(&expect.to_lowercase()),
+                "{all:?}: {lines:?}"
+            );
+            assert!(!dir.path().join("new.png").exists(), "{all:?} wrote a file");
+            assert_eq!(
+                std::fs::read(dir.path().join("old.png")).unwrap(),
+                b"precious"
+            );
+        }
+    }
+    if gpu {
+        // An output path that cannot be written: a missing folder.
+        let o = hermite(
+            dir.path(),
+            &["render", "in.json", "-o", "no/such/dir/out.png"],
+            &[],
+        );
+        let lines = common::stderr_lines(&o);
+        assert_eq!(o.status.code(), Some(2), "{lines:?}");
+        assert_eq!(lines.len(), 1, "{lines:?}");
+        assert!(lines[0].contains("no/such/dir/out.png"), "{lines:?}");
+    }
+    let mut left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["in.json", "old.png"], "nothing else written");
+}

@@ -101,8 +101,9 @@ fn expand(z: vec2<f32>, a: vec2<f32>, b: vec2<f32>, c: vec2<f32>, span: u32, spa
     let n = vec2<f32>(-u.y, u.x);
     let pz = pixel(z) - pa;
     let pc = pixel(c) - pa;
-    // Half the width and the filter's half pixel, and a little slack.
-    let r = frame.radius + 1.0;
+    // Half the width and the filter's half pixel (no coverage beyond), with a little slack:
+    // every fragment outside the stroke costs, on a software rasteriser most of all.
+    let r = frame.radius + 0.51;
     let along = select(-r, len + r, (corner & 1u) != 0u);
     let across = select(-r, r, (corner & 2u) != 0u);
     let p = pa + u * along + n * across;

@@ -53,12 +53,21 @@ pub struct Options {
     /// when one falls by more than the margin.
     #[arg(long, value_name = "BASELINE", conflicts_with_all = [
         "splines", "points", "samples", "dim", "backend", "runs", "chunk_mib", "tolerance",
-        "sweep"])]
+        "sweep", "render"])]
     pub compare: Option<PathBuf>,
     /// With --compare: the fall of a ratio that counts as a regression (0.1: 10 %), widened
     /// to three times the runs' combined spread when that is larger, and at most 35 %.
     #[arg(long, default_value_t = 0.1, requires = "compare")]
     pub margin: f64,
+    /// Time drawing the batch instead: a frame from device-resident samples (evaluate +
+    /// draw + readback) against evaluating on the CPU and uploading a vertex buffer, against
+    /// tiny-skia drawing the exact Béziers with rayon, and `hermite render` end to end.
+    #[arg(long, conflicts_with_all = ["sweep", "tolerance", "backend"])]
+    pub render: bool,
+    /// With --render: the picture's size in pixels.
+    #[arg(long, value_name = "WxH", default_value = "1024x1024",
+          value_parser = super::render::parse_size, requires = "render")]
+    pub size: [u32; 2],
     /// The kernel shape and memory path (from a baseline; else the environment's).
     #[arg(skip)]
     pub shape: Option<Shape>,
@@ -506,6 +515,9 @@ pub fn run(o: &Options) -> Result<ExitCode> {
     if o.sweep {
         return sweep(o);
     }
+    if o.render {
+        return render(o);
+    }
     if let Some(t) = o.tolerance {
         return tolerance(o, t);
     }
@@ -804,5 +816,147 @@ fn sweep(o: &Options) -> Result<ExitCode> {
             }
         }
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `hermite bench --render`: per frame, interleaved run by run, (0) `hermite render`'s
+/// path end to end (solve, samples within a quarter pixel, evaluated on the device, drawn,
+/// read back), (1) a frame from device-resident samples (evaluate per segment into a
+/// [`hermite::gpu::Resident`], draw, read back), (2) the path a renderer takes without this
+/// crate (evaluate on the CPU, upload a vertex buffer, draw, read back), (3) tiny-skia
+/// stroking the exact Béziers on the CPU with rayon (one pixmap per thread, composited).
+fn render(o: &Options) -> Result<ExitCode> {
+    use hermite::gpu::render::{self as draw, Canvas, FORMAT, Picture, Renderer, Style};
+    if o.dim < 2 {
+        return Err(Error::Invalid(
+            "bench --render draws x and y: --dim 2 to 4".into(),
+        ));
+    }
+    let gpu = gpu(o)?;
+    draw::check_size(o.size, gpu.limits())?;
+    let batch = random::uniform(o.dim, o.splines, o.points, 1);
+    let curves = hermite::solve(batch.clone());
+    let sampling = Sampling::per_segment(o.samples);
+    let layout = Layout::new(&curves, &sampling, Derivatives::None)?;
+    let view = draw::view_of(&curves, o.size);
+    let placed = Layout::new(&curves, &draw::sampling_for(&view), Derivatives::None)?;
+    let style = Style::default();
+    let renderer = Renderer::new(gpu.device(), FORMAT)?;
+    let canvas = Canvas::new(&gpu, &curves, &layout, o.size)?;
+    let threads = rayon::current_num_threads();
+    let picture = Picture {
+        size: o.size,
+        ..Picture::default()
+    };
+    // The upload path's vertex buffer, made once as a renderer would.
+    let upload = gpu.device().create_buffer(&wgpu::BufferDescriptor {
+        label: Some("uploaded samples"),
+        size: (layout.floats() * 4).max(16) as u64,
+        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut host = vec![0f32; layout.floats()];
+    store_loop(&mut host);
+    let mut ink = [0u64; 4];
+    let mut count = |i: usize, rgba: &[u8]| {
+        ink[i] = rgba.iter().map(|&v| u64::from(255 - v)).sum();
+    };
+    // Warm up: pipelines, the spans, the first touch of every buffer.
+    draw::render(&gpu, &curves, &picture)?;
+    let times = interleaved(o.runs, |i| {
+        let t = Instant::now();
+        match i {
+            0 => {
+                let c = hermite::solve(batch.clone());
+                let image = draw::render(&gpu, &c, &picture)?;
+                count(0, &image.rgba);
+            }
+            1 => {
+                let resident = gpu.evaluate_resident(&curves, &sampling, Derivatives::None)?;
+                let image = canvas.draw(&gpu, &renderer, &resident.points, &view, &style)?;
+                count(1, &image.rgba);
+            }
+            2 => {
+                hermite::cpu::evaluate_into(&curves, &layout, &mut host, None, None)?;
+                gpu.queue()
+                    .write_buffer(&upload, 0, bytemuck::cast_slice(&host));
+                let image = canvas.draw(&gpu, &renderer, &upload, &view, &style)?;
+                count(2, &image.rgba);
+            }
+            _ => {
+                let pixmap = super::skia::draw(&curves, &view, &style, threads);
+                count(3, pixmap.data());
+            }
+        }
+        Ok(t.elapsed())
+    })?;
+    let [command, resident, uploaded, skia] = &times;
+    let ratio = |a: &[Duration], b: &[Duration]| Ratio::of(a, b);
+    let (vs_upload, vs_skia, command_vs_skia) = (
+        ratio(uploaded, resident),
+        ratio(skia, resident),
+        ratio(skia, command),
+    );
+    let ms = |t: &[Duration]| middle(t).as_secs_f64();
+    let f = serde_json::json!({
+        "render": true, "hermite_version": VERSION, "host": Host::here(),
+        "device": gpu.describe(), "adapter": Adapter::of(gpu.info()),
+        "splines": o.splines, "points": o.points, "dim": o.dim,
+        "samples_per_segment": o.samples, "samples": layout.len(),
+        "render_samples": placed.len(),
+        "width": o.size[0], "height": o.size[1], "line_width": style.line_width,
+        "runs": o.runs.max(1), "tiny_skia_threads": threads,
+        "render_end_to_end_s": ms(command),
+        "resident_frame_s": ms(resident),
+        "upload_frame_s": ms(uploaded),
+        "tiny_skia_s": ms(skia),
+        "upload_over_resident": vs_upload.median,
+        "upload_over_resident_spread": vs_upload.spread,
+        "tiny_skia_over_resident": vs_skia.median,
+        "tiny_skia_over_resident_spread": vs_skia.spread,
+        "tiny_skia_over_render_end_to_end": command_vs_skia.median,
+        "tiny_skia_over_render_end_to_end_spread": command_vs_skia.spread,
+        "ink_relative_to_tiny_skia": ink.map(|v| v as f64 / ink[3].max(1) as f64),
+    });
+    if o.json {
+        println!("{f}");
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("== render on {} ==", gpu.describe());
+    println!("host: {}; hermite {VERSION}", Host::here().describe());
+    println!(
+        "batch: {} splines x {} points, dim {}, {}x{} px, {} px strokes; medians of {} interleaved runs",
+        o.splines,
+        o.points,
+        o.dim,
+        o.size[0],
+        o.size[1],
+        style.line_width,
+        o.runs.max(1)
+    );
+    println!(
+        "hermite render, end to end  {:9.1} ms  (solve, {} samples within 1/4 px, evaluate on the device, draw, read back)",
+        ms(command) * 1e3,
+        placed.len()
+    );
+    println!(
+        "frame, device-resident      {:9.1} ms  (evaluate {} samples, {} per segment, draw, read back)",
+        ms(resident) * 1e3,
+        layout.len(),
+        o.samples
+    );
+    println!(
+        "frame, CPU eval + upload    {:9.1} ms  {:5.2}x the resident frame (±{:.0} %)",
+        ms(uploaded) * 1e3,
+        vs_upload.median,
+        100.0 * vs_upload.spread
+    );
+    println!(
+        "tiny-skia, {threads} threads        {:9.1} ms  {:5.1}x the resident frame, {:5.1}x hermite render end to end (±{:.0} %)",
+        ms(skia) * 1e3,
+        vs_skia.median,
+        command_vs_skia.median,
+        100.0 * command_vs_skia.spread
+    );
     Ok(ExitCode::SUCCESS)
 }

@@ -7,6 +7,7 @@ mod compare;
 mod random;
 mod render;
 mod report;
+mod skia;
 
 use std::io::IsTerminal;
 use std::path::PathBuf;

@@ -174,3 +174,49 @@ fn bad_options_get_one_line_and_exit_2() {
         assert!(lines[0].starts_with("hermite: "), "{args:?}: {lines:?}");
     }
 }
+
+/// `bench --render` on a tiny batch: one JSON object with every frame's time, the ratios,
+/// and pictures with about as much ink as tiny-skia's.
+#[test]
+fn render_bench_reports_each_path() {
+    if common::gpu().is_none() {
+        return;
+    }
+    let args = [
+        "--render",
+        "--splines",
+        "20",
+        "--points",
+        "5",
+        "--samples",
+        "4",
+        "--size",
+        "96x64",
+    ];
+    let figures = bench(&args);
+    assert_eq!(figures.len(), 1, "{figures:?}");
+    let f = &figures[0];
+    assert_eq!(number(f, "samples"), 20.0 * 17.0, "{f}");
+    assert_eq!((number(f, "width"), number(f, "height")), (96.0, 64.0));
+    for key in [
+        "render_end_to_end_s",
+        "resident_frame_s",
+        "upload_frame_s",
+        "tiny_skia_s",
+        "upload_over_resident",
+        "tiny_skia_over_resident",
+        "tiny_skia_over_render_end_to_end",
+        "render_samples",
+    ] {
+        let v = number(f, key);
+        assert!(v.is_finite() && v > 0.0, "{key} = {v} in {f}");
+    }
+    assert!(
+        f["host"]["cpu"].is_string() && f["adapter"]["name"].is_string(),
+        "{f}"
+    );
+    for ink in f["ink_relative_to_tiny_skia"].as_array().unwrap() {
+        let ink = ink.as_f64().unwrap();
+        assert!((0.8..1.25).contains(&ink), "ink {ink} in {f}");
+    }
+}

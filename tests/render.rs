@@ -101,7 +101,7 @@ fn periodic() -> Curves {
                 [cx + rr * a.cos(), cy + rr * a.sin()]
             })
             .collect();
-        let knots = if n % 2 == 0 {
+        let knots = if n.is_multiple_of(2) {
             Knots::Chordal
         } else {
             Knots::Uniform
@@ -333,6 +333,9 @@ fn the_command_writes_the_picture() {
     assert_eq!(left.len(), 2, "only the input and the picture: {left:?}");
 }
 
+/// A bad use: extra arguments, environment, what the error says.
+type Case = (Vec<&'static str>, Vec<(&'static str, &'static str)>, &'static str);
+
 /// Bad uses: one line on standard error naming the problem, exit status 2, no output
 /// file (and an existing one keeps its bytes).
 #[test]
@@ -341,7 +344,7 @@ fn bad_uses_are_one_line_errors_that_write_nothing() {
     std::fs::write(dir.path().join("in.json"), SEED).unwrap();
     std::fs::write(dir.path().join("old.png"), "precious").unwrap();
     let gpu = common::gpu().is_some();
-    let mut cases: Vec<(Vec<&str>, Vec<(&str, &str)>, &str)> = vec![
+    let mut cases: Vec<Case> = vec![
         (vec!["--size", "0x100"], vec![], "size"),
         (vec!["--size", "100x0"], vec![], "size"),
         (vec!["--line-width", "0"], vec![], "line width"),

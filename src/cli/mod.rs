@@ -450,6 +450,36 @@ fn demo() -> Result<ExitCode> {
         c.max_rel,
         c.failures
     );
+    if let Backend::Gpu(gpu) = &backend {
+        let path = std::env::temp_dir().join("hermite-demo.png");
+        let shown = 30;
+        let t = Instant::now();
+        let mut batch = hermite::Batch::new(2)?;
+        batch.push(
+            &[0.0, 0.0, 1.0, 2.0, 3.0, 3.0, 6.0, 3.0, 8.0, 0.0],
+            End::Natural,
+            &Knots::Uniform,
+        )?;
+        let generated = random::uniform(2, shown, points, 7);
+        for s in 0..shown {
+            // The generated splines, in [-1, 1]², moved and scaled under the example.
+            let p: Vec<f64> = generated.points(s).iter().map(|v| 4.0 + 3.0 * v).collect();
+            batch.push(&p, End::Natural, &Knots::Uniform)?;
+        }
+        let curves = hermite::solve(batch);
+        let picture = hermite::gpu::render::Picture {
+            size: [1024, 768],
+            ..Default::default()
+        };
+        let image = hermite::gpu::render::render(gpu, &curves, &picture)?;
+        hermite::io::png::write(&path, image.width, image.height, &image.rgba)?;
+        println!(
+            "3. The picture: the five-point example and {shown} generated splines drawn on the GPU \
+             (samples within a quarter pixel, left on the device) in {:.1} ms -> {}",
+            t.elapsed().as_secs_f64() * 1e3,
+            path.display()
+        );
+    }
     Ok(if c.passed() {
         ExitCode::SUCCESS
     } else {

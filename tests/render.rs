@@ -334,7 +334,11 @@ fn the_command_writes_the_picture() {
 }
 
 /// A bad use: extra arguments, environment, what the error says.
-type Case = (Vec<&'static str>, Vec<(&'static str, &'static str)>, &'static str);
+type Case = (
+    Vec<&'static str>,
+    Vec<(&'static str, &'static str)>,
+    &'static str,
+);
 
 /// Bad uses: one line on standard error naming the problem, exit status 2, no output
 /// file (and an existing one keeps its bytes).

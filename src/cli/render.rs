@@ -77,6 +77,8 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         s.validate()?;
     }
     let started = Instant::now();
+    // The output first: an unwritable path is an error before any work.
+    let file = hermite::io::AtomicFile::create(&o.output)?;
     let batch = hermite::io::read_input(&o.input, &Default::default())?;
     let curves = hermite::solve(batch);
     let gpu = open_gpu()?;
@@ -86,7 +88,7 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         sampling,
     };
     let image = render::render(&gpu, &curves, &picture)?;
-    hermite::io::png::write(&o.output, image.width, image.height, &image.rgba)?;
+    hermite::io::png::write_into(file, image.width, image.height, &image.rgba)?;
     eprintln!(
         "hermite: {} splines drawn {}x{} on {} in {:.3} s -> {}",
         curves.len(),

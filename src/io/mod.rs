@@ -1,5 +1,5 @@
 //! Files in and out: JSON, CSV and NPY input; CSV, JSON and NPY output, each a [`Sink`]
-//! that writes chunk by chunk, every file written atomically.
+//! that writes chunk by chunk; SVG and PNG pictures; every file written atomically.
 
 mod atomic;
 pub mod csv;

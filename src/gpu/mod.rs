@@ -10,6 +10,7 @@ pub mod layout;
 pub mod pipelines;
 mod place;
 pub mod plan;
+pub mod render;
 pub mod stream;
 #[cfg(test)]
 mod twin;

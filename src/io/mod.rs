@@ -1,11 +1,12 @@
 //! Files in and out: JSON, CSV and NPY input; CSV, JSON and NPY output, each a [`Sink`]
-//! that writes chunk by chunk, every file written atomically.
+//! that writes chunk by chunk; SVG and PNG pictures; every file written atomically.
 
 mod atomic;
 pub mod csv;
 pub mod json;
 pub mod npy;
 pub mod npy_read;
+pub mod png;
 pub mod svg;
 
 use std::io::{Read, Write};

@@ -22,10 +22,11 @@ const MAX_PER_SEGMENT: u32 = 65536u;
 // once 65 535 iterations have passed in all its loops together, and counts them per SIMD
 // vector (up to the sum over its 8 lanes), so a lane keeps under 1/8 of that; a real GPU's
 // watchdog wants bounded invocations too. A segment whose search would take more is
-// deferred: `count` says so, and the host places the batch itself.
+// deferred: `count` says so, and the host places and evaluates that segment itself.
 const LANE_WORK: u32 = 8000u;
-// What `decide` returns for such a segment.
+// What `decide` returns for such a segment, and its mark in `counts` (`place` skips it).
 const DEFERRED: u32 = 0x7fffffffu;
+const HOST: u32 = 0x40000000u;
 
 // The loop iterations this invocation has taken (against LANE_WORK).
 var<private> work: u32 = 0u;
@@ -43,7 +44,8 @@ struct Params {
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> nodes: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read> segments: array<vec2<u32>>;
-// Per segment its sample count (the final knot included for a spline's last) | UNIFORM.
+// Per segment its sample count (the final knot included for a spline's last) | UNIFORM,
+// or HOST.
 @group(0) @binding(3) var<storage, read_write> counts: array<u32>;
 // The counts, then the scan's result: per segment its first sample, then the total.
 @group(0) @binding(4) var<storage, read_write> starts: array<u32>;
@@ -240,7 +242,7 @@ fn worst_piece(l: Local, n: u32, total: f32, stop: f32) -> f32 {
 
 // The segment's sample count | UNIFORM, or 0 where it needs more than MAX_PER_SEGMENT:
 // grown to a count that passes, then the smallest that passes above the last that failed
-// (or below the first count, where that passed at once), as `Local::place` does.
+// (tried first where the worst piece predicts, then by bisection), as `Local::place` does.
 fn decide(l: Local) -> u32 {
     let total = integral(l);
     let t = params.tolerance;
@@ -253,19 +255,24 @@ fn decide(l: Local) -> u32 {
         if work + n > LANE_WORK {
             return DEFERRED;
         }
-        let w = worst_piece(l, n, total, 4.0 * t);
+        var w = worst_piece(l, n, total, 4.0 * t);
         if w <= t {
-            if failed == 0u {
-                for (var down = 0u; down < TRIES; down++) {
-                    if work + n > LANE_WORK {
-                        return DEFERRED;
-                    }
-                    if n == 1u || worst_piece(l, n - 1u, total, t) > t {
-                        break;
-                    }
-                    n--;
+            // Below it, first at the count its worst piece predicts, then by bisection.
+            for (var guesses = 0u; guesses < TRIES; guesses++) {
+                if n - failed <= 1u {
+                    break;
                 }
-                failed = n - 1u;
+                if work + n > LANE_WORK {
+                    return DEFERRED;
+                }
+                let guess = clamp(u32(ceil(f32(n) * sqrt(w / t))), failed + 1u, n - 1u);
+                let g = worst_piece(l, guess, total, t);
+                if g > t {
+                    failed = guess;
+                    break;
+                }
+                n = guess;
+                w = g;
             }
             // At most log2(MAX_PER_SEGMENT) steps.
             while n - failed > 1u {
@@ -316,8 +323,11 @@ fn count(@builtin(global_invocation_id) id: vec3<u32>) {
         atomicMax(&flags[0], ~g);
         decided = 1u;
     } else if (decided & ~UNIFORM) == DEFERRED {
+        // The host places this one and writes its count into `starts` before the scan.
         atomicMax(&flags[1], 1u);
-        decided = 1u;
+        counts[g] = HOST;
+        starts[g] = 0u;
+        return;
     }
     let samples = (decided & ~UNIFORM) + select(0u, 1u, l.last);
     counts[g] = samples | (decided & UNIFORM);
@@ -365,6 +375,9 @@ fn place(@builtin(global_invocation_id) id: vec3<u32>) {
     let lo = max(start, params.first);
     let hi = min(end, params.first + params.count);
     if lo >= hi {
+        return;
+    }
+    if counts[g] == HOST {
         return;
     }
     let l = local(g);

@@ -35,10 +35,10 @@
 //! count grows by the square root of the worst piece's excess over `T` (a piece's bound
 //! goes with its length squared; at least by one, at most twofold, so the check of a try
 //! stops at the first piece past `4 T`) until all pass. The count is then the smallest
-//! that passes above the last that failed (bisection), or, where the first count passed,
-//! below it (stepping down): a boundary of the pass/fail comparison, not the end of a
-//! path of guesses, so that the device's placement in f32 (`shaders/place.wgsl`) lands on
-//! the same count or one apart. After [`TRIES`] counts grown, or past [`MAX_PER_SEGMENT`], it
+//! that passes above the last that failed: tried first at the count the worst piece
+//! predicts, then by bisection. It is a boundary of the pass/fail comparison (n passes,
+//! n − 1 fails), not the end of a path of guesses, so that the device's placement in f32
+//! (`shaders/place.wgsl`) lands on the same count but where a piece ties the threshold. After [`TRIES`] counts grown, or past [`MAX_PER_SEGMENT`], it
 //! falls back to uniform steps by the full bound, `n = ceil(sqrt(max |c''| / (8 T)))`,
 //! which always passes. More than [`MAX_PER_SEGMENT`] samples in one segment is an error.
 //! Pieces are checked against [`checked_against`]`(T)`, a hair under `T`.
@@ -221,23 +221,28 @@ impl<const D: usize> Local<D> {
             worst
         };
         // Grow to a count that passes (past 4 T the count doubles whatever the rest of the
-        // pieces hold), then look for the smallest that passes below it.
+        // pieces hold), then look below it for the smallest that passes: first at the
+        // count its worst piece predicts (a piece's bound goes with its length squared),
+        // then by bisection above the last that failed.
         let (mut n, mut failed) = (((total / step).ceil() as usize).max(1), 0);
         for _ in 0..TRIES {
             if n > MAX_PER_SEGMENT {
                 break;
             }
-            let w = worst(n, 4.0 * tolerance, out);
+            let mut w = worst(n, 4.0 * tolerance, out);
             if w <= tolerance {
-                if failed == 0 {
-                    // Passed at once: step down while the count below passes too.
-                    for _ in 0..TRIES {
-                        if n == 1 || worst(n - 1, tolerance, out) > tolerance {
-                            break;
-                        }
-                        n -= 1;
+                for _ in 0..TRIES {
+                    if n - failed <= 1 {
+                        break;
                     }
-                    failed = n - 1;
+                    let guess = ((n as f64 * (w / tolerance).sqrt()).ceil() as usize)
+                        .clamp(failed + 1, n - 1);
+                    let g = worst(guess, tolerance, out);
+                    if g > tolerance {
+                        failed = guess;
+                        break;
+                    }
+                    (n, w) = (guess, g);
                 }
                 // At most log2(MAX_PER_SEGMENT) steps.
                 while n - failed > 1 {
@@ -307,6 +312,13 @@ fn invert(cumulative: &[f64; DENSITY_STEPS + 1], target: f64) -> f64 {
     ((i as f64 + within.clamp(0.0, 1.0)) / DENSITY_STEPS as f64).min(1.0)
 }
 
+/// The error for segment `k` of spline `s`, which needs `n` samples for `tolerance`.
+pub(crate) fn too_many(s: usize, k: usize, n: usize, tolerance: f64) -> Error {
+    Error::Invalid(format!(
+        "spline {s}: segment {k} needs {n} samples for tolerance {tolerance}, more than {MAX_PER_SEGMENT}"
+    ))
+}
+
 /// Where every sample of a batch sampled within a tolerance lies: the knot parameter of
 /// every sample, per spline, and `segments[g]`, the first sample of the batch's segment `g`
 /// (segments numbered spline after spline; the last of a spline also holds its final
@@ -328,11 +340,9 @@ pub fn place(curves: &Curves, tolerance: f64) -> Result<Placement> {
         .map(|s| {
             crate::with_dim!(curves.dim(), D => (0..curves.segments(s)).map(|k| {
                 let mut u = Vec::new();
-                Local::<D>::of(curves, s, k).place(tolerance, &mut u).map_err(|n| {
-                    Error::Invalid(format!(
-                        "spline {s}: segment {k} needs {n} samples for tolerance {tolerance}, more than {MAX_PER_SEGMENT}"
-                    ))
-                })?;
+                Local::<D>::of(curves, s, k)
+                    .place(tolerance, &mut u)
+                    .map_err(|n| too_many(s, k, n, tolerance))?;
                 Ok(u)
             }).collect::<Result<Vec<_>>>())
         })

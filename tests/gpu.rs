@@ -893,8 +893,8 @@ fn tolerance_scan_over_a_million_segments() {
 
 /// A tolerance that would need more than 65 536 samples in a segment is one error naming
 /// the spline and segment, from the device (refused at once) as from the host (a search
-/// too long for the device, deferred to it); a segment needing thousands of samples is
-/// placed on the host, exactly as the CPU path places it, and evaluated on the device.
+/// too long for the device, deferred to it); segments needing thousands of samples are
+/// placed and evaluated on the host, exactly as the CPU path places them.
 #[test]
 fn tolerance_too_fine_for_the_device() {
     let Some(gpu) = common::gpu() else { return };
@@ -912,18 +912,26 @@ fn tolerance_too_fine_for_the_device() {
             "{t}: {e}"
         );
     }
+    // Thousands of samples a segment: the device's search would be too long, so the host
+    // places these segments.
     let sampling = Sampling::Tolerance(1e-8);
     let got = gpu
-        .evaluate(&curves, &sampling, Derivatives::First)
+        .evaluate(&curves, &sampling, Derivatives::Second)
         .unwrap();
-    let host = hermite::Layout::new(&curves, &sampling, Derivatives::First).unwrap();
+    let host = hermite::Layout::new(&curves, &sampling, Derivatives::None).unwrap();
     assert!(
         counts(&host).iter().all(|&n| n > 2000),
         "{:?}",
         counts(&host)
     );
-    assert_eq!(got.layout, host, "deferred to the host's placement");
+    assert_eq!(
+        counts(&got.layout),
+        counts(&host),
+        "placed on the host, as the CPU path"
+    );
     assert_matches_reference(&curves, &got, "deferred");
+    let (far, _) = hermite::check::polyline_distance(&curves, &got.layout).unwrap();
+    assert!(far <= 1e-8, "{far:e}");
 }
 
 /// Invocations that loop long (one spline's run of 200 000 parameters in `at_lanes`, 60 000

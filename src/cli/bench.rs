@@ -735,7 +735,8 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
             "splines": o.splines, "points": o.points, "dim": o.dim,
             "samples": samples, "points_per_segment": per_segment,
             "uniform_bound_points_per_segment": uniform as f64 / segments as f64,
-            "place_s": place.as_secs_f64(),
+            // The CPU's placement alone; the GPU places on the device, inside its whole.
+            "place_s": (backend == "cpu").then(|| place.as_secs_f64()),
             "end_to_end_s": d.as_secs_f64(), "end_to_end_points_per_s": rate(d),
             "cpu_store_ceiling_samples_per_s": ceiling_rate,
             "end_to_end_fraction_of_ceiling": fraction,
@@ -743,12 +744,15 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
         if o.json {
             println!("{f}");
         } else {
+            let placement = if backend == "cpu" {
+                format!("placement {:.1} ms, ", place.as_secs_f64() * 1e3)
+            } else {
+                "placed on the device, ".to_string()
+            };
             println!(
-                "{backend:>4} on {device}: T = {t:e}, {:.2} points per segment (uniform bound {:.2}), placement {:.1} ms, \
+                "{backend:>4} on {device}: T = {t:e}, {per_segment:.2} points per segment (uniform bound {:.2}), {placement}\
                  end to end (solve + place + evaluate) {:.1} ms, {:.0} M points/s, {:.1} % of the store ceiling",
-                per_segment,
                 uniform as f64 / segments as f64,
-                place.as_secs_f64() * 1e3,
                 d.as_secs_f64() * 1e3,
                 rate(d) / 1e6,
                 100.0 * fraction

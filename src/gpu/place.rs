@@ -21,7 +21,7 @@ use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::samples::{ChunkOut, Sink};
 use crate::sampling::{Derivatives, Layout, Parameters, Sampling};
-use crate::tolerance::{MAX_PER_SEGMENT, Placement, checked_against, validate};
+use crate::tolerance::{Local, MAX_PER_SEGMENT, Placement, checked_against, too_many, validate};
 
 /// Twin of `Params` in `shaders/place.wgsl`.
 #[repr(C)]
@@ -82,17 +82,17 @@ fn scan_levels(n: usize) -> Vec<usize> {
 }
 
 impl Context<'_> {
-    /// Samples `curves` within `tolerance` on the device and hands the result to `sink`;
-    /// `None`, with nothing handed over, where a segment needs a search longer than one
-    /// invocation may take (`LANE_WORK` in `shaders/place.wgsl`: a few thousand samples in
-    /// one segment), for the caller to place on the host instead.
+    /// Samples `curves` within `tolerance` on the device and hands the result to `sink`. A
+    /// segment whose search is longer than one invocation may take (`LANE_WORK` in
+    /// `shaders/place.wgsl`: thousands of samples in one segment) is placed and evaluated
+    /// here, in f64, and its samples put in their place among the device's.
     pub(crate) fn stream_placed(
         &self,
         curves: &Curves,
         tolerance: f64,
         derivatives: Derivatives,
         sink: &mut (impl Sink + ?Sized),
-    ) -> Result<Option<Timings>> {
+    ) -> Result<Timings> {
         validate(tolerance)?;
         curves.check_f32()?;
         let dim = curves.dim();
@@ -110,10 +110,10 @@ impl Context<'_> {
         let mut out = Placed::default();
         out.segment_starts.push(0);
         if !chunks.is_empty() {
-            let placed = self.device.scoped("placing samples on the device", || {
+            self.device.scoped("placing samples on the device", || {
                 let b = self.buffers(&chunks, dim, window, derivatives);
                 for chunk in &chunks {
-                    if !self.place_chunk(
+                    self.place_chunk(
                         curves,
                         chunk,
                         &b,
@@ -122,15 +122,10 @@ impl Context<'_> {
                         window,
                         &mut out,
                         &mut timings,
-                    )? {
-                        return Ok(false);
-                    }
+                    )?;
                 }
-                Ok(true)
+                Ok(())
             })?;
-            if !placed {
-                return Ok(None);
-            }
         }
         let layout = out.layout(curves, tolerance, derivatives)?;
         sink.begin(&layout)?;
@@ -142,7 +137,7 @@ impl Context<'_> {
                 second_derivatives: derivatives.second().then_some(&out.second_derivatives[..]),
             })?;
         }
-        Ok(Some(timings))
+        Ok(timings)
     }
 
     fn buffers(
@@ -195,8 +190,13 @@ impl Context<'_> {
                 segments as u64 * size_of::<SegmentEntry>() as u64,
                 U::STORAGE | U::COPY_DST,
             ),
-            counts: buffer(d, "counts", segments as u64 * 4, U::STORAGE),
-            starts: buffer(d, "starts", starts_bytes, U::STORAGE | U::COPY_SRC),
+            counts: buffer(d, "counts", segments as u64 * 4, U::STORAGE | U::COPY_SRC),
+            starts: buffer(
+                d,
+                "starts",
+                starts_bytes,
+                U::STORAGE | U::COPY_SRC | U::COPY_DST,
+            ),
             flags: buffer(d, "flags", 8, U::STORAGE | U::COPY_SRC | U::COPY_DST),
             scan,
             spare: buffer(d, "top block sum", 16, U::STORAGE),
@@ -226,7 +226,7 @@ impl Context<'_> {
         window: usize,
         out: &mut Placed,
         timings: &mut Timings,
-    ) -> Result<bool> {
+    ) -> Result<()> {
         let (d, q, dim) = (&self.device.device, &self.device.queue, curves.dim());
         let t = Instant::now();
         let mut nodes = vec![0f32; chunk.nodes.len() * node_floats(dim)];
@@ -268,33 +268,14 @@ impl Context<'_> {
             &group,
             (chunk.segments as u32).div_ceil(TILE),
         );
-        self.scan(&mut encoder, b, chunk.segments + 1)?;
-        let starts_bytes = (chunk.segments as u64 + 1) * 4;
-        encoder.copy_buffer_to_buffer(&b.starts, 0, &b.starts_readback, 0, starts_bytes);
-        encoder.copy_buffer_to_buffer(
-            &b.flags,
-            0,
-            &b.starts_readback,
-            starts_bytes.next_multiple_of(16),
-            8,
-        );
+        encoder.copy_buffer_to_buffer(&b.flags, 0, &b.starts_readback, 0, 8);
         let t = Instant::now();
         self.device.wait(q.submit([encoder.finish()]))?;
         timings.wait += t.elapsed();
-        let t = Instant::now();
-        let (starts, [refused, deferred]) = self.read(
-            &b.starts_readback,
-            starts_bytes.next_multiple_of(16) + 16,
-            |bytes| {
-                let words: &[u32] = bytemuck::cast_slice(bytes);
-                let flags = starts_bytes.next_multiple_of(16) as usize / 4;
-                (
-                    words[..=chunk.segments].to_vec(),
-                    [words[flags], words[flags + 1]],
-                )
-            },
-        )?;
-        timings.readback += t.elapsed();
+        let [refused, deferred] = self.read(&b.starts_readback, 16, |bytes| {
+            let words: &[u32] = bytemuck::cast_slice(bytes);
+            [words[0], words[1]]
+        })?;
         let segment_of = |g: usize| locate(curves, chunk.start, g);
         if refused != 0 {
             let (s, k) = segment_of(!refused as usize);
@@ -302,9 +283,29 @@ impl Context<'_> {
                 "spline {s}: segment {k} needs more than {MAX_PER_SEGMENT} samples for tolerance {tolerance}"
             )));
         }
-        if deferred != 0 {
-            return Ok(false);
-        }
+        // Segments whose search is too long for one invocation: placed here, in f64, their
+        // counts written where the scan will read them.
+        let host = if deferred == 0 {
+            Vec::new()
+        } else {
+            self.place_on_host(curves, chunk, b, tolerance)?
+        };
+
+        // The prefix sum, and the starts back.
+        let mut encoder = d.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("scan"),
+        });
+        self.scan(&mut encoder, b, chunk.segments + 1)?;
+        let starts_bytes = (chunk.segments as u64 + 1) * 4;
+        encoder.copy_buffer_to_buffer(&b.starts, 0, &b.starts_readback, 0, starts_bytes);
+        let t = Instant::now();
+        self.device.wait(q.submit([encoder.finish()]))?;
+        timings.wait += t.elapsed();
+        let t = Instant::now();
+        let starts = self.read(&b.starts_readback, starts_bytes, |bytes| {
+            bytemuck::cast_slice::<u8, u32>(bytes)[..=chunk.segments].to_vec()
+        })?;
+        timings.readback += t.elapsed();
         if starts.windows(2).any(|w| w[1] <= w[0]) {
             return Err(Error::TooLarge {
                 what: format!("samples within tolerance {tolerance}"),
@@ -379,11 +380,62 @@ impl Context<'_> {
                     target.extend_from_slice(&bytemuck::cast_slice::<u8, f32>(bytes)[..floats]);
                 })?;
             }
+            for (g, us) in &host {
+                let (s, k) = segment_of(*g);
+                let own = starts[*g] as usize..starts[*g + 1] as usize;
+                let (lo, hi) = (own.start.max(first), own.end.min(first + samples));
+                if lo < hi {
+                    let at = base + lo;
+                    crate::with_dim!(dim, D => fill::<D>(curves, s, k, &us[lo - own.start..hi - own.start], at, derivatives, out));
+                }
+            }
             timings.readback += t.elapsed();
             timings.chunks += 1;
             timings.chunk_bytes = timings.chunk_bytes.max(floats as u64 * 4);
         }
-        Ok(true)
+        Ok(())
+    }
+
+    /// Places the chunk's deferred segments (marked `HOST` in `counts`) here: their `u`
+    /// in f64 (with the final knot's 1 for a spline's last segment), and their counts
+    /// written into `starts` for the scan to read.
+    fn place_on_host(
+        &self,
+        curves: &Curves,
+        chunk: &Chunk,
+        b: &Buffers,
+        tolerance: f64,
+    ) -> Result<Vec<(usize, Vec<f64>)>> {
+        const HOST: u32 = 0x4000_0000;
+        let bytes = chunk.segments as u64 * 4;
+        let mut encoder =
+            self.device
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("deferred counts"),
+                });
+        encoder.copy_buffer_to_buffer(&b.counts, 0, &b.starts_readback, 0, bytes);
+        self.device
+            .wait(self.device.queue.submit([encoder.finish()]))?;
+        let counts = self.read(&b.starts_readback, bytes, |bytes| {
+            bytemuck::cast_slice::<u8, u32>(bytes).to_vec()
+        })?;
+        let mut host = Vec::new();
+        for (g, _) in counts.iter().enumerate().filter(|(_, c)| **c == HOST) {
+            let (s, k) = locate(curves, chunk.start, g);
+            let mut us = Vec::new();
+            crate::with_dim!(curves.dim(), D => Local::<D>::of(curves, s, k).place(tolerance, &mut us))
+                .map_err(|n| too_many(s, k, n, tolerance))?;
+            if k + 1 == curves.segments(s) {
+                us.push(1.0);
+            }
+            let count = us.len() as u32;
+            self.device
+                .queue
+                .write_buffer(&b.starts, g as u64 * 4, bytemuck::bytes_of(&count));
+            host.push((g, us));
+        }
+        Ok(host)
     }
 
     fn placing(
@@ -473,6 +525,42 @@ impl Context<'_> {
         };
         buffer.unmap();
         Ok(value)
+    }
+}
+
+/// Writes samples `at..` of `out` from segment `k` of spline `s` at the local parameters
+/// `us` placed on the host: `t`, and positions and derivatives in f64, rounded.
+fn fill<const D: usize>(
+    curves: &Curves,
+    s: usize,
+    k: usize,
+    us: &[f64],
+    at: usize,
+    derivatives: Derivatives,
+    out: &mut Placed,
+) {
+    let l = Local::<D>::of(curves, s, k);
+    let x = curves.knots(s);
+    let (a, b) = (x[k], x[k + 1]);
+    let h = b - a;
+    for (j, &u) in (at..).zip(us) {
+        out.t[j] = if u >= 1.0 { b } else { a + u * h };
+        let p = l.at(u);
+        for c in 0..D {
+            out.points[j * D + c] = p[c] as f32;
+        }
+        if derivatives.first() {
+            let d = l.d1(u);
+            for c in 0..D {
+                out.derivatives[j * D + c] = (d[c] / h) as f32;
+            }
+        }
+        if derivatives.second() {
+            let d = l.d2(u);
+            for c in 0..D {
+                out.second_derivatives[j * D + c] = (d[c] / (h * h)) as f32;
+            }
+        }
     }
 }
 

@@ -214,8 +214,8 @@ impl Context<'_> {
                     chunks: plan_at(curves, &layout.offsets, budget)?,
                 }
             }
-            // Placed on the CPU (in `Layout::new`), evaluated here at those parameters: for a
-            // batch `stream_placed` could not place on the device, and for `resident`.
+            // Placed on the CPU (in `Layout::new`), evaluated here at those parameters: for
+            // `resident` (`stream` places on the device).
             Sampling::Tolerance(_) => {
                 let budget = Budget::for_limits(limits, cap, dim, 1)?;
                 let placement = layout.placement.as_ref().expect("placed with the layout");
@@ -256,12 +256,8 @@ impl Context<'_> {
         derivatives: Derivatives,
         sink: &mut (impl Sink + ?Sized),
     ) -> Result<Timings> {
-        // Placed on the device, unless a segment needs more samples than one invocation
-        // may place: then on the host, and evaluated at those parameters below.
-        if let Sampling::Tolerance(t) = sampling
-            && let Some(timings) = self.stream_placed(curves, *t, derivatives, sink)?
-        {
-            return Ok(timings);
+        if let Sampling::Tolerance(t) = sampling {
+            return self.stream_placed(curves, *t, derivatives, sink);
         }
         let job = self.job(curves, sampling, derivatives)?;
         let (dim, work) = (curves.dim(), &job.work);

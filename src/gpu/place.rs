@@ -543,23 +543,16 @@ fn fill<const D: usize>(
     let x = curves.knots(s);
     let (a, b) = (x[k], x[k + 1]);
     let h = b - a;
+    let scale = |v: [f64; D], by: f64| v.map(|x| (x * by) as f32);
     for (j, &u) in (at..).zip(us) {
         out.t[j] = if u >= 1.0 { b } else { a + u * h };
-        let p = l.at(u);
-        for c in 0..D {
-            out.points[j * D + c] = p[c] as f32;
-        }
+        let range = j * D..(j + 1) * D;
+        out.points[range.clone()].copy_from_slice(&scale(l.at(u), 1.0));
         if derivatives.first() {
-            let d = l.d1(u);
-            for c in 0..D {
-                out.derivatives[j * D + c] = (d[c] / h) as f32;
-            }
+            out.derivatives[range.clone()].copy_from_slice(&scale(l.d1(u), 1.0 / h));
         }
         if derivatives.second() {
-            let d = l.d2(u);
-            for c in 0..D {
-                out.second_derivatives[j * D + c] = (d[c] / (h * h)) as f32;
-            }
+            out.second_derivatives[range].copy_from_slice(&scale(l.d2(u), 1.0 / (h * h)));
         }
     }
 }

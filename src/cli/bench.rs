@@ -736,7 +736,7 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
             "samples": samples, "points_per_segment": per_segment,
             "uniform_bound_points_per_segment": uniform as f64 / segments as f64,
             // The CPU's placement alone; the GPU places on the device, inside its whole.
-            "place_s": (backend == "cpu").then(|| place.as_secs_f64()),
+            "place_s": (backend == "cpu").then_some(place.as_secs_f64()),
             "end_to_end_s": d.as_secs_f64(), "end_to_end_points_per_s": rate(d),
             "cpu_store_ceiling_samples_per_s": ceiling_rate,
             "end_to_end_fraction_of_ceiling": fraction,

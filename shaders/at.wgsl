@@ -3,7 +3,7 @@
 // which has already wrapped (periodic) or clamped each parameter in f64.
 //
 // `shader(dim)` in src/gpu/pipelines.rs puts the same prelude before this file as before
-// eval.wgsl (`Vec`, `node_point`/`node_slope`/`node_step`, `Element`, `ELEMENTS`, `element`,
+// eval.wgsl (`Vec`, `node_point`/`node_slope`/`node_step`, `Element`, `ELEMENTS`, `element`, `store`,
 // `TILE`).
 //
 // A knot and a parameter are each an f32 pair (hi, lo) whose sum is the f64 value: the
@@ -39,21 +39,6 @@ fn at_most(a: vec2<f32>, b: vec2<f32>) -> bool {
     return a.x < b.x || (a.x == b.x && a.y <= b.y);
 }
 
-fn store(i: u32, value: Vec, derivative: Vec, second: Vec) {
-    for (var c = 0u; c < ELEMENTS; c++) {
-        points[i * ELEMENTS + c] = element(value, c);
-    }
-    if DERIVATIVES >= 1u {
-        for (var c = 0u; c < ELEMENTS; c++) {
-            derivatives[i * ELEMENTS + c] = element(derivative, c);
-        }
-    }
-    if DERIVATIVES >= 2u {
-        for (var c = 0u; c < ELEMENTS; c++) {
-            second_derivatives[i * ELEMENTS + c] = element(second, c);
-        }
-    }
-}
 
 // A segment as evaluation needs it: its first knot, h, p0, p1 - p0, h m0, h m1.
 struct Piece {

@@ -105,21 +105,6 @@ fn bases_d2(u: f32) -> vec4<f32> {
     return vec4<f32>(-h3, 6.0 * u - 4.0, 6.0 * u - 2.0, h3);
 }
 
-fn store(sample: u32, value: Vec, derivative: Vec, second: Vec) {
-    for (var c = 0u; c < ELEMENTS; c++) {
-        points[sample * ELEMENTS + c] = element(value, c);
-    }
-    if DERIVATIVES >= 1u {
-        for (var c = 0u; c < ELEMENTS; c++) {
-            derivatives[sample * ELEMENTS + c] = element(derivative, c);
-        }
-    }
-    if DERIVATIVES >= 2u {
-        for (var c = 0u; c < ELEMENTS; c++) {
-            second_derivatives[sample * ELEMENTS + c] = element(second, c);
-        }
-    }
-}
 
 // One sample at parameter u, its bases computed (eval_lanes and the final knots).
 fn sample_at(s: Segment, sample: u32, u: f32) {

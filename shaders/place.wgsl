@@ -334,21 +334,6 @@ fn count(@builtin(global_invocation_id) id: vec3<u32>) {
     starts[g] = samples;
 }
 
-fn store(i: u32, value: Vec, derivative: Vec, second: Vec) {
-    for (var c = 0u; c < ELEMENTS; c++) {
-        points[i * ELEMENTS + c] = element(value, c);
-    }
-    if DERIVATIVES >= 1u {
-        for (var c = 0u; c < ELEMENTS; c++) {
-            derivatives[i * ELEMENTS + c] = element(derivative, c);
-        }
-    }
-    if DERIVATIVES >= 2u {
-        for (var c = 0u; c < ELEMENTS; c++) {
-            second_derivatives[i * ELEMENTS + c] = element(second, c);
-        }
-    }
-}
 
 // Sample `i` of the window at u: its u, position and derivatives.
 fn emit(l: Local, i: u32, u: f32) {

@@ -257,6 +257,36 @@ impl Device {
         }
     }
 
+    /// Maps the first `bytes` of `buffer` (whose copies are submitted) for reading, waits
+    /// for it within the bound, hands its bytes to `f` and unmaps; `what` names the buffer
+    /// in errors.
+    pub(crate) fn read<T>(
+        &self,
+        buffer: &wgpu::Buffer,
+        bytes: u64,
+        what: &str,
+        f: impl FnOnce(&[u8]) -> T,
+    ) -> Result<T> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        buffer.map_async(wgpu::MapMode::Read, ..bytes, move |r| {
+            let _ = tx.send(r);
+        });
+        self.wait(self.queue.submit([]))?;
+        match rx.recv_timeout(self.wait_bound) {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(Error::gpu_from(format!("mapping {what}"), e)),
+            Err(_) => return Err(Error::gpu(format!("{what}: the mapping never completed"))),
+        }
+        let value = {
+            let view = buffer
+                .get_mapped_range(..bytes)
+                .map_err(|e| Error::gpu_from(format!("reading {what}"), e))?;
+            f(&view)
+        };
+        buffer.unmap();
+        Ok(value)
+    }
+
     /// Waits, within the bound, for `submission` to finish and its callbacks to run.
     pub(crate) fn wait(&self, submission: wgpu::SubmissionIndex) -> Result<()> {
         let r = self.device.poll(wgpu::PollType::Wait {

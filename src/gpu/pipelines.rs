@@ -24,7 +24,7 @@ const SCAN: &str = include_str!("../../shaders/scan.wgsl");
 /// holds two points in one vector where they fit (`low`/`high` read them back), so that
 /// the tiles kernel reads a staged segment in few loads;
 /// `node_point`, `node_slope` and `node_step` read a node's fields out of the node table's
-/// vec4s (`layout::node_fields`). `TILE` (the workgroup size) comes from [`TILE`] here, so the two cannot
+/// vec4s (`layout::node_fields`); `store` writes a sample and its derivatives. `TILE` (the workgroup size) comes from [`TILE`] here, so the two cannot
 /// disagree.
 pub fn shader(dim: usize) -> String {
     prelude(dim) + EVAL
@@ -48,6 +48,27 @@ pub fn place_shader(dim: usize) -> String {
 pub fn scan_shader() -> String {
     SCAN.to_string()
 }
+
+/// Sample `i`'s value and the derivatives asked for (`DERIVATIVES`), `ELEMENTS` stores an
+/// array: what every kernel writes, into the `points`, `derivatives` and
+/// `second_derivatives` bindings each declares.
+const STORE: &str = "fn store(i: u32, value: Vec, derivative: Vec, second: Vec) {
+    for (var c = 0u; c < ELEMENTS; c++) {
+        points[i * ELEMENTS + c] = element(value, c);
+    }
+    if DERIVATIVES >= 1u {
+        for (var c = 0u; c < ELEMENTS; c++) {
+            derivatives[i * ELEMENTS + c] = element(derivative, c);
+        }
+    }
+    if DERIVATIVES >= 2u {
+        for (var c = 0u; c < ELEMENTS; c++) {
+            second_derivatives[i * ELEMENTS + c] = element(second, c);
+        }
+    }
+}
+
+";
 
 fn prelude(dim: usize) -> String {
     let (vec, element, elements, pick) = match dim {
@@ -91,7 +112,7 @@ fn prelude(dim: usize) -> String {
          fn element(v: Vec, c: u32) -> Element {{ return {pick}; }}\n\
          alias Pair = {pair};\n\
          fn low(p: Pair) -> Vec {{ return {low}; }}\n\
-         fn high(p: Pair) -> Vec {{ return {high}; }}\n\n",
+         fn high(p: Pair) -> Vec {{ return {high}; }}\n\n{STORE}",
     )
 }
 

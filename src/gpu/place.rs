@@ -11,7 +11,7 @@
 //! before handing it to the sink in one chunk.
 
 use std::ops::Range;
-use std::sync::{Arc, mpsc};
+use std::sync::Arc;
 use std::time::Instant;
 
 use super::layout::{Chunk, SegmentEntry, TILE, node_floats, pack};
@@ -503,28 +503,7 @@ impl Context<'_> {
 
     /// Maps `bytes` of `buffer`, hands them to `f`, and unmaps.
     fn read<T>(&self, buffer: &wgpu::Buffer, bytes: u64, f: impl FnOnce(&[u8]) -> T) -> Result<T> {
-        let (tx, rx) = mpsc::channel();
-        buffer.map_async(wgpu::MapMode::Read, ..bytes, move |r| {
-            let _ = tx.send(r);
-        });
-        self.device.wait(self.device.queue.submit([]))?;
-        match rx.recv_timeout(self.device.wait_bound) {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(Error::gpu_from("reading placed samples back", e)),
-            Err(_) => {
-                return Err(Error::gpu(
-                    "reading placed samples back: the mapping never completed",
-                ));
-            }
-        }
-        let value = {
-            let view = buffer
-                .get_mapped_range(..bytes)
-                .map_err(|e| Error::gpu_from("reading placed samples back", e))?;
-            f(&view)
-        };
-        buffer.unmap();
-        Ok(value)
+        self.device.read(buffer, bytes, "placed samples", f)
     }
 }
 

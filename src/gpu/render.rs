@@ -515,28 +515,16 @@ impl Target {
     /// Waits for `buffer` (from [`Target::copy`], submitted) and returns the picture,
     /// RGBA8 rows top to bottom, without the padding.
     pub fn read(&self, gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Image> {
-        let device = &gpu.device;
-        let (tx, rx) = std::sync::mpsc::channel();
-        buffer.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
-        device.wait(device.queue.submit([]))?;
-        match rx.recv_timeout(device.wait_bound) {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(Error::gpu_from("mapping the picture", e)),
-            Err(_) => return Err(Error::gpu("the picture was not mapped in time")),
-        }
         let (row, width) = (self.padded_row() as usize, self.size[0] as usize * 4);
-        let mut rgba = Vec::with_capacity(width * self.size[1] as usize);
-        {
-            let view = buffer
-                .get_mapped_range(..)
-                .map_err(|e| Error::gpu_from("reading the picture", e))?;
-            for r in view.chunks_exact(row) {
-                rgba.extend_from_slice(&r[..width]);
-            }
-        }
-        buffer.unmap();
+        let rgba = gpu
+            .device
+            .read(buffer, buffer.size(), "the picture", |view| {
+                let mut rgba = Vec::with_capacity(width * self.size[1] as usize);
+                for r in view.chunks_exact(row) {
+                    rgba.extend_from_slice(&r[..width]);
+                }
+                rgba
+            })?;
         Ok(Image {
             width: self.size[0],
             height: self.size[1],

@@ -648,24 +648,9 @@ impl Stopwatch {
 
     /// The time between the two timestamps of the pass that has finished.
     fn read(&self, device: &Device) -> Result<Duration> {
-        let (tx, rx) = mpsc::channel();
-        self.read.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
-        device.wait(device.queue.submit([]))?;
-        match rx.recv_timeout(device.wait_bound) {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(Error::gpu_from("mapping the timestamps", e)),
-            Err(_) => return Err(Error::gpu("the timestamps were never mapped")),
-        }
-        let ticks: [u64; 2] = {
-            let view = self
-                .read
-                .get_mapped_range(..)
-                .map_err(|e| Error::gpu_from("reading the timestamps", e))?;
+        let ticks: [u64; 2] = device.read(&self.read, 16, "the timestamps", |view| {
             bytemuck::pod_read_unaligned(&view[..16])
-        };
-        self.read.unmap();
+        })?;
         let ns = ticks[1].saturating_sub(ticks[0]) as f64 * self.period;
         Ok(Duration::from_secs_f64(ns / 1e9))
     }

@@ -388,15 +388,20 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn demo() -> Result<ExitCode> {
-    println!("1. The five-point example: natural end, uniform knots");
+/// The seed's five-point example: natural ends, uniform knots.
+fn five_points() -> Result<hermite::Batch> {
     let mut batch = hermite::Batch::new(2)?;
     batch.push(
         &[0.0, 0.0, 1.0, 2.0, 3.0, 3.0, 6.0, 3.0, 8.0, 0.0],
         End::Natural,
         &Knots::Uniform,
     )?;
-    let seed = hermite::solve(batch);
+    Ok(batch)
+}
+
+fn demo() -> Result<ExitCode> {
+    println!("1. The five-point example: natural end, uniform knots");
+    let seed = hermite::solve(five_points()?);
     for (i, m) in seed.slopes(0).chunks(2).enumerate() {
         println!("   D_{i} = ({:.6}, {:.6})", m[0], m[1]);
     }
@@ -454,12 +459,7 @@ fn demo() -> Result<ExitCode> {
         let path = std::env::temp_dir().join("hermite-demo.png");
         let shown = 30;
         let t = Instant::now();
-        let mut batch = hermite::Batch::new(2)?;
-        batch.push(
-            &[0.0, 0.0, 1.0, 2.0, 3.0, 3.0, 6.0, 3.0, 8.0, 0.0],
-            End::Natural,
-            &Knots::Uniform,
-        )?;
+        let mut batch = five_points()?;
         let generated = random::uniform(2, shown, points, 7);
         for s in 0..shown {
             // The generated splines, in [-1, 1]², moved and scaled under the example.

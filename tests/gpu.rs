@@ -966,3 +966,91 @@ fn long_invocations_are_not_cut_short() {
         assert_matches_reference(&curves, &big.unwrap(), "S = 300 000");
     }
 }
+
+/// `hermite eval --backend gpu --tolerance T` through the binary: the device's placement in
+/// every format, the CSV and JSON `t` equal to `OUT.t.npy`, the samples those of
+/// `Gpu::evaluate` (the same layout), within tolerance of the reference at their `t`.
+#[test]
+fn tolerance_on_the_device_through_the_command_line() {
+    let Some(gpu) = common::gpu() else { return };
+    let dir = common::temp_dir();
+    let input = dir.path().join("in.json");
+    let curves = common::write_input(&input, &mixed(2, 24, 41), common::mixed_knots);
+    let sampling = Sampling::Tolerance(1e-4);
+    let want = gpu.evaluate(&curves, &sampling, Derivatives::None).unwrap();
+    let run = |out: &str| {
+        let path = dir.path().join(out);
+        let o = common::hermite(
+            &[
+                "eval",
+                input.to_str().unwrap(),
+                "-o",
+                path.to_str().unwrap(),
+                "--tolerance",
+                "1e-4",
+                "--backend",
+                "gpu",
+            ],
+            &[],
+        );
+        common::assert_success(&o, out);
+        path
+    };
+    let npy = run("out.npy");
+    let (descr, shape, data) = common::read_npy(&npy.with_file_name("out.t.npy"));
+    assert_eq!((descr.as_str(), shape.clone()), ("<f8", vec![want.len()]));
+    let t: Vec<f64> = data
+        .chunks(8)
+        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+        .collect();
+    let placed = want.layout.placement.as_ref().unwrap();
+    assert_eq!(
+        t,
+        placed.parameters.values(),
+        "OUT.t.npy is the device's placement"
+    );
+    let (_, _, points) = common::read_npy(&npy);
+    let points: Vec<f32> = points
+        .chunks(4)
+        .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
+        .collect();
+    assert_eq!(
+        points, want.points,
+        "the binary writes what Gpu::evaluate gives"
+    );
+    let written = Samples {
+        layout: want.layout.clone(),
+        points,
+        derivatives: None,
+        second_derivatives: None,
+    };
+    assert_matches_reference(&curves, &written, "the binary's samples at their t");
+    let csv = std::fs::read_to_string(run("out.csv")).unwrap();
+    let column: Vec<f64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(column, t, "the CSV t column");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run("out.json")).unwrap()).unwrap();
+    let json_t: Vec<f64> = json["splines"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|s| {
+            s["t"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+        })
+        .collect();
+    assert_eq!(json_t.len(), t.len(), "the JSON t");
+    for (a, b) in json_t.iter().zip(&t) {
+        assert!(
+            (a - b).abs() <= 4e-16 * b.abs(),
+            "the JSON t: {a} against {b}"
+        );
+    }
+}

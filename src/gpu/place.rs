@@ -52,7 +52,7 @@ struct Buffers {
     spare: wgpu::Buffer,
     /// The window's outputs: `u`, positions, first and second derivatives.
     outputs: [wgpu::Buffer; 4],
-    /// Their `MAP_READ` copies, and that of the starts with the flags after them.
+    /// Their `MAP_READ` copies; and one for the flags, the deferred counts and the starts.
     readback: [wgpu::Buffer; 4],
     starts_readback: wgpu::Buffer,
 }

@@ -276,9 +276,10 @@ impl Context<'_> {
             let words: &[u32] = bytemuck::cast_slice(bytes);
             [words[0], words[1]]
         })?;
-        let segment_of = |g: usize| locate(curves, chunk.start, g);
         if refused != 0 {
-            let (s, k) = segment_of(!refused as usize);
+            let (s, k) = segments_from(curves, chunk.start)
+                .nth(!refused as usize)
+                .expect("a segment of the chunk");
             return Err(Error::Invalid(format!(
                 "spline {s}: segment {k} needs more than {MAX_PER_SEGMENT} samples for tolerance {tolerance}"
             )));
@@ -380,9 +381,8 @@ impl Context<'_> {
                     target.extend_from_slice(&bytemuck::cast_slice::<u8, f32>(bytes)[..floats]);
                 })?;
             }
-            for (g, us) in &host {
-                let (s, k) = segment_of(*g);
-                let own = starts[*g] as usize..starts[*g + 1] as usize;
+            for &Deferred { g, s, k, ref us } in &host {
+                let own = starts[g] as usize..starts[g + 1] as usize;
                 let (lo, hi) = (own.start.max(first), own.end.min(first + samples));
                 if lo < hi {
                     let at = base + lo;
@@ -405,7 +405,7 @@ impl Context<'_> {
         chunk: &Chunk,
         b: &Buffers,
         tolerance: f64,
-    ) -> Result<Vec<(usize, Vec<f64>)>> {
+    ) -> Result<Vec<Deferred>> {
         const HOST: u32 = 0x4000_0000;
         let bytes = chunk.segments as u64 * 4;
         let mut encoder =
@@ -421,8 +421,12 @@ impl Context<'_> {
             bytemuck::cast_slice::<u8, u32>(bytes).to_vec()
         })?;
         let mut host = Vec::new();
-        for (g, _) in counts.iter().enumerate().filter(|(_, c)| **c == HOST) {
-            let (s, k) = locate(curves, chunk.start, g);
+        let deferred = counts
+            .iter()
+            .zip(segments_from(curves, chunk.start))
+            .enumerate()
+            .filter(|(_, (c, _))| **c == HOST);
+        for (g, (_, (s, k))) in deferred {
             let mut us = Vec::new();
             crate::with_dim!(curves.dim(), D => Local::<D>::of(curves, s, k).place(tolerance, &mut us))
                 .map_err(|n| too_many(s, k, n, tolerance))?;
@@ -433,7 +437,7 @@ impl Context<'_> {
             self.device
                 .queue
                 .write_buffer(&b.starts, g as u64 * 4, bytemuck::bytes_of(&count));
-            host.push((g, us));
+            host.push(Deferred { g, s, k, us });
         }
         Ok(host)
     }
@@ -552,15 +556,29 @@ fn pass(
     pass.dispatch_workgroups(workgroups, 1, 1);
 }
 
-/// Spline and segment of a chunk's segment `g`, the chunk starting at segment `start.1`
+/// The spline and segment of each of a chunk's segments in turn, from segment `start.1`
 /// of spline `start.0`.
-fn locate(curves: &Curves, start: (usize, usize), g: usize) -> (usize, usize) {
-    let (mut s, mut k) = (start.0, start.1 + g);
-    while k >= curves.segments(s) {
-        k -= curves.segments(s);
-        s += 1;
+fn segments_from(curves: &Curves, start: (usize, usize)) -> impl Iterator<Item = (usize, usize)> {
+    std::iter::successors(Some(start), |&at| Some(next_segment(curves, at)))
+}
+
+/// The segment after segment `k` of spline `s`: the next in the spline, or the next
+/// spline's first.
+fn next_segment(curves: &Curves, (s, k): (usize, usize)) -> (usize, usize) {
+    if k + 1 == curves.segments(s) {
+        (s + 1, 0)
+    } else {
+        (s, k + 1)
     }
-    (s, k)
+}
+
+/// A segment placed on the host: the chunk's segment `g`, segment `k` of spline `s`, and
+/// the local parameters of its samples.
+struct Deferred {
+    g: usize,
+    s: usize,
+    k: usize,
+    us: Vec<f64>,
 }
 
 /// Walks a chunk's segments in order, turning the local parameters `u` the device placed
@@ -594,10 +612,7 @@ impl Cursor {
         for (i, &u) in window.zip(us) {
             while i >= starts[self.g + 1] as usize {
                 self.g += 1;
-                self.k += 1;
-                if self.k == curves.segments(self.s) {
-                    (self.s, self.k) = (self.s + 1, 0);
-                }
+                (self.s, self.k) = next_segment(curves, (self.s, self.k));
             }
             let x = curves.knots(self.s);
             let (a, b) = (x[self.k], x[self.k + 1]);

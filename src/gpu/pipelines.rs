@@ -237,27 +237,42 @@ impl Pipelines {
         derivatives: Derivatives,
     ) -> Result<wgpu::ComputePipeline> {
         let key = (shape.entry_point(kernel), dim, per, derivatives.order());
-        let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
-        if let Some(p) = cache.get(&key) {
-            return Ok(p.clone());
-        }
         let all = [
             ("DERIVATIVES", f64::from(derivatives.order())),
             ("SAMPLES", f64::from(per)),
         ];
         // `at.wgsl` has no S.
         let constants = &all[..if kernel == Kernel::At { 1 } else { 2 }];
-        let pipeline = device.scoped("creating the pipeline", || {
-            let module = if kernel == Kernel::At {
+        self.cached(device, key, Some(&self.pipeline_layout), constants, || {
+            if kernel == Kernel::At {
                 self.module(device, "at.wgsl", dim, at_shader)
             } else {
                 self.module(device, "eval.wgsl", dim, shader)
-            };
+            }
+        })
+    }
+
+    /// The pipeline of `key` (its entry point first) from the cache, or made from `module`
+    /// with `layout` (`None`: the one its bindings imply) and `constants`, and kept.
+    fn cached(
+        &self,
+        device: &Device,
+        key: PipelineKey,
+        layout: Option<&wgpu::PipelineLayout>,
+        constants: &[(&str, f64)],
+        module: impl FnOnce() -> wgpu::ShaderModule,
+    ) -> Result<wgpu::ComputePipeline> {
+        let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(p) = cache.get(&key) {
+            return Ok(p.clone());
+        }
+        let pipeline = device.scoped("creating the pipeline", || {
+            let module = module();
             Ok(device
                 .device
                 .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some(key.0),
-                    layout: Some(&self.pipeline_layout),
+                    layout,
                     module: &module,
                     entry_point: Some(key.0),
                     compilation_options: wgpu::PipelineCompilationOptions {
@@ -306,33 +321,15 @@ impl Pipelines {
         let scan = entry.starts_with("scan") || entry.starts_with("add");
         let dim = if scan { 0 } else { dim };
         let key = (entry, dim, 0, derivatives.order());
-        let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
-        if let Some(p) = cache.get(&key) {
-            return Ok(p.clone());
-        }
         let constants = [("DERIVATIVES", f64::from(derivatives.order()))];
-        let pipeline = device.scoped("creating the pipeline", || {
-            let module = if scan {
+        let constants: &[(&str, f64)] = if scan { &[] } else { &constants };
+        self.cached(device, key, None, constants, || {
+            if scan {
                 self.module(device, "scan.wgsl", 0, |_| scan_shader())
             } else {
                 self.module(device, "place.wgsl", dim, place_shader)
-            };
-            Ok(device
-                .device
-                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(entry),
-                    layout: None,
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: if scan { &[] } else { &constants },
-                        zero_initialize_workgroup_memory: false,
-                    },
-                    cache: None,
-                }))
-        })?;
-        cache.insert(key, pipeline.clone());
-        Ok(pipeline)
+            }
+        })
     }
 }
 

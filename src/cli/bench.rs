@@ -684,6 +684,8 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
         gpu.stream(c, &sampling, Derivatives::None, &mut copy)
             .map(|_| ())
     };
+    // One untimed GPU run, as the CPU's layout and touched output above: its sample count,
+    // and its output memory allocated before the timed runs write into it.
     let mut gpu_out = Vec::new();
     let gpu_samples = match &gpu {
         Some(g) => {

@@ -2,9 +2,10 @@
 // samples, `scan_blocks` / `add_blocks` turn the counts into each segment's first sample
 // (an exclusive prefix sum, block by block), and `place` writes every sample at its place.
 // Its CPU counterpart, in f64, is `Local::place` in src/tolerance.rs, whose comment proves
-// the bound checked here: every piece [a, b] of a segment is within
-// δ²/8 · max |P c''(a)|, |P c''(b)| of its chord, P the projection off the chord where the
-// curve moves forward along it (d̂ · c' >= 0 on the piece), else the identity.
+// the bound checked here (squared, so that a check takes no square root): every piece
+// [a, b] of a segment is within δ²/8 · max |P c''(a)|, |P c''(b)| of its chord, P the
+// projection off the chord where the curve moves forward along it (d̂ · c' >= 0 on the
+// piece), else the identity.
 //
 // The prelude of `place_shader(dim)` in src/gpu/place.rs (the one eval.wgsl has, and
 // `vdot`) comes before this file. A node table and segment table are eval.wgsl's.
@@ -57,12 +58,13 @@ struct Params {
 @group(0) @binding(8) var<storage, read_write> derivatives: array<Element>;
 @group(0) @binding(9) var<storage, read_write> second_derivatives: array<Element>;
 
-// One segment in its local parameter u: c(u) = p0 + H3 dp + H1 d0 + H2 d1.
+// One segment in its local parameter u, in the power basis relative to its first point:
+// c(u) = p0 + ((c3 u + c2) u + c1) u (chords are then differences without p0).
 struct Local {
     p0: Vec,
-    dp: Vec,
-    d0: Vec,
-    d1: Vec,
+    c1: Vec,
+    c2: Vec,
+    c3: Vec,
     h: f32,
     last: bool,
 }
@@ -71,22 +73,28 @@ fn local(g: u32) -> Local {
     let entry = segments[g];
     let n = entry.x & ~LAST_SEGMENT;
     let h = bitcast<f32>(entry.y);
-    return Local(node_point(n), node_step(n), h * node_slope(n), h * node_slope(n + 1u), h,
+    let dp = node_step(n);
+    let d0 = h * node_slope(n);
+    let d1 = h * node_slope(n + 1u);
+    return Local(node_point(n), d0, 3.0 * dp - 2.0 * d0 - d1, d0 + d1 - 2.0 * dp, h,
         (entry.x & LAST_SEGMENT) != 0u);
 }
 
+// c(u) - p0.
+fn offset(l: Local, u: f32) -> Vec {
+    return ((l.c3 * u + l.c2) * u + l.c1) * u;
+}
+
 fn at(l: Local, u: f32) -> Vec {
-    let v = u - 1.0;
-    return l.p0 + u * u * (3.0 - 2.0 * u) * l.dp + u * v * v * l.d0 + u * u * v * l.d1;
+    return l.p0 + offset(l, u);
 }
 
 fn d1(l: Local, u: f32) -> Vec {
-    return 6.0 * u * (1.0 - u) * l.dp + (u - 1.0) * (3.0 * u - 1.0) * l.d0
-        + u * (3.0 * u - 2.0) * l.d1;
+    return (3.0 * l.c3 * u + 2.0 * l.c2) * u + l.c1;
 }
 
 fn d2(l: Local, u: f32) -> Vec {
-    return (6.0 - 12.0 * u) * l.dp + (6.0 * u - 4.0) * l.d0 + (6.0 * u - 2.0) * l.d1;
+    return 6.0 * l.c3 * u + 2.0 * l.c2;
 }
 
 // sqrt(|c''⊥(u)|): the density whose integral places the samples.
@@ -106,7 +114,7 @@ fn density(l: Local, u: f32) -> f32 {
     return sqrt(sqrt(normal));
 }
 
-// What a piece bound needs at one end: u, c(u), c'(u), c''(u).
+// What a piece bound needs at one end: u, c(u) - p0, c'(u), c''(u).
 struct End {
     u: f32,
     point: Vec,
@@ -115,36 +123,40 @@ struct End {
 }
 
 fn end_at(l: Local, u: f32) -> End {
-    return End(u, at(l, u), d1(l, u), d2(l, u));
+    return End(u, offset(l, u), d1(l, u), d2(l, u));
 }
 
-// The bound on the distance between the piece [a, b] and its chord (`bound_between` in
-// src/tolerance.rs).
-fn bound(l: Local, a: End, b: End) -> f32 {
+// |P v|² for P the projection off d (dd = d · d, along = d · v), formed as a vector.
+fn perp_squared(v: Vec, d: Vec, dd: f32, along: f32) -> f32 {
+    let p = v - (along / dd) * d;
+    return vdot(p, p);
+}
+
+// The square of the bound on the distance between the piece [a, b] and its chord
+// (`bound_squared` in src/tolerance.rs).
+fn bound_squared(l: Local, a: End, b: End) -> f32 {
     let delta = b.u - a.u;
     let k = delta * delta / 8.0;
-    let full = k * sqrt(max(vdot(a.d2, a.d2), vdot(b.d2, b.d2)));
+    let k2 = k * k;
+    let full = k2 * max(vdot(a.d2, a.d2), vdot(b.d2, b.d2));
     if DIM == 1u {
         return full;
     }
     let d = b.point - a.point;
-    let len = sqrt(vdot(d, d));
-    if !(len > 0.0) {
+    let dd = vdot(d, d);
+    if !(dd > 0.0) {
         return full;
     }
-    let n = d / len;
-    let ga = vdot(n, a.d2);
-    let gb = vdot(n, b.d2);
-    var lowest = min(vdot(n, a.d1), vdot(n, b.d1));
+    let ga = vdot(d, a.d2);
+    let gb = vdot(d, b.d2);
+    var lowest = min(vdot(d, a.d1), vdot(d, b.d1));
     if (ga < 0.0) != (gb < 0.0) && ga != gb {
-        lowest = min(lowest, vdot(n, d1(l, a.u + delta * ga / (ga - gb))));
+        lowest = min(lowest, vdot(d, d1(l, a.u + delta * ga / (ga - gb))));
     }
     if lowest < 0.0 {
         return full;
     }
-    let pa = a.d2 - vdot(a.d2, n) * n;
-    let pb = b.d2 - vdot(b.d2, n) * n;
-    return k * sqrt(max(vdot(pa, pa), vdot(pb, pb)));
+    return k2 * max(perp_squared(a.d2, d, dd, ga), perp_squared(b.d2, d, dd, gb));
 }
 
 // The density on step i of STEPS: the larger of its values at the step's two ends (`left`
@@ -222,15 +234,15 @@ fn next_u(w: ptr<function, Walk>, l: Local) -> f32 {
     return min((f32((*w).i) + within) / f32(STEPS), 1.0);
 }
 
-// The largest bound over the pieces of n samples (their chords' distance to the curve);
-// the walk stops at the first piece past `stop`.
+// The square of the largest bound over the pieces of n samples (their chords' distance to
+// the curve); the walk stops at the first piece past `stop` (a square too).
 fn worst_piece(l: Local, n: u32, total: f32, stop: f32) -> f32 {
     var w = walk(l, n, false, total);
     var a = end_at(l, 0.0);
     var worst = 0.0;
     for (var j = 0u; j < n; j++) {
         let b = end_at(l, next_u(&w, l));
-        worst = max(worst, bound(l, a, b));
+        worst = max(worst, bound_squared(l, a, b));
         a = b;
         work += 1u;
         if worst > stop {
@@ -241,13 +253,15 @@ fn worst_piece(l: Local, n: u32, total: f32, stop: f32) -> f32 {
 }
 
 // The segment's sample count | UNIFORM, or 0 where it needs more than MAX_PER_SEGMENT:
-// grown to a count that passes, then the smallest that passes above the last that failed
-// (tried first where the worst piece predicts, then by bisection), as `Local::place` does.
+// grown from the density's count to one that passes, then the smallest that passes above
+// the last that failed (or the first count), by bisection, as `Local::place` does.
 fn decide(l: Local) -> u32 {
     let total = integral(l);
     let t = params.tolerance;
-    var n = max(u32(ceil(total / sqrt(8.0 * t))), 1u);
-    var failed = 0u;
+    let squared = t * t;
+    let first = max(u32(ceil(total / sqrt(8.0 * t))), 1u);
+    var n = first;
+    var failed = first - 1u;
     for (var tries = 0u; tries < TRIES; tries++) {
         if n > MAX_PER_SEGMENT {
             break;
@@ -255,32 +269,15 @@ fn decide(l: Local) -> u32 {
         if work + n > LANE_WORK {
             return DEFERRED;
         }
-        var w = worst_piece(l, n, total, 4.0 * t);
-        if w <= t {
-            // Below it, first at the count its worst piece predicts, then by bisection.
-            for (var guesses = 0u; guesses < TRIES; guesses++) {
-                if n - failed <= 1u {
-                    break;
-                }
-                if work + n > LANE_WORK {
-                    return DEFERRED;
-                }
-                let guess = clamp(u32(ceil(f32(n) * sqrt(w / t))), failed + 1u, n - 1u);
-                let g = worst_piece(l, guess, total, t);
-                if g > t {
-                    failed = guess;
-                    break;
-                }
-                n = guess;
-                w = g;
-            }
+        let w = worst_piece(l, n, total, 16.0 * squared);
+        if w <= squared {
             // At most log2(MAX_PER_SEGMENT) steps.
             while n - failed > 1u {
                 if work + n > LANE_WORK {
                     return DEFERRED;
                 }
                 let mid = failed + (n - failed) / 2u;
-                if worst_piece(l, mid, total, t) <= t {
+                if worst_piece(l, mid, total, squared) <= squared {
                     n = mid;
                 } else {
                     failed = mid;
@@ -289,7 +286,7 @@ fn decide(l: Local) -> u32 {
             return checked_count(n);
         }
         failed = n;
-        let grown = u32(ceil(f32(n) * min(sqrt(w / t), 2.0)));
+        let grown = u32(ceil(f32(n) * min(sqrt(sqrt(w / squared)), 2.0)));
         n = max(grown, n + 1u);
     }
     let most = sqrt(max(vdot(d2(l, 0.0), d2(l, 0.0)), vdot(d2(l, 1.0), d2(l, 1.0))));

@@ -30,17 +30,19 @@
 //! each piece's error about equal; the integral is taken on [`DENSITY_STEPS`] equal steps,
 //! each at the larger of the density at its two ends (a step's midpoint can sit on an
 //! inflection, where the density vanishes, and would get no samples however many the
-//! segment had), and inverted piecewise-linearly. The count starts at
-//! `ceil(∫ / sqrt(8 T))`; every piece is then checked against the bound above, and the
+//! segment had), and inverted piecewise-linearly. The count starts at the density's,
+//! `ceil(∫ / sqrt(8 T))`; every piece is then checked against the bound above (compared
+//! squared, so that a check takes a division and no square root), and while one fails the
 //! count grows by the square root of the worst piece's excess over `T` (a piece's bound
 //! goes with its length squared; at least by one, at most twofold, so the check of a try
-//! stops at the first piece past `4 T`) until all pass. The count is then the smallest
-//! that passes above the last that failed: tried first at the count the worst piece
-//! predicts, then by bisection. It is a boundary of the pass/fail comparison (n passes,
-//! n − 1 fails), not the end of a path of guesses, so that the device's placement in f32
-//! (`shaders/place.wgsl`) lands on the same count but where a piece ties the threshold. After [`TRIES`] counts grown, or past [`MAX_PER_SEGMENT`], it
-//! falls back to uniform steps by the full bound, `n = ceil(sqrt(max |c''| / (8 T)))`,
-//! which always passes. More than [`MAX_PER_SEGMENT`] samples in one segment is an error.
+//! stops at the first piece past `4 T`). The count is then the smallest that passes above
+//! the last that failed (or above the first count less one), by bisection: a boundary of
+//! the pass/fail comparison (n passes, n − 1 fails or is below the density's count), not
+//! the end of a path of guesses, so that the device's placement in f32
+//! (`shaders/place.wgsl`) lands on the same count but where a piece ties the threshold.
+//! After [`TRIES`] counts grown, or past [`MAX_PER_SEGMENT`], it falls back to uniform
+//! steps by the full bound, `n = ceil(sqrt(max |c''| / (8 T)))`, which always passes. More
+//! than [`MAX_PER_SEGMENT`] samples in one segment is an error.
 //! Pieces are checked against [`checked_against`]`(T)`, a hair under `T`.
 
 use crate::curves::Curves;
@@ -53,7 +55,7 @@ pub const MAX_PER_SEGMENT: usize = 1 << 16;
 /// Steps on which the density integral is taken.
 pub const DENSITY_STEPS: usize = 16;
 
-/// Counts grown (and, where the first passed, steps down) before the uniform fallback.
+/// Counts grown before the uniform fallback.
 pub const TRIES: usize = 24;
 
 /// The tolerance each piece is checked against: `T` less 1/1024 of it, here in f64 as on
@@ -132,61 +134,11 @@ impl<const D: usize> Local<D> {
         std::array::from_fn(|c| h3 * self.dp[c] + h1 * self.d0[c] + h2 * self.d1[c])
     }
 
-    /// The density whose integral places the samples: `sqrt(|c''⊥(u)|)`.
-    fn density(&self, u: f64) -> f64 {
-        let a = self.d2(u);
-        if D == 1 {
-            return norm(a).sqrt();
-        }
-        let t = self.d1(u);
-        let tt = dot(t, t);
-        let aa = dot(a, a);
-        let normal = if tt > 0.0 {
-            (aa - dot(a, t).powi(2) / tt).max(0.0)
-        } else {
-            aa
-        };
-        normal.sqrt().sqrt()
-    }
-
     /// The bound of the module's proof on the distance between the piece `[a, b]` and its
     /// chord.
     pub fn piece_bound(&self, a: f64, b: f64) -> f64 {
-        self.bound_between(&Ends::at(self, a), &Ends::at(self, b))
-    }
-
-    /// [`Local::piece_bound`] from what is known at the piece's two ends.
-    fn bound_between(&self, a: &Ends<D>, b: &Ends<D>) -> f64 {
-        let delta = b.u - a.u;
-        let k = delta * delta / 8.0;
-        let (ca, cb) = (a.d2, b.d2);
-        let full = k * a.d2_norm.max(b.d2_norm);
-        if D == 1 {
-            return full;
-        }
-        let (pa, pb, da, db) = (a.point, b.point, a.d1, b.d1);
-        let a = a.u;
-        let d: [f64; D] = std::array::from_fn(|c| pb[c] - pa[c]);
-        let len = norm(d);
-        if len.is_nan() || len <= 0.0 {
-            return full;
-        }
-        let n: [f64; D] = d.map(|v| v / len);
-        // d̂ · c'(u) >= 0 on [a, b]: at both ends and where its derivative d̂ · c'' vanishes.
-        let (ga, gb) = (dot(n, ca), dot(n, cb));
-        let mut lowest = dot(n, da).min(dot(n, db));
-        if (ga < 0.0) != (gb < 0.0) && ga != gb {
-            let u = a + delta * ga / (ga - gb);
-            lowest = lowest.min(dot(n, self.d1(u)));
-        }
-        if lowest < 0.0 {
-            return full;
-        }
-        let perp = |v: [f64; D]| {
-            let along = dot(v, n);
-            norm(std::array::from_fn::<f64, D, _>(|c| v[c] - along * n[c]))
-        };
-        k * perp(ca).max(perp(cb))
+        let poly = Poly::of(self);
+        poly.bound_squared(&poly.ends(a), &poly.ends(b)).sqrt()
     }
 
     /// The local parameters of the segment's samples within `tolerance` (the first is 0;
@@ -194,72 +146,74 @@ impl<const D: usize> Local<D> {
     /// Refused with the count it would need when that is over [`MAX_PER_SEGMENT`].
     pub fn place(&self, tolerance: f64, out: &mut Vec<f64>) -> std::result::Result<(), usize> {
         let tolerance = checked_against(tolerance);
+        let poly = Poly::of(self);
         let edges: [f64; DENSITY_STEPS + 1] =
-            std::array::from_fn(|i| self.density(i as f64 / DENSITY_STEPS as f64));
+            std::array::from_fn(|i| poly.density(i as f64 / DENSITY_STEPS as f64));
         let mut cumulative = [0.0; DENSITY_STEPS + 1];
         for i in 0..DENSITY_STEPS {
             let step = edges[i].max(edges[i + 1]);
             cumulative[i + 1] = cumulative[i] + step / DENSITY_STEPS as f64;
         }
         let total = cumulative[DENSITY_STEPS];
-        let step = (8.0 * tolerance).sqrt();
-        // The largest piece bound of n samples, placed into `out`; the walk stops at the
-        // first piece past `stop`.
+        let squared = tolerance * tolerance;
+        // The square of the largest piece bound of n samples, placed into `out`; the walk
+        // stops at the first piece past `stop` (a square too).
         let worst = |n: usize, stop: f64, out: &mut Vec<f64>| {
             out.clear();
-            out.extend((0..n).map(|j| invert(&cumulative, total * j as f64 / n as f64)));
-            let mut ends = Ends::at(self, 0.0);
+            out.push(0.0);
+            let mut cursor = Cursor::default();
+            let mut ends = poly.ends(0.0);
             let mut worst: f64 = 0.0;
-            for j in 0..n {
-                let next = Ends::at(self, if j + 1 < n { out[j + 1] } else { 1.0 });
-                worst = worst.max(self.bound_between(&ends, &next));
-                ends = next;
+            for j in 1..=n {
+                let u = if j < n {
+                    cursor.invert(&cumulative, total * j as f64 / n as f64)
+                } else {
+                    1.0
+                };
+                let next = poly.ends(u);
+                worst = worst.max(poly.bound_squared(&ends, &next));
                 if worst > stop {
-                    break;
+                    return worst;
                 }
+                if j < n {
+                    out.push(u);
+                }
+                ends = next;
             }
             worst
         };
-        // Grow to a count that passes (past 4 T the count doubles whatever the rest of the
-        // pieces hold), then look below it for the smallest that passes: first at the
-        // count its worst piece predicts (a piece's bound goes with its length squared),
-        // then by bisection above the last that failed.
-        let (mut n, mut failed) = (((total / step).ceil() as usize).max(1), 0);
+        // Grow from the density's count to one that passes (past 4 T the count doubles
+        // whatever the rest of the pieces hold), then bisect for the smallest that passes
+        // above the last that failed. The count is the boundary of the pass/fail
+        // comparison above the first count (n passes, n - 1 fails or is below it), not the
+        // end of a path of guesses, so the device's f32 lands on the same count but where
+        // a piece ties the threshold.
+        let first = ((total / (8.0 * tolerance).sqrt()).ceil() as usize).max(1);
+        let (mut n, mut failed) = (first, first - 1);
         for _ in 0..TRIES {
             if n > MAX_PER_SEGMENT {
                 break;
             }
-            let mut w = worst(n, 4.0 * tolerance, out);
-            if w <= tolerance {
-                for _ in 0..TRIES {
-                    if n - failed <= 1 {
-                        break;
-                    }
-                    let guess = ((n as f64 * (w / tolerance).sqrt()).ceil() as usize)
-                        .clamp(failed + 1, n - 1);
-                    let g = worst(guess, tolerance, out);
-                    if g > tolerance {
-                        failed = guess;
-                        break;
-                    }
-                    (n, w) = (guess, g);
-                }
+            let w = worst(n, 16.0 * squared, out);
+            if w <= squared {
                 // At most log2(MAX_PER_SEGMENT) steps.
                 while n - failed > 1 {
                     let mid = failed + (n - failed) / 2;
-                    if worst(mid, tolerance, out) <= tolerance {
+                    if worst(mid, squared, out) <= squared {
                         n = mid;
                     } else {
                         failed = mid;
                     }
                 }
                 if out.len() != n {
-                    worst(n, 0.0, out);
+                    worst(n, f64::INFINITY, out);
                 }
                 return Ok(());
             }
             failed = n;
-            let grown = (n as f64 * (w / tolerance).sqrt().min(2.0)).ceil() as usize;
+            // A piece's bound goes with its length squared: grow by the root of the
+            // excess, at least by one, at most twofold.
+            let grown = (n as f64 * (w / squared).sqrt().sqrt().min(2.0)).ceil() as usize;
             n = grown.max(n + 1);
         }
         let most = norm(self.d2(0.0)).max(norm(self.d2(1.0)));
@@ -273,43 +227,124 @@ impl<const D: usize> Local<D> {
     }
 }
 
-/// What a piece bound needs at one end of a piece: its parameter, point, `c'` and `c''`.
+/// A segment in the power basis, relative to its first point: `c(u) - p0 = ((C3 u + C2) u
+/// + C1) u`. Differences of points (the chords) are then formed without `p0`, which only
+/// rounds them when it is large.
+struct Poly<const D: usize> {
+    c1: [f64; D],
+    c2: [f64; D],
+    c3: [f64; D],
+}
+
+/// What a piece bound needs at one end of a piece: its parameter, point (less `p0`),
+/// `c'` and `c''`.
 struct Ends<const D: usize> {
     u: f64,
     point: [f64; D],
     d1: [f64; D],
     d2: [f64; D],
-    d2_norm: f64,
 }
 
-impl<const D: usize> Ends<D> {
-    fn at(l: &Local<D>, u: f64) -> Self {
-        let d2 = l.d2(u);
-        Ends {
-            u,
-            point: l.at(u),
-            d1: l.d1(u),
-            d2,
-            d2_norm: norm(d2),
+impl<const D: usize> Poly<D> {
+    fn of(l: &Local<D>) -> Self {
+        Poly {
+            c1: l.d0,
+            c2: std::array::from_fn(|c| 3.0 * l.dp[c] - 2.0 * l.d0[c] - l.d1[c]),
+            c3: std::array::from_fn(|c| l.d0[c] + l.d1[c] - 2.0 * l.dp[c]),
         }
     }
+
+    fn d1(&self, u: f64) -> [f64; D] {
+        std::array::from_fn(|c| (3.0 * self.c3[c] * u + 2.0 * self.c2[c]) * u + self.c1[c])
+    }
+
+    fn ends(&self, u: f64) -> Ends<D> {
+        Ends {
+            u,
+            point: std::array::from_fn(|c| ((self.c3[c] * u + self.c2[c]) * u + self.c1[c]) * u),
+            d1: self.d1(u),
+            d2: std::array::from_fn(|c| 6.0 * self.c3[c] * u + 2.0 * self.c2[c]),
+        }
+    }
+
+    /// `sqrt(|c''⊥(u)|)`: the normal component of `c''` against the tangent `c'` (`|c''|`
+    /// for dim 1).
+    fn density(&self, u: f64) -> f64 {
+        let Ends { d1: t, d2: a, .. } = self.ends(u);
+        let aa = dot(a, a);
+        if D == 1 {
+            return aa.sqrt().sqrt();
+        }
+        let tt = dot(t, t);
+        let normal = if tt > 0.0 {
+            (aa - dot(a, t).powi(2) / tt).max(0.0)
+        } else {
+            aa
+        };
+        normal.sqrt().sqrt()
+    }
+
+    /// The square of the bound of the module's proof on the distance between the piece
+    /// `[a.u, b.u]` and its chord: no square root, so that a check costs a division.
+    fn bound_squared(&self, a: &Ends<D>, b: &Ends<D>) -> f64 {
+        let delta = b.u - a.u;
+        let k = delta * delta / 8.0;
+        let k2 = k * k;
+        let (ca, cb) = (a.d2, b.d2);
+        let full = k2 * dot(ca, ca).max(dot(cb, cb));
+        if D == 1 {
+            return full;
+        }
+        let d: [f64; D] = std::array::from_fn(|c| b.point[c] - a.point[c]);
+        let dd = dot(d, d);
+        if dd.is_nan() || dd <= 0.0 {
+            return full;
+        }
+        // d · c'(u) >= 0 on [a, b]: at both ends and where its derivative d · c'' vanishes.
+        let (ga, gb) = (dot(d, ca), dot(d, cb));
+        let mut lowest = dot(d, a.d1).min(dot(d, b.d1));
+        if (ga < 0.0) != (gb < 0.0) && ga != gb {
+            let u = a.u + delta * ga / (ga - gb);
+            lowest = lowest.min(dot(d, self.d1(u)));
+        }
+        if lowest < 0.0 {
+            return full;
+        }
+        // |P v|² with P the projection off d, formed as a vector (no cancellation).
+        let perp = |v: [f64; D], along: f64| {
+            let s = along / dd;
+            (0..D).map(|c| (v[c] - s * d[c]).powi(2)).sum::<f64>()
+        };
+        k2 * perp(ca, ga).max(perp(cb, gb))
+    }
 }
 
-/// The `u` at which the piecewise-linear cumulative density reaches `target`.
-fn invert(cumulative: &[f64; DENSITY_STEPS + 1], target: f64) -> f64 {
-    if target <= 0.0 {
-        return 0.0;
+/// Where the inversion of the cumulative density stands: the step its last goal fell in.
+/// Goals come in increasing order within a walk, so each looks on from there.
+#[derive(Default)]
+struct Cursor {
+    step: usize,
+}
+
+impl Cursor {
+    /// The `u` at which the piecewise-linear cumulative density reaches `target`: in the
+    /// first step whose end reaches it (the last step taking any rounding beyond).
+    fn invert(&mut self, cumulative: &[f64; DENSITY_STEPS + 1], target: f64) -> f64 {
+        if target <= 0.0 {
+            return 0.0;
+        }
+        while self.step + 1 < DENSITY_STEPS && cumulative[self.step + 1] < target {
+            self.step += 1;
+        }
+        let i = self.step;
+        let (lo, hi) = (cumulative[i], cumulative[i + 1]);
+        let within = if hi > lo {
+            (target - lo) / (hi - lo)
+        } else {
+            0.0
+        };
+        ((i as f64 + within.clamp(0.0, 1.0)) / DENSITY_STEPS as f64).min(1.0)
     }
-    let i = cumulative[1..]
-        .partition_point(|&c| c < target)
-        .min(DENSITY_STEPS - 1);
-    let (lo, hi) = (cumulative[i], cumulative[i + 1]);
-    let within = if hi > lo {
-        (target - lo) / (hi - lo)
-    } else {
-        0.0
-    };
-    ((i as f64 + within.clamp(0.0, 1.0)) / DENSITY_STEPS as f64).min(1.0)
 }
 
 /// The error for segment `k` of spline `s`, which needs `n` samples for `tolerance`.
@@ -335,30 +370,38 @@ pub struct Placement {
 pub fn place(curves: &Curves, tolerance: f64) -> Result<Placement> {
     use rayon::prelude::*;
     validate(tolerance)?;
-    let per_spline: Vec<Result<Vec<Vec<f64>>>> = (0..curves.len())
+    // Per spline its samples' knot parameters and each segment's count: one allocation a
+    // spline, the local parameters of a segment going through a buffer kept per thread.
+    let per_spline: Vec<Result<(Vec<f64>, Vec<usize>)>> = (0..curves.len())
         .into_par_iter()
-        .map(|s| {
-            crate::with_dim!(curves.dim(), D => (0..curves.segments(s)).map(|k| {
-                let mut u = Vec::new();
-                Local::<D>::of(curves, s, k)
-                    .place(tolerance, &mut u)
+        .map_init(Vec::new, |u, s| {
+            let x = curves.knots(s);
+            let segments = curves.segments(s);
+            let (mut t, mut counts) = (Vec::new(), Vec::with_capacity(segments));
+            for k in 0..segments {
+                crate::with_dim!(curves.dim(), D => Local::<D>::of(curves, s, k).place(tolerance, u))
                     .map_err(|n| too_many(s, k, n, tolerance))?;
-                Ok(u)
-            }).collect::<Result<Vec<_>>>())
+                let h = x[k + 1] - x[k];
+                t.extend(u.iter().map(|u| x[k] + u * h));
+                if k + 1 == segments {
+                    t.push(x[k + 1]);
+                }
+                counts.push(u.len() + usize::from(k + 1 == segments));
+            }
+            Ok((t, counts))
         })
         .collect();
-    let (mut t, mut segment_starts, mut spline_starts) = (Vec::new(), vec![0], vec![0]);
-    for (s, segments) in per_spline.into_iter().enumerate() {
-        let x = curves.knots(s);
-        let segments = segments?;
-        let last = segments.len() - 1;
-        for (k, us) in segments.into_iter().enumerate() {
-            let h = x[k + 1] - x[k];
-            t.extend(us.iter().map(|u| x[k] + u * h));
-            if k == last {
-                t.push(x[k + 1]);
-            }
-            segment_starts.push(t.len());
+    let samples = per_spline
+        .iter()
+        .map(|r| r.as_ref().map_or(0, |(t, _)| t.len()))
+        .sum();
+    let (mut t, mut segment_starts, mut spline_starts) =
+        (Vec::with_capacity(samples), vec![0], vec![0]);
+    for spline in per_spline {
+        let (ts, counts) = spline?;
+        t.extend_from_slice(&ts);
+        for c in counts {
+            segment_starts.push(segment_starts[segment_starts.len() - 1] + c);
         }
         spline_starts.push(t.len());
     }

@@ -40,9 +40,10 @@ fn at_most(a: vec2<f32>, b: vec2<f32>) -> bool {
 }
 
 
-// A segment as evaluation needs it: its first knot, h, p0, p1 - p0, h m0, h m1.
+// A segment as evaluation needs it: its first and last knot, h, p0, p1 - p0, h m0, h m1.
 struct Piece {
     x: vec2<f32>,
+    end: vec2<f32>,
     h: f32,
     p0: Vec,
     dp: Vec,
@@ -54,7 +55,7 @@ fn piece(n: u32) -> Piece {
     let a = knots[n];
     let b = knots[n + 1u];
     let h = (b.x - a.x) + (b.y - a.y);
-    return Piece(a, h, node_point(n), node_step(n), h * node_slope(n), h * node_slope(n + 1u));
+    return Piece(a, b, h, node_point(n), node_step(n), h * node_slope(n), h * node_slope(n + 1u));
 }
 
 // The last segment in start..count-1 of the spline from node `first` whose first knot is
@@ -141,15 +142,13 @@ fn at_lanes(@builtin(global_invocation_id) id: vec3<u32>) {
             continue;
         }
         let t = vec2<f32>(bitcast<f32>(q.x), bitcast<f32>(q.y));
-        var next = k;
-        if !at_most(s.x, t) {
-            next = find(first, count, t, 0u);
-        } else if k + 2u < count && at_most(knots[first + k + 1u], t) {
-            next = find(first, count, t, k + 1u);
-        }
-        if next != k {
-            k = next;
-            s = piece(first + k);
+        let before = !at_most(s.x, t);
+        if before || (k + 2u < count && at_most(s.end, t)) {
+            let next = find(first, count, t, select(k + 1u, 0u, before));
+            if next != k {
+                k = next;
+                s = piece(first + k);
+            }
         }
         evaluate(i, t, s);
     }

@@ -13,7 +13,8 @@
 
 override DERIVATIVES: u32 = 0u;  // the order of derivatives written besides positions
 
-const OUTSIDE: u32 = 0x80000000u;
+// A query outside its spline's knots under `Extrapolate::Nan` (`layout::OUTSIDE`).
+const OUTSIDE: u32 = 0xffffffffu;
 
 // Twin of `Params` in src/gpu/layout.rs (its `segments` field counts queries here).
 struct Params {
@@ -28,8 +29,9 @@ struct Params {
 @group(0) @binding(1) var<storage, read> nodes: array<vec4<f32>>;
 // Per node its knot as (hi, lo).
 @group(0) @binding(2) var<storage, read> knots: array<vec2<f32>>;
-// Per query: bits of t as (hi, lo), the spline's first node, its node count | OUTSIDE.
-@group(0) @binding(3) var<storage, read> queries: array<vec4<u32>>;
+// Per query the bits of t as (hi, lo), or OUTSIDE twice; then per run of a spline's
+// queries (first query, query count), (the spline's first node, its node count).
+@group(0) @binding(3) var<storage, read> queries: array<vec2<u32>>;
 @group(0) @binding(4) var<storage, read_write> points: array<Element>;
 @group(0) @binding(5) var<storage, read_write> derivatives: array<Element>;
 @group(0) @binding(6) var<storage, read_write> second_derivatives: array<Element>;
@@ -102,6 +104,22 @@ fn store_nan(i: u32) {
     store(i, nan, nan, nan);
 }
 
+// The run that query i is in: the last whose first query is at most i (a binary search
+// over the runs, which neighbouring invocations walk alike).
+fn run_of(i: u32) -> u32 {
+    var lo = 0u;
+    var hi = params.runs - 1u;
+    while lo < hi {
+        let mid = (lo + hi + 1u) / 2u;
+        if queries[params.queries + 2u * mid].x <= i {
+            lo = mid;
+        } else {
+            hi = mid - 1u;
+        }
+    }
+    return lo;
+}
+
 // One invocation per query: for real GPUs, where neighbouring invocations read and write
 // neighbouring queries.
 @compute @workgroup_size(TILE)
@@ -111,12 +129,13 @@ fn at(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let q = queries[i];
-    if (q.w & OUTSIDE) != 0u {
+    if q.x == OUTSIDE {
         store_nan(i);
         return;
     }
+    let spline = queries[params.queries + 2u * run_of(i) + 1u];
     let t = vec2<f32>(bitcast<f32>(q.x), bitcast<f32>(q.y));
-    evaluate(i, t, piece(q.z + find(q.z, q.w, t, 0u)));
+    evaluate(i, t, piece(spline.x + find(spline.x, spline.y, t, 0u)));
 }
 
 // One invocation per run of one spline's queries, walking them in order and loading a
@@ -129,15 +148,16 @@ fn at_lanes(@builtin(global_invocation_id) id: vec3<u32>) {
     if r >= params.runs {
         return;
     }
-    let run = queries[params.queries + r];
-    let first = run.z;
-    let count = run.w;
+    let run = queries[params.queries + 2u * r];
+    let spline = queries[params.queries + 2u * r + 1u];
+    let first = spline.x;
+    let count = spline.y;
     var k = 0u;
     var s = piece(first);
     for (var j = 0u; j < run.y; j++) {
         let i = run.x + j;
         let q = queries[i];
-        if (q.w & OUTSIDE) != 0u {
+        if q.x == OUTSIDE {
             store_nan(i);
             continue;
         }

@@ -92,19 +92,22 @@ pub fn pack(curves: &Curves, chunk: &Chunk, nodes: &mut [f32], segments: &mut [S
     );
 }
 
-/// One query of the `at` kernel: the bits of its parameter as an f32 pair (`hi`, the
-/// rounded value, and `lo`, the rest), the spline's first node (local to the chunk), and
-/// its node count (`| OUTSIDE` where the answer is NaN). Twin of `Query` in
-/// `shaders/at.wgsl`.
-pub type Query = [u32; 4];
+/// One entry of the `at` kernel's query table, 8 bytes: a query is the bits of its
+/// parameter as an f32 pair (`hi`, the rounded value, and `lo`, the rest), or [`OUTSIDE`];
+/// after the queries, each run of a spline's queries takes two entries, (its first query,
+/// its query count) and (its spline's first node, that spline's node count). A query
+/// carries nothing of its spline, so that on a device whose memory is the bound it reads
+/// no more than it writes. Twin of the table in `shaders/at.wgsl`.
+pub type Query = [u32; 2];
 
 /// The most queries one invocation of `at_lanes` walks: llvmpipe ends an invocation's loops
 /// once 65 535 iterations have passed in them all, and each query may take a binary search
 /// of up to 32 steps besides its own (1024 · 33 < 65 535).
 pub const RUN: usize = 1024;
 
-/// Marks a query outside its spline's knots under `Extrapolate::Nan`.
-pub const OUTSIDE: u32 = 0x8000_0000;
+/// A query outside its spline's knots under `Extrapolate::Nan`: a NaN's bits for both
+/// halves (a parameter itself is never NaN).
+pub const OUTSIDE: Query = [u32::MAX, u32::MAX];
 
 /// A knot as an f32 pair, `hi + lo` its f64 value to about 2^-48 relative: the `at` kernel
 /// compares and subtracts knots and parameters in this form, so that a parameter far from
@@ -133,8 +136,8 @@ pub struct AtChunk {
 
 /// Packs an `at` chunk: the node table as for [`pack`], one [`Knot`] per node, one
 /// [`Query`] per parameter, placed in the knot range (wrapped, clamped) in f64 first, and
-/// after them one run record per spline's run of queries: (its first query, its query
-/// count, its spline's first node, that spline's node count), at most [`RUN`] queries
+/// after them two entries per spline's run of queries: (its first query, its query
+/// count), (its spline's first node, that spline's node count), at most [`RUN`] queries
 /// a run.
 pub fn pack_at(
     curves: &Curves,
@@ -155,7 +158,7 @@ pub fn pack_at(
     assert_eq!(knots.len(), chunk.nodes.len(), "knot table");
     assert_eq!(
         queries.len(),
-        chunk.samples.len() + chunk.runs,
+        chunk.samples.len() + 2 * chunk.runs,
         "query table"
     );
     let (queries, runs) = queries.split_at_mut(chunk.samples.len());
@@ -175,16 +178,10 @@ pub fn pack_at(
                     s += 1;
                 }
                 let x = curves.knots(s);
-                let placed = extrapolate.place(x, curves.is_closed(s), parameters.values()[i]);
-                let [hi, lo] = split(placed.unwrap_or(x[0]));
-                let first = curves.node_offsets[s] - chunk.nodes.start;
-                let flag = if placed.is_some() { 0 } else { OUTSIDE };
-                *q = [
-                    hi.to_bits(),
-                    lo.to_bits(),
-                    first as u32,
-                    x.len() as u32 | flag,
-                ];
+                *q = match extrapolate.place(x, curves.is_closed(s), parameters.values()[i]) {
+                    Some(t) => split(t).map(f32::to_bits),
+                    None => OUTSIDE,
+                };
             }
         });
     let mut r = 0;
@@ -197,17 +194,13 @@ pub fn pack_at(
         let count = (curves.node_offsets[s + 1] - curves.node_offsets[s]) as u32;
         for start in q.clone().step_by(RUN) {
             let len = RUN.min(q.end - start);
-            runs[r] = [
-                (start - chunk.samples.start) as u32,
-                len as u32,
-                first,
-                count,
-            ];
+            runs[2 * r] = [(start - chunk.samples.start) as u32, len as u32];
+            runs[2 * r + 1] = [first, count];
             r += 1;
         }
     }
     assert_eq!(
-        r,
+        2 * r,
         runs.len(),
         "one run per spline with queries in the chunk"
     );

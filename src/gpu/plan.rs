@@ -16,7 +16,8 @@ pub struct Budget {
     pub nodes: usize,
     /// Segments in the segment table (and so `TILE` times the workgroups).
     pub segments: usize,
-    /// Queries of the `at` kernel (one invocation each, 16 bytes each in their table).
+    /// Entries of the `at` kernel's query table (8 bytes each): one per query (one
+    /// invocation each), two per run of a spline's queries.
     pub queries: usize,
 }
 
@@ -117,6 +118,16 @@ pub fn plan(curves: &Curves, per: usize, offsets: &[usize], budget: Budget) -> V
 /// than one chunk holds split over several (each with all its nodes), splines without
 /// parameters skipped. Refused when one spline's nodes exceed a chunk's.
 pub fn plan_at(curves: &Curves, offsets: &[usize], budget: Budget) -> Result<Vec<AtChunk>> {
+    // The query table's entries a chunk holds: its queries, and two per run.
+    let entries = |c: &AtChunk| c.samples.len() + 2 * c.runs;
+    // The most queries a chunk with `room` entries left takes in one run or more.
+    let fits = |room: usize| room.saturating_sub(2 * room.div_ceil(RUN));
+    if fits(budget.queries) == 0 {
+        return Err(Error::Invalid(format!(
+            "one query does not fit one GPU chunk ({} query table entries)",
+            budget.queries
+        )));
+    }
     let mut chunks = Vec::new();
     let mut current: Option<AtChunk> = None;
     for s in 0..curves.len() {
@@ -132,7 +143,9 @@ pub fn plan_at(curves: &Curves, offsets: &[usize], budget: Budget) -> Result<Vec
         while next < offsets[s + 1] {
             if let Some(c) = &current {
                 let more_nodes = nodes.end - c.nodes.end;
-                if c.samples.len() >= budget.queries || c.nodes.len() + more_nodes > budget.nodes {
+                if fits(budget.queries - entries(c)) == 0
+                    || c.nodes.len() + more_nodes > budget.nodes
+                {
                     chunks.extend(current.take());
                 }
             }
@@ -144,22 +157,14 @@ pub fn plan_at(curves: &Curves, offsets: &[usize], budget: Budget) -> Result<Vec
             });
             c.splines.end = s + 1;
             c.nodes.end = nodes.end;
-            let take = (offsets[s + 1] - next).min(budget.queries - c.samples.len());
+            // A spline's queries in a chunk are one take, cut into runs of RUN.
+            let take = (offsets[s + 1] - next).min(fits(budget.queries - entries(c)));
             c.samples.end += take;
+            c.runs += take.div_ceil(RUN);
             next += take;
         }
     }
     chunks.extend(current);
-    for c in &mut chunks {
-        c.runs = c
-            .splines
-            .clone()
-            .map(|s| {
-                let own = offsets[s].max(c.samples.start)..offsets[s + 1].min(c.samples.end);
-                own.len().div_ceil(RUN)
-            })
-            .sum();
-    }
     Ok(chunks)
 }
 
@@ -229,7 +234,7 @@ mod tests {
             .max()
             .unwrap();
         for (q, n) in [
-            (1, most_nodes),
+            (3, most_nodes),
             (5, most_nodes + 3),
             (64, 200),
             (usize::MAX, usize::MAX),
@@ -244,7 +249,8 @@ mod tests {
             let mut next = 0;
             for c in &chunks {
                 assert_eq!(c.samples.start, next);
-                assert!(!c.samples.is_empty() && c.samples.len() <= q && c.nodes.len() <= n);
+                assert!(!c.samples.is_empty() && c.nodes.len() <= n);
+                assert!(c.samples.len() + 2 * c.runs <= q, "query table entries");
                 for i in c.samples.clone() {
                     let s = offsets.partition_point(|&o| o <= i) - 1;
                     assert!(c.splines.contains(&s));
@@ -262,6 +268,13 @@ mod tests {
             queries: 9,
         };
         assert!(plan_at(&curves, &offsets, tight).is_err());
+        let no_room = Budget {
+            samples: 9,
+            nodes: most_nodes,
+            segments: 9,
+            queries: 2,
+        };
+        assert!(plan_at(&curves, &offsets, no_room).is_err());
     }
 
     /// lavapipe's limits give its 128 MiB binding and 65 535 workgroups; a cap below one

@@ -159,52 +159,45 @@ fn bound_squared(l: Local, a: End, b: End) -> f32 {
     return k2 * max(perp_squared(a.d2, d, dd, ga), perp_squared(b.d2, d, dd, gb));
 }
 
-// The density on step i of STEPS: the larger of its values at the step's two ends (`left`
-// the one at i / STEPS), as in `Local::place`.
-fn step_density(l: Local, i: u32, left: f32) -> vec2<f32> {
-    let right = density(l, f32(i + 1u) / f32(STEPS));
-    return vec2<f32>(max(left, right), right);
-}
+// The density's cumulative integral at the ends of the STEPS steps, each step at the
+// larger of the density at its two ends, as in `Local::place`; filled by `integral`.
+var<private> cumulative: array<f32, 17>;
 
-// The density's integral over [0, 1], step by step.
+// The density's integral over [0, 1], its steps' cumulative ends kept in `cumulative`.
 fn integral(l: Local) -> f32 {
-    var sum = 0.0;
     var left = density(l, 0.0);
+    var sum = 0.0;
+    cumulative[0] = 0.0;
     work += STEPS;
     for (var i = 0u; i < STEPS; i++) {
-        let step = step_density(l, i, left);
-        sum += step.x / f32(STEPS);
-        left = step.y;
+        let right = density(l, f32(i + 1u) / f32(STEPS));
+        sum += max(left, right) / f32(STEPS);
+        cumulative[i + 1u] = sum;
+        left = right;
     }
     return sum;
 }
 
 // The samples of a segment in order, at equal steps of the density's piecewise-linear
-// integral (as `invert` in src/tolerance.rs: the goal `total j / n` falls in the first step
-// whose cumulative end reaches it, the last step taking any rounding beyond), or at uniform
-// steps. `count` and `place` both take their u from `next_u`, so that the samples `place`
-// writes are those `count` checked. No table: the density is integrated step by step as the
-// walk advances (a lane-indexed array is a per-lane gather on a CPU adapter).
+// integral (as `Cursor::invert` in src/tolerance.rs: the goal `total j / n` falls in the
+// first step whose cumulative end reaches it, the last step taking any rounding beyond),
+// or at uniform steps. `count` and `place` both take their u from `next_u`, so that the
+// samples `place` writes are those `count` checked.
 struct Walk {
     n: u32,
     uniform: bool,
     total: f32,
-    // The next sample, and the step it is looked for in, with that step's cumulative ends
-    // and the density at its right end.
+    // The next sample, and the step it is looked for in.
     j: u32,
     i: u32,
-    lo: f32,
-    hi: f32,
-    right: f32,
 }
 
-fn walk(l: Local, n: u32, uniform: bool, total: f32) -> Walk {
-    let step = step_density(l, 0u, density(l, 0.0));
-    return Walk(n, uniform, total, 1u, 0u, 0.0, step.x / f32(STEPS), step.y);
+fn walk(n: u32, uniform: bool, total: f32) -> Walk {
+    return Walk(n, uniform, total, 1u, 0u);
 }
 
 // The u of sample w.j (1 <= j < n; 1 for j >= n: the segment's end), and on to the next.
-fn next_u(w: ptr<function, Walk>, l: Local) -> f32 {
+fn next_u(w: ptr<function, Walk>) -> f32 {
     let j = (*w).j;
     (*w).j = j + 1u;
     if j >= (*w).n {
@@ -215,18 +208,14 @@ fn next_u(w: ptr<function, Walk>, l: Local) -> f32 {
     }
     let goal = (*w).total * f32(j) / f32((*w).n);
     loop {
-        if goal <= (*w).hi || (*w).i + 1u >= STEPS {
+        if goal <= cumulative[(*w).i + 1u] || (*w).i + 1u >= STEPS {
             break;
         }
         (*w).i += 1u;
         work += 1u;
-        let step = step_density(l, (*w).i, (*w).right);
-        (*w).lo = (*w).hi;
-        (*w).hi = (*w).lo + step.x / f32(STEPS);
-        (*w).right = step.y;
     }
-    let lo = (*w).lo;
-    let hi = (*w).hi;
+    let lo = cumulative[(*w).i];
+    let hi = cumulative[(*w).i + 1u];
     var within = 0.0;
     if hi > lo {
         within = clamp((goal - lo) / (hi - lo), 0.0, 1.0);
@@ -237,11 +226,11 @@ fn next_u(w: ptr<function, Walk>, l: Local) -> f32 {
 // The square of the largest bound over the pieces of n samples (their chords' distance to
 // the curve); the walk stops at the first piece past `stop` (a square too).
 fn worst_piece(l: Local, n: u32, total: f32, stop: f32) -> f32 {
-    var w = walk(l, n, false, total);
+    var w = walk(n, false, total);
     var a = end_at(l, 0.0);
     var worst = 0.0;
     for (var j = 0u; j < n; j++) {
-        let b = end_at(l, next_u(&w, l));
+        let b = end_at(l, next_u(&w));
         worst = max(worst, bound_squared(l, a, b));
         a = b;
         work += 1u;
@@ -370,12 +359,12 @@ fn place(@builtin(global_invocation_id) id: vec3<u32>) {
     if !uniform {
         total = integral(l);
     }
-    var w = walk(l, n, uniform, total);
+    var w = walk(n, uniform, total);
     // Samples before the window are walked past, not written.
     for (var j = 0u; j < hi - start; j++) {
         var u = 0.0;
         if j > 0u {
-            u = next_u(&w, l);
+            u = next_u(&w);
         }
         if j + start >= lo {
             emit(l, j + start - params.first, u);

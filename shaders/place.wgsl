@@ -126,9 +126,10 @@ fn end_at(l: Local, u: f32) -> End {
     return End(u, offset(l, u), d1(l, u), d2(l, u));
 }
 
-// |P v|² for P the projection off d (dd = d · d, along = d · v), formed as a vector.
-fn perp_squared(v: Vec, d: Vec, dd: f32, along: f32) -> f32 {
-    let p = v - (along / dd) * d;
+// |P v|² for P the projection off d (inverse = 1 / d · d, along = d · v), formed as a
+// vector.
+fn perp_squared(v: Vec, d: Vec, inverse: f32, along: f32) -> f32 {
+    let p = v - (along * inverse) * d;
     return vdot(p, p);
 }
 
@@ -156,7 +157,8 @@ fn bound_squared(l: Local, a: End, b: End) -> f32 {
     if lowest < 0.0 {
         return full;
     }
-    return k2 * max(perp_squared(a.d2, d, dd, ga), perp_squared(b.d2, d, dd, gb));
+    let inverse = 1.0 / dd;
+    return k2 * max(perp_squared(a.d2, d, inverse, ga), perp_squared(b.d2, d, inverse, gb));
 }
 
 // The density's cumulative integral at the ends of the STEPS steps, each step at the
@@ -179,21 +181,22 @@ fn integral(l: Local) -> f32 {
 }
 
 // The samples of a segment in order, at equal steps of the density's piecewise-linear
-// integral (as `Cursor::invert` in src/tolerance.rs: the goal `total j / n` falls in the
+// integral (as `Cursor::invert` in src/tolerance.rs: the goal `(total / n) j` falls in the
 // first step whose cumulative end reaches it, the last step taking any rounding beyond),
 // or at uniform steps. `count` and `place` both take their u from `next_u`, so that the
 // samples `place` writes are those `count` checked.
 struct Walk {
     n: u32,
     uniform: bool,
-    total: f32,
+    // The integral's share of each sample: its total over n.
+    each: f32,
     // The next sample, and the step it is looked for in.
     j: u32,
     i: u32,
 }
 
 fn walk(n: u32, uniform: bool, total: f32) -> Walk {
-    return Walk(n, uniform, total, 1u, 0u);
+    return Walk(n, uniform, total / f32(n), 1u, 0u);
 }
 
 // The u of sample w.j (1 <= j < n; 1 for j >= n: the segment's end), and on to the next.
@@ -206,7 +209,7 @@ fn next_u(w: ptr<function, Walk>) -> f32 {
     if (*w).uniform {
         return f32(j) / f32((*w).n);
     }
-    let goal = (*w).total * f32(j) / f32((*w).n);
+    let goal = (*w).each * f32(j);
     loop {
         if goal <= cumulative[(*w).i + 1u] || (*w).i + 1u >= STEPS {
             break;

@@ -164,9 +164,10 @@ impl<const D: usize> Local<D> {
             let mut cursor = Cursor::default();
             let mut ends = poly.ends(0.0);
             let mut worst: f64 = 0.0;
+            let each = total / n as f64;
             for j in 1..=n {
                 let u = if j < n {
-                    cursor.invert(&cumulative, total * j as f64 / n as f64)
+                    cursor.invert(&cumulative, each * j as f64)
                 } else {
                     1.0
                 };
@@ -311,8 +312,9 @@ impl<const D: usize> Poly<D> {
             return full;
         }
         // |P v|² with P the projection off d, formed as a vector (no cancellation).
+        let inverse = 1.0 / dd;
         let perp = |v: [f64; D], along: f64| {
-            let s = along / dd;
+            let s = along * inverse;
             (0..D).map(|c| (v[c] - s * d[c]).powi(2)).sum::<f64>()
         };
         k2 * perp(ca, ga).max(perp(cb, gb))

@@ -220,3 +220,52 @@ fn render_bench_reports_each_path() {
         assert!((0.8..1.25).contains(&ink), "ink {ink} in {f}");
     }
 }
+
+/// `bench --tolerance`: per backend its own sample count, its points per segment against
+/// the uniform bound's, where it placed its samples, and its rate against the same
+/// backend at `--samples` in the same runs (the ratio the tolerance path is held to).
+#[test]
+fn tolerance_bench_reports_against_the_uniform_path() {
+    let gpu = common::gpu().is_some();
+    let mut args = vec![
+        "--tolerance",
+        "1e-3",
+        "--splines",
+        "200",
+        "--points",
+        "7",
+        "--samples",
+        "6",
+    ];
+    if !gpu {
+        args.extend_from_slice(&["--backend", "cpu"]);
+    }
+    let figures = bench(&args);
+    assert_eq!(figures.len(), if gpu { 2 } else { 1 }, "{figures:?}");
+    for f in &figures {
+        let per = number(f, "points_per_segment");
+        let bound = number(f, "uniform_bound_points_per_segment");
+        assert!((1.0..=bound).contains(&per), "{per} against the bound's {bound}: {f}");
+        // 200 splines × 6 segments, a spline's final knot besides.
+        let samples = number(f, "samples");
+        assert_eq!(samples, (per * 1200.0 + 200.0).round(), "{f}");
+        assert_eq!(number(f, "uniform_samples_per_segment"), 6.0, "{f}");
+        for key in [
+            "end_to_end_s",
+            "end_to_end_points_per_s",
+            "uniform_end_to_end_samples_per_s",
+            "fraction_of_uniform",
+        ] {
+            let v = number(f, key);
+            assert!(v.is_finite() && v > 0.0, "{key} = {v} in {f}");
+        }
+        let rate = number(f, "end_to_end_points_per_s");
+        let ratio = rate / number(f, "uniform_end_to_end_samples_per_s");
+        assert!((ratio / number(f, "fraction_of_uniform") - 1.0).abs() < 1e-9, "{f}");
+        match f["backend"].as_str() {
+            Some("cpu") => assert!(number(f, "place_s") > 0.0, "{f}"),
+            Some("gpu") => assert!(f["place_s"].is_null(), "placed on the device: {f}"),
+            other => panic!("backend {other:?} in {f}"),
+        }
+    }
+}

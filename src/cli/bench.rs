@@ -45,7 +45,8 @@ pub struct Options {
     #[arg(long, value_name = "MIB")]
     pub chunk_mib: Option<u64>,
     /// Sample within this tolerance instead of --samples: reports points per segment and
-    /// output points/s (placement included) against the store ceilings.
+    /// output points/s (placement included) against the store ceiling, and against the
+    /// same backend at --samples per segment in the same runs.
     #[arg(long, value_name = "T", allow_negative_numbers = true)]
     pub tolerance: Option<f64>,
     /// Compare with BASELINE, the output of an earlier `hermite bench --json`: run its
@@ -646,8 +647,9 @@ fn print_table(f: &Figures) {
 
 /// `hermite bench --tolerance T`: per backend, the placement, the evaluation of the placed
 /// samples and the whole (solve + place + evaluate into touched memory), interleaved with
-/// the store ceiling of the same output, and the points per segment against the uniform
-/// bound `ceil(sqrt(max |c''| / 8T))`.
+/// the store ceiling of the same output and with the same backend's whole at `--samples`
+/// per segment (the rate a tolerance's is held to), and the points per segment against
+/// the uniform bound `ceil(sqrt(max |c''| / 8T))`.
 fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
     hermite::tolerance::validate(t)?;
     let batch = random::uniform(o.dim, o.splines, o.points, 1);
@@ -671,8 +673,15 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
         Some(gpu(o)?)
     };
     let dim = o.dim;
+    let uniform_sampling = Sampling::per_segment(o.samples);
+    let uniform_layout = Layout::new(&curves, &uniform_sampling, Derivatives::None)?;
+    let mut uniform_out = vec![0f32; uniform_layout.floats()];
     // The GPU places its own samples (in f32: a few more or fewer than the CPU's).
-    let copy_into = |out: &mut Vec<f32>, gpu: &hermite::gpu::Gpu, c: &Curves| -> Result<()> {
+    let copy_into = |out: &mut Vec<f32>,
+                     gpu: &hermite::gpu::Gpu,
+                     c: &Curves,
+                     sampling: &Sampling|
+     -> Result<()> {
         let mut copy = |chunk: &ChunkOut<'_>| {
             let range = chunk.samples.start * dim..chunk.samples.end * dim;
             if out.len() < range.end {
@@ -681,21 +690,23 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
             hermite::samples::parallel_copy(&mut out[range], chunk.points);
             Ok(())
         };
-        gpu.stream(c, &sampling, Derivatives::None, &mut copy)
+        gpu.stream(c, sampling, Derivatives::None, &mut copy)
             .map(|_| ())
     };
-    // One untimed GPU run, as the CPU's layout and touched output above: its sample count,
-    // and its output memory allocated before the timed runs write into it.
-    let mut gpu_out = Vec::new();
+    // One untimed GPU run of each, as the CPU's layout and touched output above: its sample
+    // count, and its output memory allocated before the timed runs write into it.
+    let (mut gpu_out, mut gpu_uniform_out) = (Vec::new(), Vec::new());
     let gpu_samples = match &gpu {
         Some(g) => {
-            copy_into(&mut gpu_out, g, &curves)?;
+            copy_into(&mut gpu_out, g, &curves, &sampling)?;
+            copy_into(&mut gpu_uniform_out, g, &curves, &uniform_sampling)?;
             gpu_out.len() / dim
         }
         None => 0,
     };
-    // 0: store ceiling, 1: placement, 2: CPU whole, 3: GPU whole.
-    let [ceiling, place, cpu, gpu_whole] = medians(o.runs, |i| {
+    // 0: store ceiling, 1: placement, 2: CPU whole, 3: GPU whole, 4 and 5: the same at
+    // --samples.
+    let [ceiling, place, cpu, gpu_whole, cpu_uniform, gpu_uniform] = medians(o.runs, |i| {
         let t0 = Instant::now();
         match i {
             0 => store_loop(&mut out),
@@ -705,22 +716,35 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
                 let l = Layout::new(&c, &sampling, Derivatives::None)?;
                 hermite::cpu::evaluate_into(&c, &l, &mut out, None, None)?;
             }
+            3 => {
+                if let Some(g) = &gpu {
+                    copy_into(&mut gpu_out, g, &hermite::solve(batch.clone()), &sampling)?;
+                }
+            }
+            4 => {
+                let c = hermite::solve(batch.clone());
+                let l = Layout::new(&c, &uniform_sampling, Derivatives::None)?;
+                hermite::cpu::evaluate_into(&c, &l, &mut uniform_out, None, None)?;
+            }
             _ => {
                 if let Some(g) = &gpu {
-                    copy_into(&mut gpu_out, g, &hermite::solve(batch.clone()))?;
+                    let c = hermite::solve(batch.clone());
+                    copy_into(&mut gpu_uniform_out, g, &c, &uniform_sampling)?;
                 }
             }
         }
         Ok(t0.elapsed())
     })?;
-    let mut rows = vec![("cpu", cpu, layout.len())];
+    let mut rows = vec![("cpu", cpu, layout.len(), cpu_uniform)];
     if gpu.is_some() {
-        rows.push(("gpu", gpu_whole, gpu_samples));
+        rows.push(("gpu", gpu_whole, gpu_samples, gpu_uniform));
     }
     // The store ceiling is per CPU sample; the rates are per backend's own.
     let ceiling_rate = layout.len() as f64 / ceiling.as_secs_f64();
-    for (backend, d, samples) in rows {
+    let uniform_samples = uniform_layout.len() as f64;
+    for (backend, d, samples, uniform_d) in rows {
         let rate = |d: Duration| samples as f64 / d.as_secs_f64();
+        let uniform_rate = uniform_samples / uniform_d.as_secs_f64();
         let per_segment = (samples - curves.len()) as f64 / segments as f64;
         let fraction = rate(d) / ceiling_rate;
         let device = match (backend, &gpu) {
@@ -742,6 +766,9 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
             "end_to_end_s": d.as_secs_f64(), "end_to_end_points_per_s": rate(d),
             "cpu_store_ceiling_samples_per_s": ceiling_rate,
             "end_to_end_fraction_of_ceiling": fraction,
+            "uniform_samples_per_segment": o.samples,
+            "uniform_end_to_end_samples_per_s": uniform_rate,
+            "fraction_of_uniform": rate(d) / uniform_rate,
         });
         if o.json {
             println!("{f}");
@@ -753,11 +780,15 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
             };
             println!(
                 "{backend:>4} on {device}: T = {t:e}, {per_segment:.2} points per segment (uniform bound {:.2}), {placement}\
-                 end to end (solve + place + evaluate) {:.1} ms, {:.0} M points/s, {:.1} % of the store ceiling",
+                 end to end (solve + place + evaluate) {:.1} ms, {:.0} M points/s, {:.1} % of the store ceiling, \
+                 {:.1} % of --samples {} on the same backend ({:.0} M samples/s)",
                 uniform as f64 / segments as f64,
                 d.as_secs_f64() * 1e3,
                 rate(d) / 1e6,
-                100.0 * fraction
+                100.0 * fraction,
+                100.0 * rate(d) / uniform_rate,
+                o.samples,
+                uniform_rate / 1e6,
             );
         }
     }

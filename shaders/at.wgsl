@@ -30,7 +30,8 @@ struct Params {
 // Per node its knot as (hi, lo).
 @group(0) @binding(2) var<storage, read> knots: array<vec2<f32>>;
 // Per query the bits of t as (hi, lo), or OUTSIDE twice; then per run of a spline's
-// queries (first query, query count), (the spline's first node, its node count).
+// queries (first query, query count), (the spline's first node, its node count); then per
+// block of TILE queries the run of its first, and the last run, two an entry.
 @group(0) @binding(3) var<storage, read> queries: array<vec2<u32>>;
 @group(0) @binding(4) var<storage, read_write> points: array<Element>;
 @group(0) @binding(5) var<storage, read_write> derivatives: array<Element>;
@@ -104,11 +105,18 @@ fn store_nan(i: u32) {
     store(i, nan, nan, nan);
 }
 
-// The run that query i is in: the last whose first query is at most i (a binary search
-// over the runs, which neighbouring invocations walk alike).
+// Entry b of the block index.
+fn block_run(b: u32) -> u32 {
+    let entry = queries[params.queries + 2u * params.runs + b / 2u];
+    return select(entry.x, entry.y, (b & 1u) != 0u);
+}
+
+// The run that query i is in: the last whose first query is at most i, searched between
+// the runs of its block's first query and the next block's (most often the same one).
 fn run_of(i: u32) -> u32 {
-    var lo = 0u;
-    var hi = params.runs - 1u;
+    let b = i / TILE;
+    var lo = block_run(b);
+    var hi = block_run(b + 1u);
     while lo < hi {
         let mid = (lo + hi + 1u) / 2u;
         if queries[params.queries + 2u * mid].x <= i {

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use super::device::Device;
 use super::layout::{
-    AtChunk, Chunk, Knot, Params, Query, SegmentEntry, node_floats, pack, pack_at,
+    AtChunk, Chunk, Knot, Params, Query, SegmentEntry, node_floats, pack, pack_at, query_entries,
 };
 use crate::curves::Curves;
 use crate::error::{Error, Result};
@@ -167,7 +167,7 @@ impl SlotSizes {
             inputs: [
                 nodes * 4 * node_floats(dim) as u64,
                 nodes * size_of::<Knot>() as u64,
-                largest(|c| c.samples.len() + 2 * c.runs) * size_of::<Query>() as u64,
+                largest(|c| query_entries(c.samples.len(), c.runs)) * size_of::<Query>() as u64,
             ],
             outputs: outputs(largest(|c| c.samples.len()), dim, derivatives),
         }
@@ -266,7 +266,7 @@ pub(crate) fn pack_queries(
     let [nodes, knots, queries] = &mut slot.packed;
     nodes.resize(chunk.nodes.len() * node_floats(curves.dim()), 0);
     knots.resize(chunk.nodes.len() * 2, 0);
-    queries.resize((chunk.samples.len() + 2 * chunk.runs) * 2, 0);
+    queries.resize(query_entries(chunk.samples.len(), chunk.runs) * 2, 0);
     pack_at(
         curves,
         parameters,

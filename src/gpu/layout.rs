@@ -95,10 +95,17 @@ pub fn pack(curves: &Curves, chunk: &Chunk, nodes: &mut [f32], segments: &mut [S
 /// One entry of the `at` kernel's query table, 8 bytes: a query is the bits of its
 /// parameter as an f32 pair (`hi`, the rounded value, and `lo`, the rest), or [`OUTSIDE`];
 /// after the queries, each run of a spline's queries takes two entries, (its first query,
-/// its query count) and (its spline's first node, that spline's node count). A query
-/// carries nothing of its spline, so that on a device whose memory is the bound it reads
-/// no more than it writes. Twin of the table in `shaders/at.wgsl`.
+/// its query count) and (its spline's first node, that spline's node count); then the
+/// block index, two `u32` an entry: per block of [`TILE`] queries the run of its first,
+/// then the last run (so that a query finds its run between two of them). A query carries
+/// nothing of its spline, so that on a device whose memory is the bound it reads no more
+/// than it writes. Twin of the table in `shaders/at.wgsl`.
 pub type Query = [u32; 2];
+
+/// Entries of the query table for `queries` queries in `runs` runs.
+pub fn query_entries(queries: usize, runs: usize) -> usize {
+    queries + 2 * runs + (queries.div_ceil(TILE as usize) + 1).div_ceil(2)
+}
 
 /// The most queries one invocation of `at_lanes` walks: llvmpipe ends an invocation's loops
 /// once 65 535 iterations have passed in them all, and each query may take a binary search
@@ -138,7 +145,7 @@ pub struct AtChunk {
 /// [`Query`] per parameter, placed in the knot range (wrapped, clamped) in f64 first, and
 /// after them two entries per spline's run of queries: (its first query, its query
 /// count), (its spline's first node, that spline's node count), at most [`RUN`] queries
-/// a run.
+/// a run; then the block index ([`Query`]).
 pub fn pack_at(
     curves: &Curves,
     parameters: &Parameters,
@@ -158,10 +165,11 @@ pub fn pack_at(
     assert_eq!(knots.len(), chunk.nodes.len(), "knot table");
     assert_eq!(
         queries.len(),
-        chunk.samples.len() + 2 * chunk.runs,
+        query_entries(chunk.samples.len(), chunk.runs),
         "query table"
     );
-    let (queries, runs) = queries.split_at_mut(chunk.samples.len());
+    let (queries, rest) = queries.split_at_mut(chunk.samples.len());
+    let (runs, blocks) = rest.split_at_mut(2 * chunk.runs);
     crate::with_dim!(dim, D => pack_nodes::<D>(curves, chunk.nodes.start, nodes));
     for (k, x) in knots.iter_mut().zip(&curves.knots[chunk.nodes.clone()]) {
         *k = split(*x);
@@ -204,6 +212,18 @@ pub fn pack_at(
         runs.len(),
         "one run per spline with queries in the chunk"
     );
+    // The block index: the run of each block's first query, then the last run.
+    let index: &mut [u32] = bytemuck::cast_slice_mut(blocks);
+    index.fill(0);
+    let tile = TILE as usize;
+    let mut run = 0;
+    for b in 0..queries.len().div_ceil(tile) {
+        while run + 1 < r && runs[2 * (run + 1)][0] as usize <= b * tile {
+            run += 1;
+        }
+        index[b] = run as u32;
+    }
+    index[queries.len().div_ceil(tile)] = r.saturating_sub(1) as u32;
 }
 
 /// Nodes packed by one parallel task.

@@ -2,7 +2,9 @@
 //! one dispatch may hold on a device ([`Budget`]), and the batch cut into [`Chunk`]s that
 //! respect it ([`plan`]).
 
-use super::layout::{AtChunk, Chunk, Query, RUN, SegmentEntry, TILE, node_floats};
+use super::layout::{
+    AtChunk, Chunk, Query, RUN, SegmentEntry, TILE, node_floats, query_entries,
+};
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 
@@ -118,11 +120,26 @@ pub fn plan(curves: &Curves, per: usize, offsets: &[usize], budget: Budget) -> V
 /// than one chunk holds split over several (each with all its nodes), splines without
 /// parameters skipped. Refused when one spline's nodes exceed a chunk's.
 pub fn plan_at(curves: &Curves, offsets: &[usize], budget: Budget) -> Result<Vec<AtChunk>> {
-    // The query table's entries a chunk holds: its queries, and two per run.
-    let entries = |c: &AtChunk| c.samples.len() + 2 * c.runs;
-    // The most queries a chunk with `room` entries left takes in one run or more.
-    let fits = |room: usize| room.saturating_sub(2 * room.div_ceil(RUN));
-    if fits(budget.queries) == 0 {
+    // The most of `want` queries of one spline that chunk `c` can take (in runs of RUN)
+    // within the budget's query table entries.
+    let room = |c: &AtChunk, want: usize| {
+        let entries = |take: usize| {
+            query_entries(c.samples.len() + take, c.runs + take.div_ceil(RUN))
+        };
+        let mut take = want.min(budget.queries.saturating_sub(entries(0)));
+        // Each query fewer is an entry fewer at least.
+        while take > 0 && entries(take) > budget.queries {
+            take -= (entries(take) - budget.queries).min(take);
+        }
+        take
+    };
+    let empty = AtChunk {
+        splines: 0..0,
+        samples: 0..0,
+        nodes: 0..0,
+        runs: 0,
+    };
+    if room(&empty, 1) == 0 {
         return Err(Error::Invalid(format!(
             "one query does not fit one GPU chunk ({} query table entries)",
             budget.queries
@@ -143,9 +160,7 @@ pub fn plan_at(curves: &Curves, offsets: &[usize], budget: Budget) -> Result<Vec
         while next < offsets[s + 1] {
             if let Some(c) = &current {
                 let more_nodes = nodes.end - c.nodes.end;
-                if fits(budget.queries - entries(c)) == 0
-                    || c.nodes.len() + more_nodes > budget.nodes
-                {
+                if room(c, 1) == 0 || c.nodes.len() + more_nodes > budget.nodes {
                     chunks.extend(current.take());
                 }
             }
@@ -158,7 +173,7 @@ pub fn plan_at(curves: &Curves, offsets: &[usize], budget: Budget) -> Result<Vec
             c.splines.end = s + 1;
             c.nodes.end = nodes.end;
             // A spline's queries in a chunk are one take, cut into runs of RUN.
-            let take = (offsets[s + 1] - next).min(fits(budget.queries - entries(c)));
+            let take = room(c, offsets[s + 1] - next);
             c.samples.end += take;
             c.runs += take.div_ceil(RUN);
             next += take;
@@ -234,7 +249,7 @@ mod tests {
             .max()
             .unwrap();
         for (q, n) in [
-            (3, most_nodes),
+            (4, most_nodes),
             (5, most_nodes + 3),
             (64, 200),
             (usize::MAX, usize::MAX),
@@ -250,7 +265,7 @@ mod tests {
             for c in &chunks {
                 assert_eq!(c.samples.start, next);
                 assert!(!c.samples.is_empty() && c.nodes.len() <= n);
-                assert!(c.samples.len() + 2 * c.runs <= q, "query table entries");
+                assert!(query_entries(c.samples.len(), c.runs) <= q, "query table entries");
                 for i in c.samples.clone() {
                     let s = offsets.partition_point(|&o| o <= i) - 1;
                     assert!(c.splines.contains(&s));
@@ -272,7 +287,7 @@ mod tests {
             samples: 9,
             nodes: most_nodes,
             segments: 9,
-            queries: 2,
+            queries: 3,
         };
         assert!(plan_at(&curves, &offsets, no_room).is_err());
     }

@@ -228,9 +228,9 @@ impl<const D: usize> Local<D> {
     }
 }
 
-/// A segment in the power basis, relative to its first point: `c(u) - p0 = ((C3 u + C2) u
-/// + C1) u`. Differences of points (the chords) are then formed without `p0`, which only
-/// rounds them when it is large.
+/// A segment in the power basis, relative to its first point:
+/// `c(u) - p0 = ((C3 u + C2) u + C1) u`. Differences of points (the chords) are then formed
+/// without `p0`, which only rounds them when it is large.
 struct Poly<const D: usize> {
     c1: [f64; D],
     c2: [f64; D],

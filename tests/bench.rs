@@ -245,7 +245,10 @@ fn tolerance_bench_reports_against_the_uniform_path() {
     for f in &figures {
         let per = number(f, "points_per_segment");
         let bound = number(f, "uniform_bound_points_per_segment");
-        assert!((1.0..=bound).contains(&per), "{per} against the bound's {bound}: {f}");
+        assert!(
+            (1.0..=bound).contains(&per),
+            "{per} against the bound's {bound}: {f}"
+        );
         // 200 splines × 6 segments, a spline's final knot besides.
         let samples = number(f, "samples");
         assert_eq!(samples, (per * 1200.0 + 200.0).round(), "{f}");
@@ -261,7 +264,10 @@ fn tolerance_bench_reports_against_the_uniform_path() {
         }
         let rate = number(f, "end_to_end_points_per_s");
         let ratio = rate / number(f, "uniform_end_to_end_samples_per_s");
-        assert!((ratio / number(f, "fraction_of_uniform") - 1.0).abs() < 1e-9, "{f}");
+        assert!(
+            (ratio / number(f, "fraction_of_uniform") - 1.0).abs() < 1e-9,
+            "{f}"
+        );
         match f["backend"].as_str() {
             Some("cpu") => assert!(number(f, "place_s") > 0.0, "{f}"),
             Some("gpu") => assert!(f["place_s"].is_null(), "placed on the device: {f}"),

@@ -216,14 +216,15 @@ pub fn pack_at(
     let index: &mut [u32] = bytemuck::cast_slice_mut(blocks);
     index.fill(0);
     let tile = TILE as usize;
+    let blocks = queries.len().div_ceil(tile);
     let mut run = 0;
-    for b in 0..queries.len().div_ceil(tile) {
+    for (b, entry) in index[..blocks].iter_mut().enumerate() {
         while run + 1 < r && runs[2 * (run + 1)][0] as usize <= b * tile {
             run += 1;
         }
-        index[b] = run as u32;
+        *entry = run as u32;
     }
-    index[queries.len().div_ceil(tile)] = r.saturating_sub(1) as u32;
+    index[blocks] = r.saturating_sub(1) as u32;
 }
 
 /// Nodes packed by one parallel task.

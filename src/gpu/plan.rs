@@ -2,9 +2,7 @@
 //! one dispatch may hold on a device ([`Budget`]), and the batch cut into [`Chunk`]s that
 //! respect it ([`plan`]).
 
-use super::layout::{
-    AtChunk, Chunk, Query, RUN, SegmentEntry, TILE, node_floats, query_entries,
-};
+use super::layout::{AtChunk, Chunk, Query, RUN, SegmentEntry, TILE, node_floats, query_entries};
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 
@@ -120,18 +118,23 @@ pub fn plan(curves: &Curves, per: usize, offsets: &[usize], budget: Budget) -> V
 /// than one chunk holds split over several (each with all its nodes), splines without
 /// parameters skipped. Refused when one spline's nodes exceed a chunk's.
 pub fn plan_at(curves: &Curves, offsets: &[usize], budget: Budget) -> Result<Vec<AtChunk>> {
-    // The most of `want` queries of one spline that chunk `c` can take (in runs of RUN)
-    // within the budget's query table entries.
+    // The most of `want` queries of a spline new to chunk `c` that it can take (in runs
+    // of RUN) within the budget's query table entries: entries grow with the queries
+    // taken, so the largest that fits is found by bisection.
     let room = |c: &AtChunk, want: usize| {
-        let entries = |take: usize| {
-            query_entries(c.samples.len() + take, c.runs + take.div_ceil(RUN))
+        let fits = |take: usize| {
+            query_entries(c.samples.len() + take, c.runs + take.div_ceil(RUN)) <= budget.queries
         };
-        let mut take = want.min(budget.queries.saturating_sub(entries(0)));
-        // Each query fewer is an entry fewer at least.
-        while take > 0 && entries(take) > budget.queries {
-            take -= (entries(take) - budget.queries).min(take);
+        let (mut lo, mut hi) = (0, want);
+        while lo < hi {
+            let mid = lo + (hi - lo).div_ceil(2);
+            if fits(mid) {
+                lo = mid;
+            } else {
+                hi = mid - 1;
+            }
         }
-        take
+        lo
     };
     let empty = AtChunk {
         splines: 0..0,
@@ -172,11 +175,16 @@ pub fn plan_at(curves: &Curves, offsets: &[usize], budget: Budget) -> Result<Vec
             });
             c.splines.end = s + 1;
             c.nodes.end = nodes.end;
-            // A spline's queries in a chunk are one take, cut into runs of RUN.
-            let take = room(c, offsets[s + 1] - next);
+            // A spline's queries in a chunk are one take, cut into runs of RUN (as
+            // `pack_at` cuts them): a take cut short by the budget ends the chunk.
+            let want = offsets[s + 1] - next;
+            let take = room(c, want);
             c.samples.end += take;
             c.runs += take.div_ceil(RUN);
             next += take;
+            if take < want {
+                chunks.extend(current.take());
+            }
         }
     }
     chunks.extend(current);
@@ -265,7 +273,10 @@ mod tests {
             for c in &chunks {
                 assert_eq!(c.samples.start, next);
                 assert!(!c.samples.is_empty() && c.nodes.len() <= n);
-                assert!(query_entries(c.samples.len(), c.runs) <= q, "query table entries");
+                assert!(
+                    query_entries(c.samples.len(), c.runs) <= q,
+                    "query table entries"
+                );
                 for i in c.samples.clone() {
                     let s = offsets.partition_point(|&o| o <= i) - 1;
                     assert!(c.splines.contains(&s));
@@ -290,6 +301,55 @@ mod tests {
             queries: 3,
         };
         assert!(plan_at(&curves, &offsets, no_room).is_err());
+    }
+
+    /// Every `at` chunk fits its query table and counts its runs as `pack_at` cuts them
+    /// (per spline, RUN queries a run), on budgets where a run or a block index entry
+    /// tips the table over: a take cut short ends its chunk instead of leaving room for
+    /// nothing, or for a second take of the same spline.
+    #[test]
+    fn at_chunks_count_runs_as_packing_does() {
+        let curves = crate::solve(crate::random::mixed(2, 3, 4));
+        for (counts, budgets) in [
+            (vec![63, 3, 0], vec![4, 5, 6, 7, 69, 70, 71, 200]),
+            (vec![99_903, 3, 17], vec![100_883, 100_884, 4096]),
+            (
+                vec![400_000, 1, 2049],
+                vec![131_072, 65_536, 87_381, 262_144, 11_349],
+            ),
+        ] {
+            let mut offsets = vec![0];
+            for c in &counts {
+                offsets.push(offsets[offsets.len() - 1] + c);
+            }
+            for q in budgets {
+                let budget = Budget {
+                    samples: usize::MAX,
+                    nodes: usize::MAX,
+                    segments: usize::MAX,
+                    queries: q,
+                };
+                let chunks = plan_at(&curves, &offsets, budget).unwrap();
+                let mut next = 0;
+                for c in &chunks {
+                    assert_eq!(c.samples.start, next, "{counts:?} at {q}");
+                    assert!(!c.samples.is_empty());
+                    assert!(query_entries(c.samples.len(), c.runs) <= q, "{c:?} at {q}");
+                    let runs: usize = c
+                        .splines
+                        .clone()
+                        .map(|s| {
+                            let own =
+                                offsets[s].max(c.samples.start)..offsets[s + 1].min(c.samples.end);
+                            own.len().div_ceil(RUN)
+                        })
+                        .sum();
+                    assert_eq!(c.runs, runs, "{c:?} at {q}");
+                    next = c.samples.end;
+                }
+                assert_eq!(next, *offsets.last().unwrap(), "{counts:?} at {q}");
+            }
+        }
     }
 
     /// lavapipe's limits give its 128 MiB binding and 65 535 workgroups; a cap below one

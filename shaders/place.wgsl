@@ -80,6 +80,18 @@ fn local(g: u32) -> Local {
         (entry.x & LAST_SEGMENT) != 0u);
 }
 
+// The segment with c1, c2 and c3 multiplied by `by`. A placement works in units of the
+// tolerance where it is over 1 (as `Local::place` in src/tolerance.rs), so that its square
+// stays within f32's range; below 1 it can only underflow, where every piece fails and the
+// count falls back to uniform steps, which pass.
+fn scaled(l: Local, by: f32) -> Local {
+    return Local(l.p0, l.c1 * by, l.c2 * by, l.c3 * by, l.h, l.last);
+}
+
+fn scale() -> f32 {
+    return min(1.0 / params.tolerance, 1.0);
+}
+
 // c(u) - p0.
 fn offset(l: Local, u: f32) -> Vec {
     return ((l.c3 * u + l.c2) * u + l.c1) * u;
@@ -247,9 +259,10 @@ fn worst_piece(l: Local, n: u32, total: f32, stop: f32) -> f32 {
 // The segment's sample count | UNIFORM, or 0 where it needs more than MAX_PER_SEGMENT:
 // grown from the density's count to one that passes, then the smallest that passes above
 // the last that failed (or the first count), by bisection, as `Local::place` does.
+// `l` is scaled by `scale()`.
 fn decide(l: Local) -> u32 {
     let total = integral(l);
-    let t = params.tolerance;
+    let t = params.tolerance * scale();
     let squared = t * t;
     let first = max(u32(ceil(total / sqrt(8.0 * t))), 1u);
     var n = first;
@@ -307,7 +320,7 @@ fn count(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let l = local(g);
-    var decided = decide(l);
+    var decided = decide(scaled(l, scale()));
     if decided == 0u {
         atomicMax(&flags[0], ~g);
         decided = 1u;
@@ -360,7 +373,7 @@ fn place(@builtin(global_invocation_id) id: vec3<u32>) {
     let n = end - start - select(0u, 1u, l.last);
     var total = 0.0;
     if !uniform {
-        total = integral(l);
+        total = integral(scaled(l, scale()));
     }
     var w = walk(n, uniform, total);
     // Samples before the window are walked past, not written.

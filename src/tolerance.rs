@@ -31,8 +31,9 @@
 //! each at the larger of the density at its two ends (a step's midpoint can sit on an
 //! inflection, where the density vanishes, and would get no samples however many the
 //! segment had), and inverted piecewise-linearly. The count starts at the density's,
-//! `ceil(∫ / sqrt(8 T))`; every piece is then checked against the bound above (compared
-//! squared, so that a check takes a division and no square root), and while one fails the
+//! `ceil(∫ / sqrt(8 T))`; every piece is then checked against the bound above (squared, so
+//! that a check takes a division and no square root; in units of `T` where `T` is over 1,
+//! so that its square stays within f32's range on the device), and while one fails the
 //! count grows by the square root of the worst piece's excess over `T` (a piece's bound
 //! goes with its length squared; at least by one, at most twofold, so the check of a try
 //! stops at the first piece past `4 T`). The count is then the smallest that passes above
@@ -137,7 +138,7 @@ impl<const D: usize> Local<D> {
     /// The bound of the module's proof on the distance between the piece `[a, b]` and its
     /// chord.
     pub fn piece_bound(&self, a: f64, b: f64) -> f64 {
-        let poly = Poly::of(self);
+        let poly = Poly::of(self, 1.0);
         poly.bound_squared(&poly.ends(a), &poly.ends(b)).sqrt()
     }
 
@@ -146,7 +147,14 @@ impl<const D: usize> Local<D> {
     /// Refused with the count it would need when that is over [`MAX_PER_SEGMENT`].
     pub fn place(&self, tolerance: f64, out: &mut Vec<f64>) -> std::result::Result<(), usize> {
         let tolerance = checked_against(tolerance);
-        let poly = Poly::of(self);
+        // In units of the tolerance where it is over 1 (the segment scaled by its inverse),
+        // so that its square stays within the device's f32 however large it is; below 1 it
+        // can only underflow, where every piece fails and the count falls back to uniform
+        // steps, which pass (as on the device, `scaled` in shaders/place.wgsl).
+        let scale = (1.0 / tolerance).min(1.0);
+        let unit = tolerance * scale;
+        let squared = unit * unit;
+        let poly = Poly::of(self, scale);
         let edges: [f64; DENSITY_STEPS + 1] =
             std::array::from_fn(|i| poly.density(i as f64 / DENSITY_STEPS as f64));
         let mut cumulative = [0.0; DENSITY_STEPS + 1];
@@ -155,7 +163,6 @@ impl<const D: usize> Local<D> {
             cumulative[i + 1] = cumulative[i] + step / DENSITY_STEPS as f64;
         }
         let total = cumulative[DENSITY_STEPS];
-        let squared = tolerance * tolerance;
         // The square of the largest piece bound of n samples, placed into `out`; the walk
         // stops at the first piece past `stop` (a square too).
         let worst = |n: usize, stop: f64, out: &mut Vec<f64>| {
@@ -189,7 +196,7 @@ impl<const D: usize> Local<D> {
         // comparison above the first count (n passes, n - 1 fails or is below it), not the
         // end of a path of guesses, so the device's f32 lands on the same count but where
         // a piece ties the threshold.
-        let first = ((total / (8.0 * tolerance).sqrt()).ceil() as usize).max(1);
+        let first = ((total / (8.0 * unit).sqrt()).ceil() as usize).max(1);
         let (mut n, mut failed) = (first, first - 1);
         for _ in 0..TRIES {
             if n > MAX_PER_SEGMENT {
@@ -228,9 +235,10 @@ impl<const D: usize> Local<D> {
     }
 }
 
-/// A segment in the power basis, relative to its first point:
-/// `c(u) - p0 = ((C3 u + C2) u + C1) u`. Differences of points (the chords) are then formed
-/// without `p0`, which only rounds them when it is large.
+/// A segment in the power basis, relative to its first point and scaled (by the inverse
+/// of a tolerance over 1, for a placement): `(c(u) - p0) scale = ((C3 u + C2) u + C1) u`.
+/// Differences of points (the chords) are then formed without `p0`, which only rounds
+/// them when it is large.
 struct Poly<const D: usize> {
     c1: [f64; D],
     c2: [f64; D],
@@ -247,11 +255,11 @@ struct Ends<const D: usize> {
 }
 
 impl<const D: usize> Poly<D> {
-    fn of(l: &Local<D>) -> Self {
+    fn of(l: &Local<D>, scale: f64) -> Self {
         Poly {
-            c1: l.d0,
-            c2: std::array::from_fn(|c| 3.0 * l.dp[c] - 2.0 * l.d0[c] - l.d1[c]),
-            c3: std::array::from_fn(|c| l.d0[c] + l.d1[c] - 2.0 * l.dp[c]),
+            c1: l.d0.map(|v| v * scale),
+            c2: std::array::from_fn(|c| (3.0 * l.dp[c] - 2.0 * l.d0[c] - l.d1[c]) * scale),
+            c3: std::array::from_fn(|c| (l.d0[c] + l.d1[c] - 2.0 * l.dp[c]) * scale),
         }
     }
 

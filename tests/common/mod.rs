@@ -479,7 +479,9 @@ pub fn tolerance_cases() -> Vec<(String, Batch, Vec<f64>)> {
         special,
         vec![1e-2, 1e-4, 1e-6],
     ));
-    for scale in [1e-6, 1e6] {
+    // 1e25: squares of the bounds and of T past f32's range (the device places in units of
+    // T where T is over 1).
+    for scale in [1e-6, 1e6, 1e25] {
         let mut batch = Batch::new(2).unwrap();
         for _ in 0..40 {
             let p: Vec<f64> = (0..6)

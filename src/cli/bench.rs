@@ -934,19 +934,39 @@ fn render(o: &Options) -> Result<ExitCode> {
                 let image = canvas.draw(&gpu, &renderer, &upload, &view, &style)?;
                 count(2, &image.rgba);
             }
-            _ => {
+            3 => {
                 let pixmap = super::skia::draw(&curves, &view, &style, threads);
                 count(3, pixmap.data());
+            }
+            // The two frames' samples alone, without the draw they share: evaluated into
+            // device buffers, against evaluated on the CPU and uploaded (waited for).
+            4 => drop(gpu.evaluate_resident(&curves, &sampling, Derivatives::None)?),
+            _ => {
+                hermite::cpu::evaluate_into(&curves, &layout, &mut host, None, None)?;
+                gpu.queue()
+                    .write_buffer(&upload, 0, bytemuck::cast_slice(&host));
+                gpu.queue().submit([]);
+                gpu.device()
+                    .poll(wgpu::PollType::wait_indefinitely())
+                    .map_err(|e| Error::gpu_from("waiting for the upload", e))?;
             }
         }
         Ok(t.elapsed())
     })?;
-    let [command, resident, uploaded, skia] = &times;
+    let [
+        command,
+        resident,
+        uploaded,
+        skia,
+        resident_samples,
+        uploaded_samples,
+    ] = &times;
     let ratio = |a: &[Duration], b: &[Duration]| Ratio::of(a, b);
-    let (vs_upload, vs_skia, command_vs_skia) = (
+    let (vs_upload, vs_skia, command_vs_skia, samples_vs_upload) = (
         ratio(uploaded, resident),
         ratio(skia, resident),
         ratio(skia, command),
+        ratio(uploaded_samples, resident_samples),
     );
     let ms = |t: &[Duration]| middle(t).as_secs_f64();
     let f = serde_json::json!({
@@ -963,6 +983,10 @@ fn render(o: &Options) -> Result<ExitCode> {
         "tiny_skia_s": ms(skia),
         "upload_over_resident": vs_upload.median,
         "upload_over_resident_spread": vs_upload.spread,
+        "resident_samples_s": ms(resident_samples),
+        "upload_samples_s": ms(uploaded_samples),
+        "upload_samples_over_resident_samples": samples_vs_upload.median,
+        "upload_samples_over_resident_samples_spread": samples_vs_upload.spread,
         "tiny_skia_over_resident": vs_skia.median,
         "tiny_skia_over_resident_spread": vs_skia.spread,
         "tiny_skia_over_render_end_to_end": command_vs_skia.median,
@@ -1001,6 +1025,13 @@ fn render(o: &Options) -> Result<ExitCode> {
         ms(uploaded) * 1e3,
         vs_upload.median,
         100.0 * vs_upload.spread
+    );
+    println!(
+        "  their samples alone: resident {:.1} ms, CPU eval + upload {:.1} ms, {:.2}x (±{:.0} %)",
+        ms(resident_samples) * 1e3,
+        ms(uploaded_samples) * 1e3,
+        samples_vs_upload.median,
+        100.0 * samples_vs_upload.spread
     );
     println!(
         "tiny-skia, {threads} threads        {:9.1} ms  {:5.1}x the resident frame, {:5.1}x hermite render end to end (±{:.0} %)",

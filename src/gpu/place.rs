@@ -11,6 +11,8 @@
 //! before handing it to the sink in one chunk.
 
 use std::ops::Range;
+
+use rayon::prelude::*;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -336,7 +338,10 @@ impl Context<'_> {
             ],
         );
         let arrays = 1 + derivatives.arrays();
-        let mut cursor = Cursor::new(chunk.start);
+        // Each segment's spline and segment in it, for the parameters `t` of its samples.
+        let owners: Vec<(usize, usize)> = segments_from(curves, chunk.start)
+            .take(chunk.segments)
+            .collect();
         for first in (0..total).step_by(window) {
             let samples = window.min(total - first);
             q.write_buffer(&b.params, 0, bytemuck::bytes_of(&params(first, samples)));
@@ -359,11 +364,12 @@ impl Context<'_> {
             let t = Instant::now();
             let window_range = first..first + samples;
             self.read(&b.readback[0], (samples * 4) as u64, |bytes| {
-                cursor.parameters(
+                parameters(
                     curves,
+                    &owners,
                     &starts,
                     window_range.clone(),
-                    bytemuck::cast_slice(bytes),
+                    &bytemuck::cast_slice(bytes)[..samples],
                     &mut out.t,
                 );
             })?;
@@ -378,7 +384,9 @@ impl Context<'_> {
             .take(arrays - 1)
             {
                 self.read(&b.readback[i + 1], (floats * 4) as u64, |bytes| {
-                    target.extend_from_slice(&bytemuck::cast_slice::<u8, f32>(bytes)[..floats]);
+                    // In parallel: the copy, and the first touch of the fresh memory.
+                    let floats = &bytemuck::cast_slice::<u8, f32>(bytes)[..floats];
+                    target.par_extend(floats.par_iter().copied());
                 })?;
             }
             for &Deferred { g, s, k, ref us } in &host {
@@ -581,48 +589,41 @@ struct Deferred {
     us: Vec<f64>,
 }
 
-/// Walks a chunk's segments in order, turning the local parameters `u` the device placed
-/// into knot parameters.
-struct Cursor {
-    /// The chunk's segment, and its spline and segment in it.
-    g: usize,
-    s: usize,
-    k: usize,
-}
-
-impl Cursor {
-    fn new(start: (usize, usize)) -> Self {
-        Cursor {
-            g: 0,
-            s: start.0,
-            k: start.1,
-        }
-    }
-
-    /// Appends `t = x_k + u h` for the samples `window` of the chunk (`starts` the
-    /// chunk's scanned counts): exactly `x_k` at `u = 0` and the final knot at `u = 1`.
-    fn parameters(
-        &mut self,
-        curves: &Curves,
-        starts: &[u32],
-        window: Range<usize>,
-        us: &[f32],
-        t: &mut Vec<f64>,
-    ) {
-        for (i, &u) in window.zip(us) {
-            while i >= starts[self.g + 1] as usize {
-                self.g += 1;
-                (self.s, self.k) = next_segment(curves, (self.s, self.k));
-            }
-            let x = curves.knots(self.s);
-            let (a, b) = (x[self.k], x[self.k + 1]);
-            t.push(if u >= 1.0 {
+/// Appends `t = x_k + u h` for the samples `window` of a chunk (`starts` its scanned counts,
+/// `owners` each of its segments' spline and segment in it): exactly `x_k` at `u = 0` and
+/// the final knot at `u = 1`. In parallel: each thread's run of samples finds its first
+/// segment by a binary search over the starts and walks on from there.
+fn parameters(
+    curves: &Curves,
+    owners: &[(usize, usize)],
+    starts: &[u32],
+    window: Range<usize>,
+    us: &[f32],
+    t: &mut Vec<f64>,
+) {
+    let first = window.start;
+    t.par_extend(us.par_iter().enumerate().with_min_len(1 << 14).map_init(
+        || None,
+        |segment: &mut Option<usize>, (j, &u)| {
+            let i = first + j;
+            let g = match *segment {
+                Some(g) if i >= starts[g] as usize => g,
+                _ => starts.partition_point(|&s| s as usize <= i) - 1,
+            };
+            let g = (g..)
+                .find(|&g| i < starts[g + 1] as usize)
+                .expect("in the chunk");
+            *segment = Some(g);
+            let (s, k) = owners[g];
+            let x = curves.knots(s);
+            let (a, b) = (x[k], x[k + 1]);
+            if u >= 1.0 {
                 b
             } else {
                 a + f64::from(u) * (b - a)
-            });
-        }
-    }
+            }
+        },
+    ));
 }
 
 /// Everything placed so far: the knot parameter and values of every sample, and the first

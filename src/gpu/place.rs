@@ -10,11 +10,10 @@
 //! known only when every sample has been placed, so this path holds its output in memory
 //! before handing it to the sink in one chunk.
 
-use std::ops::Range;
-
-use rayon::prelude::*;
 use std::sync::Arc;
 use std::time::Instant;
+
+use rayon::prelude::*;
 
 use super::layout::{Chunk, SegmentEntry, TILE, node_floats, pack};
 use super::plan::{Budget, plan};
@@ -230,6 +229,10 @@ impl Context<'_> {
         timings: &mut Timings,
     ) -> Result<()> {
         let (d, q, dim) = (&self.device.device, &self.device.queue, curves.dim());
+        // Each of the chunk's segments: its spline, and its segment in it.
+        let owners: Vec<(usize, usize)> = segments_from(curves, chunk.start)
+            .take(chunk.segments)
+            .collect();
         let t = Instant::now();
         let mut nodes = vec![0f32; chunk.nodes.len() * node_floats(dim)];
         let mut segments = vec![[0u32; 2]; chunk.segments];
@@ -279,9 +282,7 @@ impl Context<'_> {
             [words[0], words[1]]
         })?;
         if refused != 0 {
-            let (s, k) = segments_from(curves, chunk.start)
-                .nth(!refused as usize)
-                .expect("a segment of the chunk");
+            let (s, k) = owners[!refused as usize];
             return Err(Error::Invalid(format!(
                 "spline {s}: segment {k} needs more than {MAX_PER_SEGMENT} samples for tolerance {tolerance}"
             )));
@@ -291,7 +292,7 @@ impl Context<'_> {
         let host = if deferred == 0 {
             Vec::new()
         } else {
-            self.place_on_host(curves, chunk, b, tolerance)?
+            self.place_on_host(curves, &owners, b, tolerance)?
         };
 
         // The prefix sum, and the starts back.
@@ -338,10 +339,6 @@ impl Context<'_> {
             ],
         );
         let arrays = 1 + derivatives.arrays();
-        // Each segment's spline and segment in it, for the parameters `t` of its samples.
-        let owners: Vec<(usize, usize)> = segments_from(curves, chunk.start)
-            .take(chunk.segments)
-            .collect();
         for first in (0..total).step_by(window) {
             let samples = window.min(total - first);
             q.write_buffer(&b.params, 0, bytemuck::bytes_of(&params(first, samples)));
@@ -362,13 +359,12 @@ impl Context<'_> {
             self.device.wait(q.submit([encoder.finish()]))?;
             timings.wait += t.elapsed();
             let t = Instant::now();
-            let window_range = first..first + samples;
             self.read(&b.readback[0], (samples * 4) as u64, |bytes| {
                 parameters(
                     curves,
                     &owners,
                     &starts,
-                    window_range.clone(),
+                    first,
                     &bytemuck::cast_slice(bytes)[..samples],
                     &mut out.t,
                 );
@@ -404,18 +400,19 @@ impl Context<'_> {
         Ok(())
     }
 
-    /// Places the chunk's deferred segments (marked `HOST` in `counts`) here: their `u`
-    /// in f64 (with the final knot's 1 for a spline's last segment), and their counts
-    /// written into `starts` for the scan to read.
+    /// Places the chunk's deferred segments (marked `HOST` in `counts`; `owners` each of
+    /// the chunk's segments' spline and segment in it) here: their `u` in f64 (with the
+    /// final knot's 1 for a spline's last segment), and their counts written into `starts`
+    /// for the scan to read.
     fn place_on_host(
         &self,
         curves: &Curves,
-        chunk: &Chunk,
+        owners: &[(usize, usize)],
         b: &Buffers,
         tolerance: f64,
     ) -> Result<Vec<Deferred>> {
         const HOST: u32 = 0x4000_0000;
-        let bytes = chunk.segments as u64 * 4;
+        let bytes = owners.len() as u64 * 4;
         let mut encoder =
             self.device
                 .device
@@ -431,10 +428,10 @@ impl Context<'_> {
         let mut host = Vec::new();
         let deferred = counts
             .iter()
-            .zip(segments_from(curves, chunk.start))
+            .zip(owners)
             .enumerate()
             .filter(|(_, (c, _))| **c == HOST);
-        for (g, (_, (s, k))) in deferred {
+        for (g, (_, &(s, k))) in deferred {
             let mut us = Vec::new();
             crate::with_dim!(curves.dim(), D => Local::<D>::of(curves, s, k).place(tolerance, &mut us))
                 .map_err(|n| too_many(s, k, n, tolerance))?;
@@ -589,19 +586,19 @@ struct Deferred {
     us: Vec<f64>,
 }
 
-/// Appends `t = x_k + u h` for the samples `window` of a chunk (`starts` its scanned counts,
-/// `owners` each of its segments' spline and segment in it): exactly `x_k` at `u = 0` and
-/// the final knot at `u = 1`. In parallel: each thread's run of samples finds its first
-/// segment by a binary search over the starts and walks on from there.
+/// Appends `t = x_k + u h` for the samples of a chunk from its sample `first` on, one per
+/// `u` (`starts` the chunk's scanned counts, `owners` each of its segments' spline and
+/// segment in it): exactly `x_k` at `u = 0` and the final knot at `u = 1`. In parallel:
+/// each thread's run of samples finds its first segment by a binary search over the
+/// starts and walks on from there.
 fn parameters(
     curves: &Curves,
     owners: &[(usize, usize)],
     starts: &[u32],
-    window: Range<usize>,
+    first: usize,
     us: &[f32],
     t: &mut Vec<f64>,
 ) {
-    let first = window.start;
     t.par_extend(us.par_iter().enumerate().with_min_len(1 << 14).map_init(
         || None,
         |segment: &mut Option<usize>, (j, &u)| {

@@ -267,23 +267,28 @@ impl<const D: usize> Poly<D> {
         std::array::from_fn(|c| (3.0 * self.c3[c] * u + 2.0 * self.c2[c]) * u + self.c1[c])
     }
 
+    fn d2(&self, u: f64) -> [f64; D] {
+        std::array::from_fn(|c| 6.0 * self.c3[c] * u + 2.0 * self.c2[c])
+    }
+
     fn ends(&self, u: f64) -> Ends<D> {
         Ends {
             u,
             point: std::array::from_fn(|c| ((self.c3[c] * u + self.c2[c]) * u + self.c1[c]) * u),
             d1: self.d1(u),
-            d2: std::array::from_fn(|c| 6.0 * self.c3[c] * u + 2.0 * self.c2[c]),
+            d2: self.d2(u),
         }
     }
 
     /// `sqrt(|c''⊥(u)|)`: the normal component of `c''` against the tangent `c'` (`|c''|`
     /// for dim 1).
     fn density(&self, u: f64) -> f64 {
-        let Ends { d1: t, d2: a, .. } = self.ends(u);
+        let a = self.d2(u);
         let aa = dot(a, a);
         if D == 1 {
             return aa.sqrt().sqrt();
         }
+        let t = self.d1(u);
         let tt = dot(t, t);
         let normal = if tt > 0.0 {
             (aa - dot(a, t).powi(2) / tt).max(0.0)

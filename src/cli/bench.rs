@@ -704,6 +704,18 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
         }
         None => 0,
     };
+    // Each backend's whole: solve, sample, evaluate into touched memory.
+    let cpu_whole = |sampling: &Sampling, out: &mut Vec<f32>| -> Result<()> {
+        let c = hermite::solve(batch.clone());
+        let l = Layout::new(&c, sampling, Derivatives::None)?;
+        hermite::cpu::evaluate_into(&c, &l, out, None, None)
+    };
+    let gpu_whole = |sampling: &Sampling, out: &mut Vec<f32>| -> Result<()> {
+        match &gpu {
+            Some(g) => copy_into(out, g, &hermite::solve(batch.clone()), sampling),
+            None => Ok(()),
+        }
+    };
     // 0: store ceiling, 1: placement, 2: CPU whole, 3: GPU whole, 4 and 5: the same at
     // --samples.
     let [ceiling, place, cpu, gpu_whole, cpu_uniform, gpu_uniform] = medians(o.runs, |i| {
@@ -711,27 +723,10 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
         match i {
             0 => store_loop(&mut out),
             1 => drop(Layout::new(&curves, &sampling, Derivatives::None)?),
-            2 => {
-                let c = hermite::solve(batch.clone());
-                let l = Layout::new(&c, &sampling, Derivatives::None)?;
-                hermite::cpu::evaluate_into(&c, &l, &mut out, None, None)?;
-            }
-            3 => {
-                if let Some(g) = &gpu {
-                    copy_into(&mut gpu_out, g, &hermite::solve(batch.clone()), &sampling)?;
-                }
-            }
-            4 => {
-                let c = hermite::solve(batch.clone());
-                let l = Layout::new(&c, &uniform_sampling, Derivatives::None)?;
-                hermite::cpu::evaluate_into(&c, &l, &mut uniform_out, None, None)?;
-            }
-            _ => {
-                if let Some(g) = &gpu {
-                    let c = hermite::solve(batch.clone());
-                    copy_into(&mut gpu_uniform_out, g, &c, &uniform_sampling)?;
-                }
-            }
+            2 => cpu_whole(&sampling, &mut out)?,
+            3 => gpu_whole(&sampling, &mut gpu_out)?,
+            4 => cpu_whole(&uniform_sampling, &mut uniform_out)?,
+            _ => gpu_whole(&uniform_sampling, &mut gpu_uniform_out)?,
         }
         Ok(t0.elapsed())
     })?;
@@ -912,6 +907,13 @@ fn render(o: &Options) -> Result<ExitCode> {
     let mut count = |i: usize, rgba: &[u8]| {
         ink[i] = rgba.iter().map(|&v| u64::from(255 - v)).sum();
     };
+    // The upload path's samples: evaluated on the CPU, written to the vertex buffer.
+    let upload_samples = |host: &mut Vec<f32>| -> Result<()> {
+        hermite::cpu::evaluate_into(&curves, &layout, host, None, None)?;
+        gpu.queue()
+            .write_buffer(&upload, 0, bytemuck::cast_slice(host));
+        Ok(())
+    };
     // Warm up: pipelines, the spans, the first touch of every buffer.
     draw::render(&gpu, &curves, &picture)?;
     let times = interleaved(o.runs, |i| {
@@ -928,9 +930,7 @@ fn render(o: &Options) -> Result<ExitCode> {
                 count(1, &image.rgba);
             }
             2 => {
-                hermite::cpu::evaluate_into(&curves, &layout, &mut host, None, None)?;
-                gpu.queue()
-                    .write_buffer(&upload, 0, bytemuck::cast_slice(&host));
+                upload_samples(&mut host)?;
                 let image = canvas.draw(&gpu, &renderer, &upload, &view, &style)?;
                 count(2, &image.rgba);
             }
@@ -942,9 +942,7 @@ fn render(o: &Options) -> Result<ExitCode> {
             // device buffers, against evaluated on the CPU and uploaded (waited for).
             4 => drop(gpu.evaluate_resident(&curves, &sampling, Derivatives::None)?),
             _ => {
-                hermite::cpu::evaluate_into(&curves, &layout, &mut host, None, None)?;
-                gpu.queue()
-                    .write_buffer(&upload, 0, bytemuck::cast_slice(&host));
+                upload_samples(&mut host)?;
                 gpu.queue().submit([]);
                 gpu.device()
                     .poll(wgpu::PollType::wait_indefinitely())

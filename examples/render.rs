@@ -64,6 +64,7 @@ fn main() -> Result<(), Error> {
     let style = Style::default(); // 1.5 px, a colour per spline
     renderer.draw(
         device,
+        queue,
         &mut encoder,
         &target,
         white,

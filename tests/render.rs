@@ -14,7 +14,7 @@ use std::path::Path;
 
 use common::random::Rng;
 use hermite::gpu::Gpu;
-use hermite::gpu::render::{self, Image, Picture, Style};
+use hermite::gpu::render::{self, Image, Method, Picture, Style};
 use hermite::{Batch, Curves, End, Knots, Sampling};
 
 /// A pixel differs when a channel differs by more than this (of 255): a quarter of full
@@ -50,8 +50,19 @@ fn difference(gpu: &Image, reference: &tiny_skia::Pixmap) -> (usize, usize) {
     (bad, stroked)
 }
 
-/// Draws `curves` on the GPU as `picture` says and with tiny-skia, and compares.
+/// Draws `curves` on the GPU as `picture` says, by triangles and by tiles, and with
+/// tiny-skia, and compares each GPU picture with tiny-skia's.
 fn compare(gpu: &Gpu, curves: &Curves, picture: &Picture, what: &str) {
+    for method in [Method::Triangles, Method::Tiles] {
+        let picture = Picture {
+            method,
+            ..picture.clone()
+        };
+        compare_one(gpu, curves, &picture, &format!("{what}, {method:?}"));
+    }
+}
+
+fn compare_one(gpu: &Gpu, curves: &Curves, picture: &Picture, what: &str) {
     let image = render::render(gpu, curves, picture).unwrap_or_else(|e| panic!("{what}: {e}"));
     let view = render::view_of(curves, picture.size);
     let reference = skia::draw(curves, &view, &picture.style, 1);
@@ -223,6 +234,103 @@ fn graphs_of_one_dimensional_splines_match_tiny_skia() {
         ..Picture::default()
     };
     compare(&gpu, &graphs(), &picture, "1-D graphs");
+}
+
+/// A dense batch (about 30 strokes over each pixel) by tiles, with every binding capped
+/// at 1 MiB so that the batch takes several chunks of pieces, the picture several bands
+/// of rows and the tiles' lists several slices: the same picture as in one pass, and as
+/// tiny-skia's.
+#[test]
+fn tiles_in_chunks_bands_and_slices_match_one_pass_and_tiny_skia() {
+    let Some(mut gpu) = common::gpu() else { return };
+    let curves = hermite::solve(common::random::uniform(2, 800, 16, 7));
+    let picture = Picture {
+        size: [400, 400],
+        sampling: Some(Sampling::per_segment(16)),
+        method: Method::Tiles,
+        ..Picture::default()
+    };
+    let whole = render::render(&gpu, &curves, &picture).unwrap();
+    gpu.set_max_chunk_bytes(Some(1 << 20));
+    let parts = render::render(&gpu, &curves, &picture).unwrap();
+    gpu.set_max_chunk_bytes(None);
+    let differ = whole
+        .rgba
+        .chunks_exact(4)
+        .zip(parts.rgba.chunks_exact(4))
+        .filter(|(a, b)| a.iter().zip(*b).any(|(x, y)| x.abs_diff(*y) > THRESHOLD))
+        .count();
+    // Only where a spline is cut between chunks or slices is it composited twice.
+    assert!(
+        differ * 1000 < whole.rgba.len() / 4,
+        "{differ} pixels differ"
+    );
+    let mut skia = picture.clone();
+    skia.sampling = None;
+    compare_one(&gpu, &curves, &skia, "800 splines");
+    gpu.set_max_chunk_bytes(Some(1 << 20));
+    compare_one(&gpu, &curves, &skia, "800 splines, 1 MiB bindings");
+}
+
+/// Pieces hundreds of pixels long cross many tiles each: a bin block of the usual size
+/// runs past its loop budget and the chunk is binned again in blocks sized for the worst
+/// case; in bindings capped small, lists that overflow one halve their chunk. Straight
+/// splines (two points each, across the picture) sampled once a segment, so
+/// that the polyline is the curve, drawn 24 px wide.
+#[test]
+fn long_pieces_are_binned_again_and_match_tiny_skia() {
+    let Some(mut gpu) = common::gpu() else { return };
+    let mut rng = Rng::new(11);
+    let mut batch = Batch::new(2).unwrap();
+    for _ in 0..6000 {
+        let points = [-1.0, rng.uniform(-1.0, 1.0), 1.0, rng.uniform(-1.0, 1.0)];
+        batch.push(&points, End::Natural, &Knots::Uniform).unwrap();
+    }
+    let picture = Picture {
+        size: [1024, 1024],
+        sampling: Some(Sampling::per_segment(1)),
+        style: Style {
+            line_width: 24.0,
+            ..Style::default()
+        },
+        ..Picture::default()
+    };
+    let curves = hermite::solve(batch);
+    compare(&gpu, &curves, &picture, "6 000 long lines");
+    // Bindings of 512 KiB: 32 bands of rows.
+    gpu.set_max_chunk_bytes(Some(512 << 10));
+    let tiles = Picture {
+        method: Method::Tiles,
+        ..picture
+    };
+    compare_one(&gpu, &curves, &tiles, "6 000 long lines, 512 KiB bindings");
+    // Lines 64 px wide in 1 MiB bindings: a chunk's lists overflow one binding and the
+    // chunk is halved until they fit. (Three points on a line, equally spaced: a straight
+    // spline of two segments.)
+    let mut batch = Batch::new(2).unwrap();
+    for _ in 0..30_000 {
+        let (a, b) = (
+            [-1.0, rng.uniform(-1.0, 1.0)],
+            [1.0, rng.uniform(-1.0, 1.0)],
+        );
+        let points = [a[0], a[1], 0.0, 0.5 * (a[1] + b[1]), b[0], b[1]];
+        batch.push(&points, End::Natural, &Knots::Uniform).unwrap();
+    }
+    gpu.set_max_chunk_bytes(Some(1 << 20));
+    let wide = Picture {
+        size: [256, 256],
+        style: Style {
+            line_width: 64.0,
+            ..Style::default()
+        },
+        ..tiles
+    };
+    compare_one(
+        &gpu,
+        &hermite::solve(batch),
+        &wide,
+        "30 000 lines 64 px wide, 1 MiB bindings",
+    );
 }
 
 /// Many splines in one draw: no segment joins the end of one spline to the start of the

@@ -898,7 +898,7 @@ fn render(o: &Options) -> Result<ExitCode> {
     let upload = gpu.device().create_buffer(&wgpu::BufferDescriptor {
         label: Some("uploaded samples"),
         size: (layout.floats() * 4).max(16) as u64,
-        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
     let mut host = vec![0f32; layout.floats()];

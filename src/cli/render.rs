@@ -29,6 +29,31 @@ pub struct Options {
     /// quarter pixel).
     #[arg(long, value_name = "T", allow_negative_numbers = true)]
     tolerance: Option<f64>,
+    /// The rasteriser: tiles where the strokes cover the picture many times over, else
+    /// triangles (auto); or either.
+    #[arg(long, value_enum, default_value = "auto")]
+    raster: Raster,
+}
+
+/// `--raster`: [`render::Method`].
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum Raster {
+    /// Tiles where the strokes cover the picture 40 times over or more, else triangles.
+    Auto,
+    /// Two triangles per polyline segment, blended by the GPU's rasteriser.
+    Triangles,
+    /// The compute rasteriser: segments binned into tiles, pixels composited front to back.
+    Tiles,
+}
+
+impl From<Raster> for render::Method {
+    fn from(r: Raster) -> Self {
+        match r {
+            Raster::Auto => render::Method::Auto,
+            Raster::Triangles => render::Method::Triangles,
+            Raster::Tiles => render::Method::Tiles,
+        }
+    }
 }
 
 /// `WxH`, each side a whole number (0 is refused later, with the device's limit).
@@ -86,6 +111,7 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         size: o.size,
         style,
         sampling,
+        method: o.raster.into(),
     };
     let image = render::render(&gpu, &curves, &picture)?;
     hermite::io::png::write_into(file, image.width, image.height, &image.rgba)?;

@@ -71,15 +71,20 @@ struct Params {
 // Per pixel of the band, premultiplied colour and opacity composited so far.
 @group(0) @binding(5) var<storage, read_write> accum: array<vec4<f32>>;
 // Where each tile's list starts, then their total, then the flag of a bin invocation
-// that ran past its budget.
-@group(0) @binding(6) var<storage, read_write> starts: array<u32>;
+// that ran past its budget; from `opaque_at()`, whether each tile's pixels are all opaque
+// (the bin passes skip it, so that the chunks behind the first cost little but their
+// count), then whether each 16 x 16 block's are, as `raster` left them (`tile_flags`
+// gathers them).
+@group(0) @binding(6) var<storage, read_write> state: array<u32>;
 // The chunk's pieces in the band's pixels (a, b), and their splines (NONE for the one
 // from a spline's last sample to the next spline's first), written by `bin_count`.
 @group(0) @binding(7) var<storage, read_write> pieces: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> owners: array<u32>;
-// Per tile, its 16 x 16 blocks whose pixels are all opaque: the bin passes skip a tile
-// whose blocks all are, so that the chunks behind the first cost little but their count.
-@group(0) @binding(9) var<storage, read_write> done: array<atomic<u32>>;
+
+// Where the tiles' opacity starts in `state`.
+fn opaque_at() -> u32 {
+    return params.tiles_x * params.tiles_y + 2u;
+}
 
 fn hue_to_rgb(p: f32, q: f32, t0: f32) -> f32 {
     var t = fract(t0);
@@ -147,13 +152,6 @@ fn tile_of(v: f32, n: u32) -> i32 {
 // that fits most batches, and a piece begun past `budget` iterations stops the count and
 // raises the flag after the tile starts, so that the host counts the chunk again in
 // blocks sized for the worst case (the scatter walks as the count did).
-// The 16 x 16 blocks of tile (c, r), fewer at the band's right and bottom edges.
-fn blocks_of(c: u32, r: u32) -> u32 {
-    let w = min(TILE, params.width - c * TILE);
-    let h = min(TILE, params.rows - r * TILE);
-    return ((w + 15u) / 16u) * ((h + 15u) / 16u);
-}
-
 fn walk(g: u32, scatter: bool) {
     let lo = g * params.block;
     let hi = min(lo + params.block, params.pieces);
@@ -169,19 +167,14 @@ fn walk(g: u32, scatter: bool) {
     var r1 = -1;
     var c = 0;
     var c1 = -1;
+    // Whether the piece begun has gone into no tile yet: counted nowhere (its tiles all
+    // opaque), it is marked NONE, so that the scatter passes it by at one load.
+    var unbinned = false;
     loop {
         work += 1u;
         if c <= c1 {
-            let tile = u32(r) * params.tiles_x + u32(c);
-            if atomicLoad(&done[tile]) < blocks_of(u32(c), u32(r)) {
-                let k = tile * params.blocks + g;
-                if scatter {
-                    let at = counts[k];
-                    lists[at] = j - 1u;
-                    counts[k] = at + 1u;
-                } else {
-                    counts[k] += 1u;
-                }
+            if bin(g, c, r, j - 1u, scatter) {
+                unbinned = false;
             }
             c += 1;
             continue;
@@ -205,11 +198,15 @@ fn walk(g: u32, scatter: bool) {
             c1 = min(tile_of(max(xa, xb) + reach, params.tiles_x), i32(params.tiles_x) - 1);
             continue;
         }
+        if unbinned {
+            owners[j - 1u] = NONE;
+            unbinned = false;
+        }
         if j >= hi {
             break;
         }
         if work > params.budget {
-            starts[params.tiles_x * params.tiles_y + 1u] = 1u;
+            state[params.tiles_x * params.tiles_y + 1u] = 1u;
             break;
         }
         // The next piece: its rows of tiles.
@@ -230,10 +227,55 @@ fn walk(g: u32, scatter: bool) {
             if (span & LAST) != 0u {
                 continue;
             }
+            unbinned = true;
         }
-        r = max(tile_of(min(q.y, q.w) - reach, params.tiles_y), 0) - 1;
-        r1 = min(tile_of(max(q.y, q.w) + reach, params.tiles_y), i32(params.tiles_y) - 1);
+        let x0 = max(tile_of(min(q.x, q.z) - reach, params.tiles_x), 0);
+        let x1 = min(tile_of(max(q.x, q.z) + reach, params.tiles_x), i32(params.tiles_x) - 1);
+        let y0 = max(tile_of(min(q.y, q.w) - reach, params.tiles_y), 0);
+        let y1 = min(tile_of(max(q.y, q.w) + reach, params.tiles_y), i32(params.tiles_y) - 1);
+        if x1 - x0 <= 1 && y1 - y0 <= 1 {
+            // Most pieces: a box within 2 x 2 tiles, binned into each in this one step
+            // (one more, on a diagonal, than the rows would give; `raster` skips it).
+            var binned = false;
+            if x0 <= x1 && y0 <= y1 {
+                binned = bin(g, x0, y0, j - 1u, scatter);
+                if x1 > x0 {
+                    binned = bin(g, x1, y0, j - 1u, scatter) || binned;
+                }
+                if y1 > y0 {
+                    binned = bin(g, x0, y1, j - 1u, scatter) || binned;
+                    if x1 > x0 {
+                        binned = bin(g, x1, y1, j - 1u, scatter) || binned;
+                    }
+                }
+            }
+            if !scatter && !binned {
+                owners[j - 1u] = NONE;
+            }
+            unbinned = false;
+            continue;
+        }
+        r = y0 - 1;
+        r1 = y1;
     }
+}
+
+// Piece j of block g into tile (c, r) unless its blocks are all opaque: counted, or
+// (`scatter`) written at the block's next position in the tile's list. Whether it was.
+fn bin(g: u32, c: i32, r: i32, j: u32, scatter: bool) -> bool {
+    let tile = u32(r) * params.tiles_x + u32(c);
+    if state[opaque_at() + tile] != 0u {
+        return false;
+    }
+    let k = tile * params.blocks + g;
+    if scatter {
+        let at = counts[k];
+        lists[at] = j;
+        counts[k] = at + 1u;
+    } else {
+        counts[k] += 1u;
+    }
+    return true;
 }
 
 @compute @workgroup_size(64)
@@ -255,8 +297,29 @@ fn bin_scatter(@builtin(global_invocation_id) id: vec3<u32>) {
 fn tile_starts(@builtin(global_invocation_id) id: vec3<u32>) {
     let tiles = params.tiles_x * params.tiles_y;
     if id.x <= tiles {
-        starts[id.x] = counts[id.x * params.blocks];
+        state[id.x] = counts[id.x * params.blocks];
     }
+}
+
+// After `raster`: a tile is opaque when its blocks all are.
+@compute @workgroup_size(64)
+fn tile_flags(@builtin(global_invocation_id) id: vec3<u32>) {
+    let tiles = params.tiles_x * params.tiles_y;
+    if id.x >= tiles {
+        return;
+    }
+    let per = TILE / 16u;
+    let blocks_x = (params.width + 15u) / 16u;
+    let blocks_y = (params.rows + 15u) / 16u;
+    let bx = (id.x % params.tiles_x) * per;
+    let by = (id.x / params.tiles_x) * per;
+    var all = 1u;
+    for (var y = by; y < min(by + per, blocks_y); y++) {
+        for (var x = bx; x < min(bx + per, blocks_x); x++) {
+            all &= state[opaque_at() + tiles + y * blocks_x + x];
+        }
+    }
+    state[opaque_at() + id.x] = all;
 }
 
 // Four pixels' colour, structure of arrays: premultiplied red, green, blue and opacity.
@@ -320,7 +383,6 @@ var<workgroup> masks: array<array<atomic<u32>, 8>, 3>;
 var<workgroup> open: atomic<u32>;
 var<workgroup> shared_range: vec2<u32>;
 var<workgroup> shared_open: u32;
-var<workgroup> opened: u32;
 
 @compute @workgroup_size(8, 8)
 fn raster(
@@ -349,9 +411,9 @@ fn raster(
     if li == 0u {
         atomicStore(&open, 0u);
         let tile = (wg.y * 16u / TILE) * params.tiles_x + wg.x * 16u / TILE;
-        let start = starts[tile];
+        let start = state[tile];
         let skip = params.slice * SLICE;
-        let stop = max(starts[tile + 1u], start + skip) - skip;
+        let stop = max(state[tile + 1u], start + skip) - skip;
         shared_range = vec2<u32>(max(start, stop - min(stop, SLICE)), stop);
     }
     if li < 24u {
@@ -362,9 +424,7 @@ fn raster(
         atomicAdd(&open, 1u);
     }
     let range = workgroupUniformLoad(&shared_range);
-    if li == 0u {
-        opened = atomicLoad(&open);
-    }
+
     let lo = range.x;
     var k = range.y;
     let reach = params.radius + 0.515;
@@ -436,8 +496,10 @@ fn raster(
         atomicSub(&open, 1u);
     }
     workgroupBarrier();
-    if li == 0u && opened != 0u && atomicLoad(&open) == 0u {
-        atomicAdd(&done[(wg.y * 16u / TILE) * params.tiles_x + wg.x * 16u / TILE], 1u);
+    if li == 0u {
+        let blocks_x = (params.width + 15u) / 16u;
+        let at = params.tiles_x * params.tiles_y + wg.y * blocks_x + wg.x;
+        state[opaque_at() + at] = select(0u, 1u, atomicLoad(&open) == 0u);
     }
     for (var c = 0u; c < 4u; c++) {
         if inside[c] {

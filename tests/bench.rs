@@ -175,8 +175,9 @@ fn bad_options_get_one_line_and_exit_2() {
     }
 }
 
-/// `bench --render` on a tiny batch: one JSON object with every frame's time, the ratios,
-/// and pictures with about as much ink as tiny-skia's.
+/// `bench --render` on a tiny batch: one JSON object with every frame's time (the resident
+/// frame by both rasterisers), the ratios, and pictures with about as much ink as
+/// tiny-skia's.
 #[test]
 fn render_bench_reports_each_path() {
     if common::gpu().is_none() {
@@ -210,6 +211,9 @@ fn render_bench_reports_each_path() {
         "tiny_skia_over_resident",
         "tiny_skia_over_render_end_to_end",
         "render_samples",
+        "resident_frame_other_raster_s",
+        "other_raster_over_resident",
+        "cover",
     ] {
         let v = number(f, key);
         assert!(v.is_finite() && v > 0.0, "{key} = {v} in {f}");
@@ -218,6 +222,8 @@ fn render_bench_reports_each_path() {
         f["host"]["cpu"].is_string() && f["adapter"]["name"].is_string(),
         "{f}"
     );
+    // A sparse picture: triangles chosen, tiles timed beside them.
+    assert_eq!(f["raster"], "triangles", "{f}");
     for ink in f["ink_relative_to_tiny_skia"].as_array().unwrap() {
         let ink = ink.as_f64().unwrap();
         assert!((0.8..1.25).contains(&ink), "ink {ink} in {f}");

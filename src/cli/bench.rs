@@ -872,7 +872,7 @@ fn sweep(o: &Options) -> Result<ExitCode> {
 /// crate (evaluate on the CPU, upload a vertex buffer, draw, read back), (3) tiny-skia
 /// stroking the exact Béziers on the CPU with rayon (one pixmap per thread, composited).
 fn render(o: &Options) -> Result<ExitCode> {
-    use hermite::gpu::render::{self as draw, Canvas, FORMAT, Picture, Renderer, Style};
+    use hermite::gpu::render::{self as draw, Canvas, FORMAT, Method, Picture, Renderer, Style};
     if o.dim < 2 {
         return Err(Error::Invalid(
             "bench --render draws x and y: --dim 2 to 4".into(),
@@ -889,6 +889,16 @@ fn render(o: &Options) -> Result<ExitCode> {
     let style = Style::default();
     let renderer = Renderer::new(gpu.device(), FORMAT)?;
     let canvas = Canvas::new(&gpu, &curves, &layout, o.size)?;
+    // The rasteriser `Method::Auto` picks for the frames, and the other one, timed on the
+    // resident frame as well.
+    let cover = canvas.spans.cover(&view, &style);
+    let (chosen, other) = if cover >= draw::DENSE {
+        (Method::Tiles, Method::Triangles)
+    } else {
+        (Method::Triangles, Method::Tiles)
+    };
+    let mut other_renderer = Renderer::new(gpu.device(), FORMAT)?;
+    other_renderer.set_method(other);
     let threads = rayon::current_num_threads();
     let picture = Picture {
         size: o.size,
@@ -898,12 +908,14 @@ fn render(o: &Options) -> Result<ExitCode> {
     let upload = gpu.device().create_buffer(&wgpu::BufferDescriptor {
         label: Some("uploaded samples"),
         size: (layout.floats() * 4).max(16) as u64,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        usage: wgpu::BufferUsages::VERTEX
+            | wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
     let mut host = vec![0f32; layout.floats()];
     store_loop(&mut host);
-    let mut ink = [0u64; 4];
+    let mut ink = [0u64; 5];
     let mut count = |i: usize, rgba: &[u8]| {
         ink[i] = rgba.iter().map(|&v| u64::from(255 - v)).sum();
     };
@@ -941,12 +953,17 @@ fn render(o: &Options) -> Result<ExitCode> {
             // The two frames' samples alone, without the draw they share: evaluated into
             // device buffers, against evaluated on the CPU and uploaded (waited for).
             4 => drop(gpu.evaluate_resident(&curves, &sampling, Derivatives::None)?),
-            _ => {
+            5 => {
                 upload_samples(&mut host)?;
                 gpu.queue().submit([]);
                 gpu.device()
                     .poll(wgpu::PollType::wait_indefinitely())
                     .map_err(|e| Error::gpu_from("waiting for the upload", e))?;
+            }
+            _ => {
+                let resident = gpu.evaluate_resident(&curves, &sampling, Derivatives::None)?;
+                let image = canvas.draw(&gpu, &other_renderer, &resident.points, &view, &style)?;
+                count(4, &image.rgba);
             }
         }
         Ok(t.elapsed())
@@ -958,6 +975,7 @@ fn render(o: &Options) -> Result<ExitCode> {
         skia,
         resident_samples,
         uploaded_samples,
+        resident_other,
     ] = &times;
     let ratio = |a: &[Duration], b: &[Duration]| Ratio::of(a, b);
     let (vs_upload, vs_skia, command_vs_skia, samples_vs_upload) = (
@@ -990,6 +1008,10 @@ fn render(o: &Options) -> Result<ExitCode> {
         "tiny_skia_over_render_end_to_end": command_vs_skia.median,
         "tiny_skia_over_render_end_to_end_spread": command_vs_skia.spread,
         "ink_relative_to_tiny_skia": ink.map(|v| v as f64 / ink[3].max(1) as f64),
+        "cover": cover, "raster": format!("{chosen:?}").to_lowercase(),
+        "resident_frame_other_raster_s": ms(resident_other),
+        "other_raster_over_resident": ratio(resident_other, resident).median,
+        "other_raster_over_resident_spread": ratio(resident_other, resident).spread,
     });
     if o.json {
         println!("{f}");
@@ -1017,6 +1039,14 @@ fn render(o: &Options) -> Result<ExitCode> {
         ms(resident) * 1e3,
         layout.len(),
         o.samples
+    );
+    println!(
+        "  the same by {:<9}        {:9.1} ms  {:5.2}x the resident frame, by {} (strokes cover the picture {:.0} times over)",
+        format!("{other:?}").to_lowercase(),
+        ms(resident_other) * 1e3,
+        ratio(resident_other, resident).median,
+        format!("{chosen:?}").to_lowercase(),
+        cover
     );
     println!(
         "frame, CPU eval + upload    {:9.1} ms  {:5.2}x the resident frame (±{:.0} %)",

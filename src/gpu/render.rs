@@ -663,6 +663,7 @@ struct Tiles {
     bin_scatter: wgpu::ComputePipeline,
     tile_starts: wgpu::ComputePipeline,
     raster: wgpu::ComputePipeline,
+    tile_flags: wgpu::ComputePipeline,
     scan_blocks: wgpu::ComputePipeline,
     add_blocks: wgpu::ComputePipeline,
     resolve: wgpu::RenderPipeline,
@@ -747,7 +748,6 @@ impl Tiles {
                 entry(6, S::COMPUTE, storage(false)),
                 entry(7, S::COMPUTE, storage(false)),
                 entry(8, S::COMPUTE, storage(false)),
-                entry(9, S::COMPUTE, storage(false)),
             ],
         });
         let resolve_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -810,6 +810,7 @@ impl Tiles {
             bin_scatter: make(&strokes, Some(&compute), "bin_scatter"),
             tile_starts: make(&strokes, Some(&compute), "tile_starts"),
             raster: make(&strokes, Some(&compute), "raster"),
+            tile_flags: make(&strokes, Some(&compute), "tile_flags"),
             scan_blocks: make(&scan, None, "scan_blocks"),
             add_blocks: make(&scan, None, "add_blocks"),
             resolve,
@@ -987,10 +988,12 @@ impl Tiles {
         );
         let pieces = buffer(device, "pieces", take * 16, U::STORAGE);
         let owners = buffer(device, "owners", take * 4, U::STORAGE);
-        let starts = buffer(
+        // The tiles' starts, the total and the flag; the tiles' and blocks' opacity.
+        let blocks = u64::from(width.div_ceil(16) * rows.div_ceil(16));
+        let state = buffer(
             device,
-            "tile starts",
-            (tiles + 2) * 4,
+            "tile state",
+            (2 * tiles + 2 + blocks) * 4,
             U::STORAGE | U::COPY_SRC | U::COPY_DST,
         );
         let readback = buffer(
@@ -1001,14 +1004,21 @@ impl Tiles {
         );
         let mut counts = buffer(device, "tile counts", 16, U::STORAGE | U::COPY_DST);
         let mut lists = buffer(device, "tile lists", 16, U::STORAGE);
-        let done = buffer(device, "opaque blocks", tiles * 4, U::STORAGE | U::COPY_DST);
         let mut encoder = device.create_command_encoder(&Default::default());
         encoder.clear_buffer(&accum, 0, None);
-        encoder.clear_buffer(&done, 0, None);
+        encoder.clear_buffer(&state, 0, None);
         f.queue.submit([encoder.finish()]);
         let mut end = f.spans.samples.saturating_sub(1) as u64;
+        // The front chunk (the batch's last pieces) a quarter of the others: it makes most
+        // tiles opaque, and a short list walks in one slice; the chunks behind it are then
+        // mostly passed over.
+        let mut front = true;
         while end > 0 {
-            let p = take.min(end);
+            let p = if front {
+                (take / 4).max(1).min(end)
+            } else {
+                take.min(end)
+            };
             let first = end - p;
             let blocks = p.div_ceil(block);
             let cells = blocks * tiles + 1;
@@ -1056,10 +1066,9 @@ impl Tiles {
                     counts.as_entire_binding(),
                     lists.as_entire_binding(),
                     accum.as_entire_binding(),
-                    starts.as_entire_binding(),
+                    state.as_entire_binding(),
                     pieces.as_entire_binding(),
                     owners.as_entire_binding(),
-                    done.as_entire_binding(),
                 ];
                 let entries: Vec<_> = resources
                     .into_iter()
@@ -1079,7 +1088,7 @@ impl Tiles {
             let bins = group(&params, &counts, &lists);
             let mut encoder = device.create_command_encoder(&Default::default());
             encoder.clear_buffer(&counts, 0, Some(cells * 4));
-            encoder.clear_buffer(&starts, 0, None);
+            encoder.clear_buffer(&state, 0, Some((tiles + 2) * 4));
             let workgroups = (blocks.div_ceil(64) as u32, 1);
             dispatch(&mut encoder, &self.bin_count, &bins, workgroups);
             self.scan(device, &mut encoder, &counts, cells);
@@ -1089,7 +1098,7 @@ impl Tiles {
                 &bins,
                 ((tiles + 1).div_ceil(64) as u32, 1),
             );
-            encoder.copy_buffer_to_buffer(&starts, 0, &readback, 0, (tiles + 2) * 4);
+            encoder.copy_buffer_to_buffer(&state, 0, &readback, 0, (tiles + 2) * 4);
             let submitted = f.queue.submit([encoder.finish()]);
             let starts_back = read_words(device, submitted, &readback, tiles + 2)?;
             if starts_back[tiles as usize + 1] != 0 && block > safe {
@@ -1131,8 +1140,11 @@ impl Tiles {
                     (width.div_ceil(16), rows.div_ceil(16)),
                 );
             }
+            let flags = (tiles.div_ceil(64) as u32, 1);
+            dispatch(&mut encoder, &self.tile_flags, &bins, flags);
             f.queue.submit([encoder.finish()]);
             end = first;
+            front = false;
         }
         Ok(accum)
     }

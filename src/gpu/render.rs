@@ -1,9 +1,13 @@
-//! Drawing samples as anti-aliased strokes (`shaders/render.wgsl`): a [`Renderer`] draws
-//! the polylines of samples that are already on the device — a [`Resident`](super::Resident)'s, or any
-//! vertex buffer laid out the same way — into a texture view the caller provides, one
-//! instance per polyline segment, expanded on the device into a quad and shaded by its
-//! distance to the segment. [`render`] does the whole picture (bounds, sampling within a
-//! quarter pixel, evaluation on the device, drawing, one readback) for `hermite render`.
+//! Drawing samples as anti-aliased strokes: a [`Renderer`] draws the polylines of samples
+//! that are already on the device — a [`Resident`](super::Resident)'s, or any buffer laid
+//! out the same way — into a texture view the caller provides, by one of two rasterisers
+//! ([`Method`]): triangles (`shaders/render.wgsl`: one instance per polyline segment,
+//! expanded on the device into a quad and shaded by its distance to the segment), or tiles
+//! (`shaders/raster.wgsl`: a compute rasteriser binning the segments into tiles in order and
+//! compositing each pixel front to back until it is opaque), which is faster where strokes
+//! cover the picture many times over. [`render`] does the whole picture (bounds, sampling
+//! within a quarter pixel, evaluation on the device, drawing, one readback) for
+//! `hermite render`.
 
 use wgpu::util::DeviceExt;
 

@@ -15,9 +15,10 @@
 
 // The side of a tile, in pixels (twin of `TILE_PX` in src/gpu/render.rs).
 const TILE: u32 = 64u;
-// Most list entries one invocation of `raster` walks (twin of `SLICE`): llvmpipe ends an
-// invocation's loops after 65 535 iterations, so a longer list takes several dispatches.
-const SLICE: u32 = 57344u;
+// Most list entries one invocation of `raster` may walk (`SLICE` in src/gpu/render.rs,
+// which passes the slice it uses as `slice_len`): llvmpipe ends an invocation's loops after
+// 65 535 iterations, about 279 a batch of 256 entries here, so a longer list takes several
+// dispatches.
 
 // The top bits of a sample's span word: the last and the first sample of its spline. The
 // other bits are the spline's index.
@@ -54,8 +55,10 @@ struct Params {
     band: u32,
     width: u32,
     rows: u32,
-    // Which SLICE of each tile's list `raster` walks, counted from the end.
+    // Which slice of `slice_len` entries of each tile's list `raster` walks, counted from
+    // the end.
     slice: u32,
+    slice_len: u32,
     // Loop iterations a bin invocation may start a piece within (see `walk`).
     budget: u32,
 }
@@ -412,9 +415,9 @@ fn raster(
         atomicStore(&open, 0u);
         let tile = (wg.y * 16u / TILE) * params.tiles_x + wg.x * 16u / TILE;
         let start = state[tile];
-        let skip = params.slice * SLICE;
+        let skip = params.slice * params.slice_len;
         let stop = max(state[tile + 1u], start + skip) - skip;
-        shared_range = vec2<u32>(max(start, stop - min(stop, SLICE)), stop);
+        shared_range = vec2<u32>(max(start, stop - min(stop, params.slice_len)), stop);
     }
     if li < 24u {
         atomicStore(&masks[li / 8u][li % 8u], 0u);

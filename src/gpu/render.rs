@@ -574,8 +574,9 @@ impl Triangles {
 /// The side of a bin tile, in pixels (`TILE` in the shader).
 const TILE_PX: u32 = 64;
 
-/// Most list entries one `raster` dispatch walks per pixel (`SLICE` in the shader).
-const SLICE: u32 = 32_768;
+/// Most list entries one `raster` dispatch walks per pixel: 224 batches of 256, about
+/// 62 500 loop iterations, within llvmpipe's 65 535.
+const SLICE: u32 = 57_344;
 
 /// Loop iterations one invocation of the bin passes may take: llvmpipe ends an
 /// invocation's loops after 65 535, and real GPUs have watchdogs.
@@ -636,8 +637,9 @@ struct Params {
     width: u32,
     rows: u32,
     slice: u32,
+    slice_len: u32,
     budget: u32,
-    pad: [u32; 2],
+    pad: u32,
 }
 
 /// What every band and chunk of one [`Tiles::draw`] shares.
@@ -867,7 +869,9 @@ impl Tiles {
             .max_storage_buffer_binding_size
             .min(limits.max_buffer_size)
             .min(u64::from(u32::MAX))
-            .min(max_binding.unwrap_or(u64::MAX));
+            .min(max_binding.unwrap_or(u64::MAX))
+            / 16
+            * 16;
         let align = u64::from(limits.min_storage_buffer_offset_alignment);
         let [width, height] = view.size;
         // Bands of rows whose composited pixels (16 bytes each) fit one binding.
@@ -969,7 +973,11 @@ impl Tiles {
         let budget = u64::from(BIN_WORK).saturating_sub(worst);
         let safe = (budget / worst).max(1);
         let mut block = BLOCK.max(safe);
-        let most_blocks = ((entries - 1) / tiles).min(65_535 * 64);
+        // Blocks a chunk may hold: their counts within a binding and a scan's 65 535
+        // workgroups, their entries within u32 (a block's walk bins at most 4 a step).
+        let most_blocks = ((entries - 1) / tiles)
+            .min((65_535 * SCAN_BLOCK - 1) / tiles)
+            .min(u64::from(u32::MAX) / (4 * u64::from(BIN_WORK)));
         if most_blocks == 0 || budget == 0 {
             return Err(Error::Invalid(format!(
                 "a picture of {tiles} tiles does not fit this device's {}-byte bindings",
@@ -1017,9 +1025,10 @@ impl Tiles {
         // tiles opaque, and a short list walks in one slice; the chunks behind it are then
         // mostly passed over.
         let mut front = true;
+        let mut front_take = (take / 4).max(1);
         while end > 0 {
             let p = if front {
-                (take / 4).max(1).min(end)
+                front_take.min(take).min(end)
             } else {
                 take.min(end)
             };
@@ -1105,7 +1114,13 @@ impl Tiles {
             encoder.copy_buffer_to_buffer(&state, 0, &readback, 0, (tiles + 2) * 4);
             let submitted = f.queue.submit([encoder.finish()]);
             let starts_back = read_words(device, submitted, &readback, tiles + 2)?;
-            if starts_back[tiles as usize + 1] != 0 && block > safe {
+            if starts_back[tiles as usize + 1] != 0 {
+                if block == safe {
+                    return Err(Error::gpu(format!(
+                        "binding strokes into tiles: a block of {block} pieces ran past its \
+                         loop budget of {budget} iterations"
+                    )));
+                }
                 // A block ran past its budget: count again in blocks sized for the worst.
                 block = safe;
                 take = take.min(most_blocks * block);
@@ -1114,7 +1129,11 @@ impl Tiles {
             let total = u64::from(starts_back[tiles as usize]);
             if total > entries && p > 1 {
                 // Too many entries for one binding: half the pieces, again.
-                take = p / 2;
+                if front {
+                    front_take = p / 2;
+                } else {
+                    take = p / 2;
+                }
                 continue;
             }
             if lists.size() < total * 4 {
@@ -1127,6 +1146,10 @@ impl Tiles {
                 .unwrap_or(0);
             // Scatter, then composite slice by slice from each list's end.
             let slice = SLICE.min((entries / 64) as u32).max(1);
+            let params = Params {
+                slice_len: slice,
+                ..params
+            };
             let mut encoder = device.create_command_encoder(&Default::default());
             dispatch(
                 &mut encoder,

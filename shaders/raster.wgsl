@@ -89,39 +89,6 @@ fn opaque_at() -> u32 {
     return params.tiles_x * params.tiles_y + 2u;
 }
 
-fn hue_to_rgb(p: f32, q: f32, t0: f32) -> f32 {
-    var t = fract(t0);
-    if t < 1.0 / 6.0 {
-        return p + (q - p) * 6.0 * t;
-    }
-    if t < 0.5 {
-        return q;
-    }
-    if t < 2.0 / 3.0 {
-        return p + (q - p) * (2.0 / 3.0 - t) * 6.0;
-    }
-    return p;
-}
-
-// hsl(h, 70 %, 40 %) with h = spline * 137.507764° (what the SVG output uses).
-fn spline_colour(spline: u32) -> vec4<f32> {
-    if params.palette == 1u {
-        return params.solid;
-    }
-    // The golden angle in turns, reduced exactly enough for a few million splines.
-    let h = fract(f32(spline % 65536u) * 0.381966011);
-    let l = 0.4;
-    let s = 0.7;
-    let q = l * (1.0 + s);
-    let p = 2.0 * l - q;
-    return vec4<f32>(
-        hue_to_rgb(p, q, h + 1.0 / 3.0),
-        hue_to_rgb(p, q, h),
-        hue_to_rgb(p, q, h - 1.0 / 3.0),
-        1.0,
-    );
-}
-
 // Sample i in the band's pixels: x and y of dims 2 to 4; for dim 1 the graph (t, x), t
 // beside each span word.
 fn sample_px(i: u32) -> vec2<f32> {
@@ -347,7 +314,7 @@ fn composite(acc: Quad, spline: u32, d2: vec4<f32>) -> Quad {
     if all(cover <= vec4<f32>(0.0)) {
         return acc;
     }
-    let colour = spline_colour(spline);
+    let colour = palette_colour(spline, params.palette, params.solid);
     let a = select(colour.a * cover * (1.0 - acc.a), vec4<f32>(0.0), acc.a >= vec4<f32>(OPAQUE));
     return Quad(acc.r + colour.r * a, acc.g + colour.g * a, acc.b + colour.b * a, acc.a + a);
 }

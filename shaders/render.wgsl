@@ -45,39 +45,6 @@ struct Stroke {
     @location(5) @interpolate(flat) flags: u32,
 }
 
-fn hue_to_rgb(p: f32, q: f32, t0: f32) -> f32 {
-    var t = fract(t0);
-    if t < 1.0 / 6.0 {
-        return p + (q - p) * 6.0 * t;
-    }
-    if t < 0.5 {
-        return q;
-    }
-    if t < 2.0 / 3.0 {
-        return p + (q - p) * (2.0 / 3.0 - t) * 6.0;
-    }
-    return p;
-}
-
-// hsl(h, 70 %, 40 %) with h = spline * 137.507764° (what the SVG output uses).
-fn spline_colour(spline: u32) -> vec4<f32> {
-    if frame.palette == 1u {
-        return frame.solid;
-    }
-    // The golden angle in turns, reduced exactly enough for a few million splines.
-    let h = fract(f32(spline % 65536u) * 0.381966011);
-    let l = 0.4;
-    let s = 0.7;
-    let q = l * (1.0 + s);
-    let p = 2.0 * l - q;
-    return vec4<f32>(
-        hue_to_rgb(p, q, h + 1.0 / 3.0),
-        hue_to_rgb(p, q, h),
-        hue_to_rgb(p, q, h - 1.0 / 3.0),
-        1.0,
-    );
-}
-
 fn pixel(p: vec2<f32>) -> vec2<f32> {
     return (p - frame.centre) * frame.scale + frame.half;
 }
@@ -110,7 +77,7 @@ fn expand(z: vec2<f32>, a: vec2<f32>, b: vec2<f32>, c: vec2<f32>, span: u32, spa
     out.position = vec4<f32>(p.x / frame.size.x * 2.0 - 1.0, 1.0 - p.y / frame.size.y * 2.0, 0.0, 1.0);
     out.local = vec2<f32>(along, across);
     out.len = len;
-    out.colour = spline_colour(span & ~(LAST | FIRST));
+    out.colour = palette_colour(span & ~(LAST | FIRST), frame.palette, frame.solid);
     out.prev = vec2<f32>(dot(pz, u), dot(pz, n));
     out.next = vec2<f32>(dot(pc, u), dot(pc, n));
     out.flags = select(HAS_PREV, 0u, (span & FIRST) != 0u) | select(HAS_NEXT, 0u, (span_b & LAST) != 0u);

@@ -355,6 +355,21 @@ fn map_for_upload(device: &Device, buffers: &[(&wgpu::Buffer, &[u8])]) -> Result
 }
 
 /// A bind group entry for a whole buffer.
+/// A buffer of at least `bytes`, rounded up to 16 (and 16 for nothing), not mapped.
+pub(crate) fn buffer(
+    device: &wgpu::Device,
+    label: &str,
+    bytes: u64,
+    usage: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: bytes.max(16).next_multiple_of(16),
+        usage,
+        mapped_at_creation: false,
+    })
+}
+
 fn bind(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
     wgpu::BindGroupEntry {
         binding,

@@ -15,6 +15,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::buffers::buffer;
 use super::layout::{Chunk, SegmentEntry, TILE, node_floats, pack};
 use super::plan::{Budget, plan};
 use super::stream::{Context, Timings};
@@ -56,20 +57,6 @@ struct Buffers {
     /// Their `MAP_READ` copies; and one for the flags, the deferred counts and the starts.
     readback: [wgpu::Buffer; 4],
     starts_readback: wgpu::Buffer,
-}
-
-fn buffer(
-    device: &wgpu::Device,
-    label: &str,
-    bytes: u64,
-    usage: wgpu::BufferUsages,
-) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(label),
-        size: bytes.max(16).next_multiple_of(16),
-        usage,
-        mapped_at_creation: false,
-    })
 }
 
 /// Sizes of each level of the prefix sum over `n` values: `n`, then its block sums, and

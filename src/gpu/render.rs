@@ -12,6 +12,7 @@
 use wgpu::util::DeviceExt;
 
 use super::Gpu;
+use super::buffers::buffer;
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::sampling::{Derivatives, Layout, Sampling};
@@ -22,6 +23,9 @@ const SHADER: &str = include_str!("../../shaders/render.wgsl");
 
 /// The tile rasteriser's passes: `bin_count`, `tile_starts`, `bin_scatter`, `raster`.
 const RASTER: &str = include_str!("../../shaders/raster.wgsl");
+
+/// The strokes' colours, put before each of the two.
+const PALETTE: &str = include_str!("../../shaders/palette.wgsl");
 
 /// The prefix sum between `bin_count` and `tile_starts`.
 const SCAN: &str = include_str!("../../shaders/scan.wgsl");
@@ -328,6 +332,14 @@ impl Renderer {
         style: &Style,
     ) -> Result<()> {
         style.validate()?;
+        let (n, bytes) = (spans.samples as u64, (spans.samples * spans.dim * 4) as u64);
+        if n > 0 && points.size() < bytes {
+            return Err(Error::Invalid(format!(
+                "the points buffer holds {} bytes, {n} samples of dim {} need {bytes}",
+                points.size(),
+                spans.dim,
+            )));
+        }
         let tiles = match self.method {
             Method::Auto => spans.cover(view, style) >= DENSE,
             Method::Triangles => false,
@@ -374,7 +386,7 @@ impl Triangles {
     fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("render.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+            source: wgpu::ShaderSource::Wgsl(format!("{PALETTE}\n{SHADER}").into()),
         });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("render"),
@@ -507,15 +519,6 @@ impl Triangles {
         });
         let stride = (spans.dim * 4) as u64;
         let n = spans.samples as u64;
-        if n > 0 && points.size() < n * stride {
-            return Err(Error::Invalid(format!(
-                "the points buffer holds {} bytes, {} samples of dim {} need {}",
-                points.size(),
-                n,
-                spans.dim,
-                n * stride
-            )));
-        }
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("strokes"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -695,21 +698,6 @@ fn entry(
     }
 }
 
-/// A buffer of at least `bytes` (rounded up to 16).
-fn buffer(
-    device: &wgpu::Device,
-    label: &str,
-    bytes: u64,
-    usage: wgpu::BufferUsages,
-) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(label),
-        size: bytes.max(16).next_multiple_of(16),
-        usage,
-        mapped_at_creation: false,
-    })
-}
-
 /// One compute pass of `workgroups` (x, y) workgroups.
 fn dispatch(
     encoder: &mut wgpu::CommandEncoder,
@@ -737,7 +725,7 @@ impl Tiles {
             })
         };
         let (strokes, scan, resolve) = (
-            module("raster.wgsl", RASTER),
+            module("raster.wgsl", &format!("{PALETTE}\n{RASTER}")),
             module("scan.wgsl", SCAN),
             module("resolve", RESOLVE),
         );
@@ -849,15 +837,6 @@ impl Tiles {
         let n = spans.samples as u64;
         let floats = spans.dim as u64;
         let words = if spans.dim == 1 { 2 } else { 1 };
-        if n > 0 && points.size() < n * floats * 4 {
-            return Err(Error::Invalid(format!(
-                "the points buffer holds {} bytes, {} samples of dim {} need {}",
-                points.size(),
-                n,
-                spans.dim,
-                n * floats * 4
-            )));
-        }
         if n > 1 && !points.usage().contains(U::STORAGE) {
             return Err(Error::Invalid(
                 "the points buffer needs STORAGE usage: the renderer reads it in compute passes"

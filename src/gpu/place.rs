@@ -36,7 +36,7 @@ struct PlaceParams {
 }
 
 /// Values one workgroup of `scan_blocks` scans (twin of `SCAN_BLOCK`).
-const SCAN_BLOCK: usize = 1024;
+pub(super) const SCAN_BLOCK: usize = 1024;
 
 /// The device buffers of a call, sized for its largest chunk.
 struct Buffers {
@@ -61,7 +61,7 @@ struct Buffers {
 
 /// Sizes of each level of the prefix sum over `n` values: `n`, then its block sums, and
 /// so on up to a level of one block.
-fn scan_levels(n: usize) -> Vec<usize> {
+pub(super) fn scan_levels(n: usize) -> Vec<usize> {
     let mut levels = vec![n];
     while *levels.last().expect("non-empty") > SCAN_BLOCK {
         levels.push(levels.last().expect("non-empty").div_ceil(SCAN_BLOCK));

@@ -13,6 +13,7 @@ use wgpu::util::DeviceExt;
 
 use super::Gpu;
 use super::buffers::buffer;
+use super::place::{SCAN_BLOCK, scan_levels};
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::sampling::{Derivatives, Layout, Sampling};
@@ -357,6 +358,35 @@ impl Renderer {
     }
 }
 
+/// What both rasterisers' shaders take from a view and a style: data to pixels
+/// (`(p - centre) * scale + half`, y down), half the line width, and the palette (1 and
+/// `solid` for one colour, 0 for the hues).
+struct Look {
+    centre: [f32; 2],
+    scale: [f32; 2],
+    half: [f32; 2],
+    radius: f32,
+    palette: u32,
+    solid: [f32; 4],
+}
+
+impl Look {
+    fn of(view: &View, style: &Style) -> Self {
+        let (palette, solid) = match style.palette {
+            Palette::Hues => (0, [0.0; 4]),
+            Palette::Solid(c) => (1, c),
+        };
+        Look {
+            centre: view.centre.map(|c| c as f32),
+            scale: [view.scale as f32, -view.scale as f32],
+            half: view.size.map(|s| 0.5 * s as f32),
+            radius: 0.5 * style.line_width,
+            palette,
+            solid,
+        }
+    }
+}
+
 /// The shader's `Frame`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -490,19 +520,16 @@ impl Triangles {
         view: &View,
         style: &Style,
     ) -> Result<()> {
-        let solid = match style.palette {
-            Palette::Hues => [0.0; 4],
-            Palette::Solid(c) => c,
-        };
+        let look = Look::of(view, style);
         let frame = Uniforms {
-            centre: view.centre.map(|c| c as f32),
-            scale: [view.scale as f32, -view.scale as f32],
-            half: view.size.map(|s| 0.5 * s as f32),
+            centre: look.centre,
+            scale: look.scale,
+            half: look.half,
             size: view.size.map(|s| s as f32),
-            radius: 0.5 * style.line_width,
-            palette: u32::from(matches!(style.palette, Palette::Solid(_))),
+            radius: look.radius,
+            palette: look.palette,
             pad: [0; 2],
-            solid,
+            solid: look.solid,
         };
         let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("frame"),
@@ -588,9 +615,6 @@ const BIN_WORK: u32 = 60_000;
 /// Pieces per invocation of the bin passes unless a block runs past its budget: about
 /// 4 iterations a piece on the pictures measured, a sixth of `BIN_WORK`.
 const BLOCK: u64 = 4096;
-
-/// Values one workgroup of `scan_blocks` scans (`SCAN_BLOCK` in `shaders/scan.wgsl`).
-const SCAN_BLOCK: u64 = 1024;
 
 /// The render pass that puts the composited strokes on the caller's target: a triangle
 /// over the whole target, each fragment its pixel's premultiplied colour, blended over
@@ -863,10 +887,7 @@ impl Tiles {
                 "a picture {width} pixels wide does not fit this device's {binding}-byte bindings"
             )));
         }
-        let solid = match style.palette {
-            Palette::Hues => [0.0; 4],
-            Palette::Solid(c) => c,
-        };
+        let look = Look::of(view, style);
         let frame = Frame {
             device,
             queue,
@@ -877,12 +898,12 @@ impl Tiles {
             floats,
             words,
             base: Params {
-                solid,
-                centre: view.centre.map(|c| c as f32),
-                scale: [view.scale as f32, -view.scale as f32],
-                half: view.size.map(|s| 0.5 * s as f32),
-                radius: 0.5 * style.line_width,
-                palette: u32::from(matches!(style.palette, Palette::Solid(_))),
+                solid: look.solid,
+                centre: look.centre,
+                scale: look.scale,
+                half: look.half,
+                radius: look.radius,
+                palette: look.palette,
                 dim: spans.dim as u32,
                 width,
                 ..Params::default()
@@ -955,7 +976,7 @@ impl Tiles {
         // Blocks a chunk may hold: their counts within a binding and a scan's 65 535
         // workgroups, their entries within u32 (a block's walk bins at most 4 a step).
         let most_blocks = ((entries - 1) / tiles)
-            .min((65_535 * SCAN_BLOCK - 1) / tiles)
+            .min((65_535 * SCAN_BLOCK as u64 - 1) / tiles)
             .min(u64::from(u32::MAX) / (4 * u64::from(BIN_WORK)));
         if most_blocks == 0 || budget == 0 {
             return Err(Error::Invalid(format!(
@@ -1165,17 +1186,18 @@ impl Tiles {
         data: &wgpu::Buffer,
         n: u64,
     ) {
-        let mut levels = vec![n];
-        while *levels.last().expect("non-empty") > SCAN_BLOCK {
-            levels.push(levels.last().expect("non-empty").div_ceil(SCAN_BLOCK));
-        }
+        let levels: Vec<u64> = scan_levels(n as usize)
+            .into_iter()
+            .map(|l| l as u64)
+            .collect();
+        let block = SCAN_BLOCK as u64;
         let sums: Vec<wgpu::Buffer> = levels
             .iter()
             .map(|&len| {
                 buffer(
                     device,
                     "block sums",
-                    len.div_ceil(SCAN_BLOCK) * 4,
+                    len.div_ceil(block) * 4,
                     wgpu::BufferUsages::STORAGE,
                 )
             })
@@ -1213,7 +1235,7 @@ impl Tiles {
                 (
                     group(&self.scan_blocks),
                     group(&self.add_blocks),
-                    len.div_ceil(SCAN_BLOCK) as u32,
+                    len.div_ceil(block) as u32,
                 )
             })
             .collect();

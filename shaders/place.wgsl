@@ -15,9 +15,10 @@ override DERIVATIVES: u32 = 0u;  // the order of derivatives written besides pos
 const LAST_SEGMENT: u32 = 0x80000000u;
 // In a segment's count: its samples were placed at uniform steps (the fallback).
 const UNIFORM: u32 = 0x80000000u;
-// Twins of DENSITY_STEPS, TRIES and MAX_PER_SEGMENT in src/tolerance.rs.
+// Twins of DENSITY_STEPS, TRIES, LINEAR and MAX_PER_SEGMENT in src/tolerance.rs.
 const STEPS: u32 = 16u;
 const TRIES: u32 = 24u;
+const LINEAR: u32 = 3u;
 const MAX_PER_SEGMENT: u32 = 65536u;
 // The loop iterations one invocation may take. llvmpipe ends every loop of an invocation
 // once 65 535 iterations have passed in all its loops together, and counts them per SIMD
@@ -257,8 +258,9 @@ fn worst_piece(l: Local, n: u32, total: f32, stop: f32) -> f32 {
 }
 
 // The segment's sample count | UNIFORM, or 0 where it needs more than MAX_PER_SEGMENT:
-// grown from the density's count to one that passes, then the smallest that passes above
-// the last that failed (or the first count), by bisection, as `Local::place` does.
+// the density's count and the LINEAR after it tried one by one (each walk stopping at its
+// first piece over the tolerance), then grown to one that passes and the smallest that
+// passes above the last that failed found by bisection, as `Local::place` does.
 // `l` is scaled by `scale()`.
 fn decide(l: Local) -> u32 {
     let total = integral(l);
@@ -274,7 +276,8 @@ fn decide(l: Local) -> u32 {
         if work + n > LANE_WORK {
             return DEFERRED;
         }
-        let w = worst_piece(l, n, total, 16.0 * squared);
+        let linear = n < first + LINEAR;
+        let w = worst_piece(l, n, total, select(16.0 * squared, squared, linear));
         if w <= squared {
             // At most log2(MAX_PER_SEGMENT) steps.
             while n - failed > 1u {
@@ -291,8 +294,12 @@ fn decide(l: Local) -> u32 {
             return checked_count(n);
         }
         failed = n;
-        let grown = u32(ceil(f32(n) * min(sqrt(sqrt(w / squared)), 2.0)));
-        n = max(grown, n + 1u);
+        if linear {
+            n += 1u;
+        } else {
+            let grown = u32(ceil(f32(n) * min(sqrt(sqrt(w / squared)), 2.0)));
+            n = max(grown, n + 1u);
+        }
     }
     let most = sqrt(max(vdot(d2(l, 0.0), d2(l, 0.0)), vdot(d2(l, 1.0), d2(l, 1.0))));
     let uniform = max(u32(ceil(sqrt(most / (8.0 * t)))), 1u);

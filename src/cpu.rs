@@ -8,7 +8,7 @@ use crate::basis::{bases, bases_d1, bases_d2, combine, table};
 use crate::curves::Curves;
 use crate::error::Result;
 use crate::samples::{ChunkOut, Samples, Sink, ensure_fits};
-use crate::sampling::{Derivatives, Extrapolate, Layout, Parameters, Sampling, segment_of};
+use crate::sampling::{Derivatives, Layout, Sampling, segment_of};
 use crate::solve::split_runs;
 
 /// Samples in one piece of [`stream`]: about 16 MB of 2-D positions.
@@ -74,13 +74,12 @@ fn evaluate_window(
     offsets: &[usize],
     out: Out<'_, f32>,
 ) {
-    let samples_per_segment = match (&layout.sampling, layout.given()) {
-        (Sampling::PerSegment(per), _) => *per,
-        (_, Some((parameters, extrapolate))) => {
+    let samples_per_segment = match &layout.sampling {
+        Sampling::PerSegment(per) => *per,
+        _ => {
             let round = |v: f64| v as f32;
-            return crate::with_dim!(curves.dim(), D => at::<D, f32>(curves, parameters, extrapolate, first, offsets, out, round));
+            return crate::with_dim!(curves.dim(), D => at::<D, f32>(curves, layout, first, offsets, out, round));
         }
-        (_, None) => unreachable!("a layout not per segment has its parameters"),
     };
     let table = table(samples_per_segment);
     let per = samples_per_segment as usize;
@@ -213,18 +212,17 @@ pub(crate) fn reference_in(curves: &Curves, layout: Layout) -> Result<Samples<f6
         derivatives: derivatives.as_deref_mut(),
         second_derivatives: second_derivatives.as_deref_mut(),
     };
-    match (&layout.sampling, layout.given()) {
-        (Sampling::PerSegment(per), _) => {
+    match &layout.sampling {
+        Sampling::PerSegment(per) => {
             let per = *per as usize;
             crate::with_dim!(curves.dim(), D => drive::<D, f64>(curves, 0, per, &layout.offsets, o, |c, o| {
                 exact(per, c, o)
             }));
         }
-        (_, Some((parameters, extrapolate))) => {
+        _ => {
             let offsets = &layout.offsets;
-            crate::with_dim!(curves.dim(), D => at::<D, f64>(curves, parameters, extrapolate, 0, offsets, o, |v| v));
+            crate::with_dim!(curves.dim(), D => at::<D, f64>(curves, layout, 0, offsets, o, |v| v));
         }
-        (_, None) => unreachable!("a layout not per segment has its parameters"),
     }
     Ok(out)
 }
@@ -295,14 +293,14 @@ fn drive<const D: usize, T>(
         });
 }
 
-/// Splines `first..` at their given parameters (`offsets` a window of the layout's), in
-/// f64, each value converted by `convert`: the segment found by [`segment_of`] after
-/// [`Extrapolate::place`], `u = (t - x_k) / h_k`, and the Hermite form and its
-/// derivatives there; NaN where the parameter is outside the knots and `Nan` is asked for.
+/// Splines `first..` at the parameters of `layout` (given or placed; `offsets` a window of
+/// the layout's), in f64, each value converted by `convert`: `u = (t - x_k) / h_k` in the
+/// segment `k` the sample was placed in, or, for given parameters, the one [`segment_of`]
+/// finds after [`Extrapolate::place`](crate::sampling::Extrapolate::place), and the Hermite form and its derivatives there;
+/// NaN where a given parameter is outside the knots and `Nan` is asked for.
 fn at<const D: usize, T>(
     curves: &Curves,
-    parameters: &Parameters,
-    extrapolate: Extrapolate,
+    layout: &Layout,
     first: usize,
     offsets: &[usize],
     out: Out<'_, T>,
@@ -310,33 +308,54 @@ fn at<const D: usize, T>(
 ) where
     T: bytemuck::Pod + Send,
 {
+    let (parameters, extrapolate) = layout
+        .given()
+        .expect("a layout not per segment has its parameters");
     out.split(offsets, D)
         .into_par_iter()
         .for_each(|(splines, o)| {
             let (points, mut d1, mut d2) = (o.points, o.derivatives, o.second_derivatives);
             let mut at = 0;
+            let mut emit = |x: &[f64], p: &[f64], m: &[f64], k: usize, u: Option<f64>| {
+                let h = x[k + 1] - x[k];
+                let w = u.unwrap_or(f64::NAN);
+                let arrays = [Some(&mut *points), d1.as_deref_mut(), d2.as_deref_mut()];
+                let orders = [(bases(w), 1.0), (bases_d1(w), h), (bases_d2(w), h * h)];
+                for (array, (w, scale)) in arrays.into_iter().zip(orders) {
+                    let Some(array) = array else { continue };
+                    for c in 0..D {
+                        let (p0, p1) = (p[k * D + c], p[(k + 1) * D + c]);
+                        let (m0, m1) = (h * m[k * D + c], h * m[(k + 1) * D + c]);
+                        let v = combine(w, p0, m0, m1, p1) / scale;
+                        array[at * D + c] = convert(if u.is_some() { v } else { f64::NAN });
+                    }
+                }
+                at += 1;
+            };
             for s in splines.start + first..splines.end + first {
                 let (x, p, m) = (curves.knots(s), curves.points(s), curves.slopes(s));
-                for &t in parameters.spline(s) {
-                    let placed = extrapolate.place(x, curves.is_closed(s), t);
-                    let (k, u) = placed.map_or((0, f64::NAN), |t| {
-                        let k = segment_of(x, t);
-                        (k, (t - x[k]) / (x[k + 1] - x[k]))
-                    });
-                    let h = x[k + 1] - x[k];
-                    let arrays = [Some(&mut *points), d1.as_deref_mut(), d2.as_deref_mut()];
-                    let orders = [(bases(u), 1.0), (bases_d1(u), h), (bases_d2(u), h * h)];
-                    for (array, (w, scale)) in arrays.into_iter().zip(orders) {
-                        let Some(array) = array else { continue };
-                        for c in 0..D {
-                            let (p0, p1) = (p[k * D + c], p[(k + 1) * D + c]);
-                            let (m0, m1) = (h * m[k * D + c], h * m[(k + 1) * D + c]);
-                            let v = combine(w, p0, m0, m1, p1) / scale;
-                            array[at * D + c] =
-                                convert(if placed.is_some() { v } else { f64::NAN });
+                let ts = parameters.spline(s);
+                if let Some(placement) = &layout.placement {
+                    // Placed: the segments' first samples say where each sample lies, so
+                    // no search.
+                    let g = curves.node_offsets()[s] - s;
+                    let starts = &placement.segments[g..=g + curves.segments(s)];
+                    for (k, run) in starts.windows(2).enumerate() {
+                        let h = x[k + 1] - x[k];
+                        let run = run[0] - layout.offsets[s]..run[1] - layout.offsets[s];
+                        for &t in &ts[run] {
+                            emit(x, p, m, k, Some((t - x[k]) / h));
                         }
                     }
-                    at += 1;
+                    continue;
+                }
+                for &t in ts {
+                    let placed = extrapolate.place(x, curves.is_closed(s), t);
+                    let (k, u) = placed.map_or((0, None), |t| {
+                        let k = segment_of(x, t);
+                        (k, Some((t - x[k]) / (x[k + 1] - x[k])))
+                    });
+                    emit(x, p, m, k, u);
                 }
             }
         });

@@ -31,19 +31,22 @@
 //! each at the larger of the density at its two ends (a step's midpoint can sit on an
 //! inflection, where the density vanishes, and would get no samples however many the
 //! segment had), and inverted piecewise-linearly. The count starts at the density's,
-//! `ceil(∫ / sqrt(8 T))`; every piece is then checked against the bound above (squared, so
-//! that a check takes a division and no square root; in units of `T` where `T` is over 1,
-//! so that its square stays within f32's range on the device), and while one fails the
-//! count grows by the square root of the worst piece's excess over `T` (a piece's bound
-//! goes with its length squared; at least by one, at most twofold, so the check of a try
-//! stops at the first piece past `4 T`). The count is then the smallest that passes above
-//! the last that failed (or above the first count less one), by bisection: a boundary of
-//! the pass/fail comparison (n passes, n − 1 fails or is below the density's count), not
-//! the end of a path of guesses, so that the device's placement in f32
-//! (`shaders/place.wgsl`) lands on the same count but where a piece ties the threshold.
-//! After [`TRIES`] counts grown, or past [`MAX_PER_SEGMENT`], it falls back to uniform
-//! steps by the full bound, `n = ceil(sqrt(max |c''| / (8 T)))`, which always passes. More
-//! than [`MAX_PER_SEGMENT`] samples in one segment is an error.
+//! `ceil(∫ / sqrt(8 T))`; every piece is then checked against the bound above (squared and
+//! as a ratio, so that a check takes a multiplication, no division and no square root; in
+//! units of `T` where `T` is over 1, so that its square stays within f32's range on the
+//! device). The next [`LINEAR`] counts are tried one by one, each walk stopping at its
+//! first piece over `T` (on random splines two thirds of the segments need one to three
+//! more samples than the density's count, and a failing walk costs half a passing one on
+//! average). Past those, while a count fails, it grows by the square root of the worst
+//! piece's excess over `T` (a piece's bound goes with its length squared; at least by one,
+//! at most twofold, so the check of a try stops at the first piece past `4 T`), and the
+//! count is then the smallest that passes above the last that failed, by bisection. Either
+//! way the count is a boundary of the pass/fail comparison (n passes, n − 1 fails or is
+//! below the density's count), not the end of a path of guesses, so that the device's
+//! placement in f32 (`shaders/place.wgsl`) lands on the same count but where a piece ties
+//! the threshold. After [`TRIES`] counts, or past [`MAX_PER_SEGMENT`], it falls back to
+//! uniform steps by the full bound, `n = ceil(sqrt(max |c''| / (8 T)))`, which always
+//! passes. More than [`MAX_PER_SEGMENT`] samples in one segment is an error.
 //! Pieces are checked against [`checked_against`]`(T)`, a hair under `T`.
 
 use crate::curves::Curves;
@@ -56,8 +59,12 @@ pub const MAX_PER_SEGMENT: usize = 1 << 16;
 /// Steps on which the density integral is taken.
 pub const DENSITY_STEPS: usize = 16;
 
-/// Counts grown before the uniform fallback.
+/// Counts tried before the uniform fallback.
 pub const TRIES: usize = 24;
+
+/// Counts tried one by one, from the density's, before the count grows by the worst
+/// piece's excess.
+pub const LINEAR: usize = 3;
 
 /// The tolerance each piece is checked against: `T` less 1/1024 of it, here in f64 as on
 /// the device in f32 (`shaders/place.wgsl`), so that rounding in the bound's arithmetic
@@ -139,7 +146,8 @@ impl<const D: usize> Local<D> {
     /// chord.
     pub fn piece_bound(&self, a: f64, b: f64) -> f64 {
         let poly = Poly::of(self, 1.0);
-        poly.bound_squared(&poly.ends(a), &poly.ends(b)).sqrt()
+        let (num, den) = poly.bound_ratio(&poly.ends(a), &poly.ends(b));
+        (num / den).sqrt()
     }
 
     /// The local parameters of the segment's samples within `tolerance` (the first is 0;
@@ -163,25 +171,30 @@ impl<const D: usize> Local<D> {
             cumulative[i + 1] = cumulative[i] + step / DENSITY_STEPS as f64;
         }
         let total = cumulative[DENSITY_STEPS];
-        // The square of the largest piece bound of n samples, placed into `out`; the walk
-        // stops at the first piece past `stop` (a square too).
-        let worst = |n: usize, stop: f64, out: &mut Vec<f64>| {
+        let cumulative = Cumulative::new(cumulative);
+        // The walk of n samples, placed into `out`: it stops at the first piece whose
+        // bound (squared) is past `stop`, returning it; else it returns the largest where
+        // `track`, or 0.
+        let walk = |n: usize, stop: f64, track: bool, out: &mut Vec<f64>| {
             out.clear();
             out.push(0.0);
-            let mut cursor = Cursor::default();
+            let mut cursor = 0;
             let mut ends = poly.ends(0.0);
             let mut worst: f64 = 0.0;
             let each = total / n as f64;
             for j in 1..=n {
                 let u = if j < n {
-                    cursor.invert(&cumulative, each * j as f64)
+                    cumulative.invert(&mut cursor, each * j as f64)
                 } else {
                     1.0
                 };
                 let next = poly.ends(u);
-                worst = worst.max(poly.bound_squared(&ends, &next));
-                if worst > stop {
-                    return worst;
+                let (num, den) = poly.bound_ratio(&ends, &next);
+                if num > stop * den {
+                    return num / den;
+                }
+                if track && num > worst * den {
+                    worst = num / den;
                 }
                 if j < n {
                     out.push(u);
@@ -190,8 +203,8 @@ impl<const D: usize> Local<D> {
             }
             worst
         };
-        // Grow from the density's count to one that passes (past 4 T the count doubles
-        // whatever the rest of the pieces hold), then bisect for the smallest that passes
+        // From the density's count, one by one, then growing (past 4 T the count doubles
+        // whatever the rest of the pieces hold) and bisecting for the smallest that passes
         // above the last that failed. The count is the boundary of the pass/fail
         // comparison above the first count (n passes, n - 1 fails or is below it), not the
         // end of a path of guesses, so the device's f32 lands on the same count but where
@@ -202,27 +215,36 @@ impl<const D: usize> Local<D> {
             if n > MAX_PER_SEGMENT {
                 break;
             }
-            let w = worst(n, 16.0 * squared, out);
+            let linear = n < first + LINEAR;
+            let w = if linear {
+                walk(n, squared, false, out)
+            } else {
+                walk(n, 16.0 * squared, true, out)
+            };
             if w <= squared {
                 // At most log2(MAX_PER_SEGMENT) steps.
                 while n - failed > 1 {
                     let mid = failed + (n - failed) / 2;
-                    if worst(mid, squared, out) <= squared {
+                    if walk(mid, squared, false, out) <= squared {
                         n = mid;
                     } else {
                         failed = mid;
                     }
                 }
                 if out.len() != n {
-                    worst(n, f64::INFINITY, out);
+                    walk(n, f64::INFINITY, false, out);
                 }
                 return Ok(());
             }
             failed = n;
             // A piece's bound goes with its length squared: grow by the root of the
             // excess, at least by one, at most twofold.
-            let grown = (n as f64 * (w / squared).sqrt().sqrt().min(2.0)).ceil() as usize;
-            n = grown.max(n + 1);
+            n = if linear {
+                n + 1
+            } else {
+                let grown = (n as f64 * (w / squared).sqrt().sqrt().min(2.0)).ceil() as usize;
+                grown.max(n + 1)
+            };
         }
         let most = norm(self.d2(0.0)).max(norm(self.d2(1.0)));
         let n = ((most / (8.0 * tolerance)).sqrt().ceil() as usize).max(1);
@@ -246,12 +268,13 @@ struct Poly<const D: usize> {
 }
 
 /// What a piece bound needs at one end of a piece: its parameter, point (less `p0`),
-/// `c'` and `c''`.
+/// `c'`, `c''` and `|c''|²`.
 struct Ends<const D: usize> {
     u: f64,
     point: [f64; D],
     d1: [f64; D],
     d2: [f64; D],
+    d2_squared: f64,
 }
 
 impl<const D: usize> Poly<D> {
@@ -272,11 +295,13 @@ impl<const D: usize> Poly<D> {
     }
 
     fn ends(&self, u: f64) -> Ends<D> {
+        let d2 = self.d2(u);
         Ends {
             u,
             point: std::array::from_fn(|c| ((self.c3[c] * u + self.c2[c]) * u + self.c1[c]) * u),
             d1: self.d1(u),
-            d2: self.d2(u),
+            d2,
+            d2_squared: dot(d2, d2),
         }
     }
 
@@ -299,13 +324,15 @@ impl<const D: usize> Poly<D> {
     }
 
     /// The square of the bound of the module's proof on the distance between the piece
-    /// `[a.u, b.u]` and its chord: no square root, so that a check costs a division.
-    fn bound_squared(&self, a: &Ends<D>, b: &Ends<D>) -> f64 {
+    /// `[a.u, b.u]` and its chord, as a ratio `(num, den)` with `den > 0`: no square root,
+    /// and no division, so that a check against a threshold costs a multiplication.
+    #[inline(always)]
+    fn bound_ratio(&self, a: &Ends<D>, b: &Ends<D>) -> (f64, f64) {
         let delta = b.u - a.u;
         let k = delta * delta / 8.0;
         let k2 = k * k;
         let (ca, cb) = (a.d2, b.d2);
-        let full = k2 * dot(ca, ca).max(dot(cb, cb));
+        let full = (k2 * a.d2_squared.max(b.d2_squared), 1.0);
         if D == 1 {
             return full;
         }
@@ -314,15 +341,20 @@ impl<const D: usize> Poly<D> {
         if dd.is_nan() || dd <= 0.0 {
             return full;
         }
-        // d · c'(u) >= 0 on [a, b]: at both ends and where its derivative d · c'' vanishes.
+        // d · c'(u) >= 0 on [a, b]: at both ends, and at the minimum of this quadratic,
+        // where its derivative d · c'' (affine, ga at a, gb at b) rises through zero:
+        // there it is qa - δ ga² / (2 (gb - ga)).
         let (ga, gb) = (dot(d, ca), dot(d, cb));
-        let mut lowest = dot(d, a.d1).min(dot(d, b.d1));
-        if (ga < 0.0) != (gb < 0.0) && ga != gb {
-            let u = a.u + delta * ga / (ga - gb);
-            lowest = lowest.min(dot(d, self.d1(u)));
-        }
-        if lowest < 0.0 {
+        let (qa, qb) = (dot(d, a.d1), dot(d, b.d1));
+        if qa < 0.0 || qb < 0.0 || (ga < 0.0 && gb > 0.0 && 2.0 * qa * (gb - ga) < delta * ga * ga)
+        {
             return full;
+        }
+        if D == 2 {
+            // |P v|² |d|² = (v × d)²: no cancellation.
+            let cross = |v: [f64; D]| v[0] * d[1] - v[1] * d[0];
+            let (xa, xb) = (cross(ca), cross(cb));
+            return (k2 * (xa * xa).max(xb * xb), dd);
         }
         // |P v|² with P the projection off d, formed as a vector (no cancellation).
         let inverse = 1.0 / dd;
@@ -330,34 +362,39 @@ impl<const D: usize> Poly<D> {
             let s = along * inverse;
             (0..D).map(|c| (v[c] - s * d[c]).powi(2)).sum::<f64>()
         };
-        k2 * perp(ca, ga).max(perp(cb, gb))
+        (k2 * perp(ca, ga).max(perp(cb, gb)), 1.0)
     }
 }
 
-/// Where the inversion of the cumulative density stands: the step its last goal fell in.
-/// Goals come in increasing order within a walk, so each looks on from there.
-#[derive(Default)]
-struct Cursor {
-    step: usize,
+/// The cumulative density on [`DENSITY_STEPS`] steps, with each step's reciprocal width
+/// (0 for an empty step), inverted piecewise-linearly.
+struct Cumulative {
+    at: [f64; DENSITY_STEPS + 1],
+    inverse: [f64; DENSITY_STEPS],
 }
 
-impl Cursor {
-    /// The `u` at which the piecewise-linear cumulative density reaches `target`: in the
-    /// first step whose end reaches it (the last step taking any rounding beyond).
-    fn invert(&mut self, cumulative: &[f64; DENSITY_STEPS + 1], target: f64) -> f64 {
+impl Cumulative {
+    fn new(at: [f64; DENSITY_STEPS + 1]) -> Self {
+        let inverse = std::array::from_fn(|i| {
+            let width = at[i + 1] - at[i];
+            if width > 0.0 { 1.0 / width } else { 0.0 }
+        });
+        Cumulative { at, inverse }
+    }
+
+    /// The `u` at which the cumulative density reaches `target`: in the first step whose
+    /// end reaches it (the last step taking any rounding beyond), looked for from
+    /// `cursor`, the step the last target fell in (targets come in increasing order
+    /// within a walk).
+    fn invert(&self, cursor: &mut usize, target: f64) -> f64 {
         if target <= 0.0 {
             return 0.0;
         }
-        while self.step + 1 < DENSITY_STEPS && cumulative[self.step + 1] < target {
-            self.step += 1;
+        while *cursor + 1 < DENSITY_STEPS && self.at[*cursor + 1] < target {
+            *cursor += 1;
         }
-        let i = self.step;
-        let (lo, hi) = (cumulative[i], cumulative[i + 1]);
-        let within = if hi > lo {
-            (target - lo) / (hi - lo)
-        } else {
-            0.0
-        };
+        let i = *cursor;
+        let within = (target - self.at[i]) * self.inverse[i];
         ((i as f64 + within.clamp(0.0, 1.0)) / DENSITY_STEPS as f64).min(1.0)
     }
 }

@@ -893,7 +893,7 @@ fn tolerance_scan_over_a_million_segments() {
 
 /// A tolerance that would need more than 65 536 samples in a segment is one error naming
 /// the spline and segment, from the device (refused at once) as from the host (a search
-/// too long for the device, deferred to it); segments needing thousands of samples are
+/// too long for the device, deferred to it); segments needing over 8 000 samples are
 /// placed and evaluated on the host, exactly as the CPU path places them.
 #[test]
 fn tolerance_too_fine_for_the_device() {
@@ -912,15 +912,15 @@ fn tolerance_too_fine_for_the_device() {
             "{t}: {e}"
         );
     }
-    // Thousands of samples a segment: the device's search would be too long, so the host
-    // places these segments.
-    let sampling = Sampling::Tolerance(1e-8);
+    // Over 8 000 samples a segment: more than the device's search may walk (its
+    // LANE_WORK), so the host places these segments.
+    let sampling = Sampling::Tolerance(1e-9);
     let got = gpu
         .evaluate(&curves, &sampling, Derivatives::Second)
         .unwrap();
     let host = hermite::Layout::new(&curves, &sampling, Derivatives::None).unwrap();
     assert!(
-        counts(&host).iter().all(|&n| n > 2000),
+        counts(&host).iter().all(|&n| n > 8000),
         "{:?}",
         counts(&host)
     );
@@ -931,7 +931,7 @@ fn tolerance_too_fine_for_the_device() {
     );
     assert_matches_reference(&curves, &got, "deferred");
     let (far, _) = hermite::check::polyline_distance(&curves, &got.layout).unwrap();
-    assert!(far <= 1e-8, "{far:e}");
+    assert!(far <= 1e-9, "{far:e}");
 }
 
 /// Invocations that loop long (one spline's run of 200 000 parameters in `at_lanes`, 60 000

@@ -114,6 +114,27 @@ fn tile_of(v: f32, n: u32) -> i32 {
     return i32(clamp(floor(v / f32(TILE)), -1.0, f32(n)));
 }
 
+// A list entry: the piece's chunk-local index in its low INDEX_BITS bits (a chunk holds at
+// most 2^INDEX_BITS pieces, `MOST_PIECES` in src/gpu/render.rs), and above them the
+// 16 x 16 blocks of the tile its box widened by the reach meets, as x0, x1, y0, y1 two
+// bits each (x0 > x1 where it meets none), so that `raster` loads only the pieces that
+// meet its block.
+const INDEX_BITS: u32 = 23u;
+const INDEX: u32 = 0x7fffffu;
+const PER: i32 = i32(TILE / 16u);
+
+fn blocks_met(q: vec4<f32>, c: i32, r: i32) -> u32 {
+    let reach = params.radius + 0.515;
+    let lo = (min(q.xy, q.zw) - reach) / 16.0 - vec2<f32>(f32(c * PER), f32(r * PER));
+    let hi = (max(q.xy, q.zw) + reach) / 16.0 - vec2<f32>(f32(c * PER), f32(r * PER));
+    if any(hi < vec2<f32>(0.0)) || any(vec2<f32>(f32(PER)) <= lo) {
+        return 3u;
+    }
+    let a = vec2<u32>(clamp(floor(lo), vec2<f32>(0.0), vec2<f32>(f32(PER - 1))));
+    let b = vec2<u32>(clamp(floor(hi), vec2<f32>(0.0), vec2<f32>(f32(PER - 1))));
+    return a.x | (b.x << 2u) | (a.y << 4u) | (b.y << 6u);
+}
+
 // Block g's pieces, in order, into every tile their capsule (widened to the filter's reach)
 // may touch: per row of tiles, the columns of the piece's part within the row, widened.
 // Counts them (and puts each piece in pixels in `pieces`, its spline in `owners`), or
@@ -143,7 +164,7 @@ fn walk(g: u32, scatter: bool) {
     loop {
         work += 1u;
         if c <= c1 {
-            if bin(g, c, r, j - 1u, scatter) {
+            if bin(g, c, r, j - 1u, q, scatter) {
                 unbinned = false;
             }
             c += 1;
@@ -208,14 +229,14 @@ fn walk(g: u32, scatter: bool) {
             // (one more, on a diagonal, than the rows would give; `raster` skips it).
             var binned = false;
             if x0 <= x1 && y0 <= y1 {
-                binned = bin(g, x0, y0, j - 1u, scatter);
+                binned = bin(g, x0, y0, j - 1u, q, scatter);
                 if x1 > x0 {
-                    binned = bin(g, x1, y0, j - 1u, scatter) || binned;
+                    binned = bin(g, x1, y0, j - 1u, q, scatter) || binned;
                 }
                 if y1 > y0 {
-                    binned = bin(g, x0, y1, j - 1u, scatter) || binned;
+                    binned = bin(g, x0, y1, j - 1u, q, scatter) || binned;
                     if x1 > x0 {
-                        binned = bin(g, x1, y1, j - 1u, scatter) || binned;
+                        binned = bin(g, x1, y1, j - 1u, q, scatter) || binned;
                     }
                 }
             }
@@ -230,9 +251,9 @@ fn walk(g: u32, scatter: bool) {
     }
 }
 
-// Piece j of block g into tile (c, r) unless its blocks are all opaque: counted, or
+// Piece j (`q`) of block g into tile (c, r) unless its blocks are all opaque: counted, or
 // (`scatter`) written at the block's next position in the tile's list. Whether it was.
-fn bin(g: u32, c: i32, r: i32, j: u32, scatter: bool) -> bool {
+fn bin(g: u32, c: i32, r: i32, j: u32, q: vec4<f32>, scatter: bool) -> bool {
     let tile = u32(r) * params.tiles_x + u32(c);
     if state[opaque_at() + tile] != 0u {
         return false;
@@ -240,7 +261,7 @@ fn bin(g: u32, c: i32, r: i32, j: u32, scatter: bool) -> bool {
     let k = tile * params.blocks + g;
     if scatter {
         let at = counts[k];
-        lists[at] = j;
+        lists[at] = j | (blocks_met(q, c, r) << INDEX_BITS);
         counts[k] = at + 1u;
     } else {
         counts[k] += 1u;
@@ -397,9 +418,8 @@ fn raster(
 
     let lo = range.x;
     var k = range.y;
-    let reach = params.radius + 0.515;
-    let box_lo = vec2<f32>(wg.xy * 16u) - reach;
-    let box_hi = vec2<f32>(wg.xy * 16u + 16u) + reach;
+    // The block within its tile.
+    let here = wg.xy % u32(PER);
     let px = vec4<f32>(xs) + 0.5;
     let py = vec4<f32>(ys) + 0.5;
     var spline = NONE;
@@ -421,11 +441,16 @@ fn raster(
             atomicStore(&masks[(batch + 1u) % 3u][li], 0u);
         }
         for (var e = li; e < n; e += QUADS) {
-            let j = lists[base + e];
-            let q = pieces[j];
-            staged[buf][e] = q;
-            staged_owner[buf][e] = owners[j];
-            if all(min(q.xy, q.zw) <= box_hi) && all(max(q.xy, q.zw) >= box_lo) {
+            let word = lists[base + e];
+            let met = word >> INDEX_BITS;
+            let x0 = met & 3u;
+            let x1 = (met >> 2u) & 3u;
+            let y0 = (met >> 4u) & 3u;
+            let y1 = met >> 6u;
+            if x0 <= here.x && here.x <= x1 && y0 <= here.y && here.y <= y1 {
+                let j = word & INDEX;
+                staged[buf][e] = pieces[j];
+                staged_owner[buf][e] = owners[j];
                 atomicOr(&masks[mask][e / 32u], 1u << (e % 32u));
             }
         }

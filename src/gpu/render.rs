@@ -604,6 +604,10 @@ impl Triangles {
 /// The side of a bin tile, in pixels (`TILE` in the shader).
 const TILE_PX: u32 = 64;
 
+/// The most pieces one chunk holds: a list entry keeps a piece's index in 23 bits, and
+/// the blocks of its tile it meets above them (`INDEX_BITS` in shaders/raster.wgsl).
+const MOST_PIECES: u64 = 1 << 23;
+
 /// Most list entries one `raster` dispatch walks per pixel: 224 batches of 256, about
 /// 62 500 loop iterations, within llvmpipe's 65 535.
 const SLICE: u32 = 57_344;
@@ -990,6 +994,7 @@ impl Tiles {
         let most = by_samples(f.floats)
             .min(by_samples(f.words))
             .min(f.binding / 16)
+            .min(MOST_PIECES)
             .min(f.spans.samples.saturating_sub(1) as u64);
         let mut take = most.min(most_blocks * block);
         let accum = buffer(
@@ -1134,6 +1139,12 @@ impl Tiles {
                 } else {
                     take = p / 2;
                 }
+                continue;
+            }
+            if total == 0 {
+                // Every piece fell on opaque tiles: nothing to scatter or composite.
+                end = first;
+                front = false;
                 continue;
             }
             if lists.size() < total * 4 {

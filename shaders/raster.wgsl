@@ -137,12 +137,15 @@ fn blocks_met(q: vec4<f32>, c: i32, r: i32) -> u32 {
 
 // Block g's pieces, in order, into every tile their capsule (widened to the filter's reach)
 // may touch: per row of tiles, the columns of the piece's part within the row, widened.
-// Counts them (and puts each piece in pixels in `pieces`, its spline in `owners`), or
-// (`scatter`) writes them at the scanned positions. A piece takes at most 1 + rows +
-// tiles steps, which src/gpu/render.rs bounds; a block is begun at a size
-// that fits most batches, and a piece begun past `budget` iterations stops the count and
-// raises the flag after the tile starts, so that the host counts the chunk again in
-// blocks sized for the worst case (the scatter walks as the count did).
+// Counts them, putting each piece that goes into a tile in pixels in `pieces` and its
+// spline in `owners`, compacted to the front of the block's slots (NONE after the last,
+// where the block has fewer), or (`scatter`) walks those and writes them at the scanned
+// positions: pieces on opaque tiles, most of a dense batch's behind its front chunk, are
+// then passed over once, in the count. A piece takes at most 1 + rows + tiles steps,
+// which src/gpu/render.rs bounds; a block is begun at a size that fits most batches, and
+// a piece begun past `budget` iterations stops the count and raises the flag after the
+// tile starts, so that the host counts the chunk again in blocks sized for the worst
+// case (the scatter walks as the count did, over fewer pieces).
 fn walk(g: u32, scatter: bool) {
     let lo = g * params.block;
     let hi = min(lo + params.block, params.pieces);
@@ -152,21 +155,23 @@ fn walk(g: u32, scatter: bool) {
     // most rows of any lane times the most tiles of any, one flat loop only the most
     // steps of any lane, which `work` bounds.)
     var work = 0u;
+    // The count's next piece of the chunk (`j`), and the slot of the piece begun (`m`):
+    // the count keeps a piece's slot once it has gone into a tile; the scatter walks the
+    // slots.
     var j = lo;
+    var m = lo;
     var q = vec4<f32>(0.0);
     var r = 0;
     var r1 = -1;
     var c = 0;
     var c1 = -1;
-    // Whether the piece begun has gone into no tile yet: counted nowhere (its tiles all
-    // opaque), it is marked NONE, so that the scatter passes it by at one load.
-    var unbinned = false;
+    // A piece begun and not yet finished, and whether it went into a tile.
+    var open = false;
+    var binned = false;
     loop {
         work += 1u;
         if c <= c1 {
-            if bin(g, c, r, j - 1u, q, scatter) {
-                unbinned = false;
-            }
+            binned = bin(g, c, r, m, q, scatter) || binned;
             c += 1;
             continue;
         }
@@ -189,11 +194,16 @@ fn walk(g: u32, scatter: bool) {
             c1 = min(tile_of(max(xa, xb) + reach, params.tiles_x), i32(params.tiles_x) - 1);
             continue;
         }
-        if unbinned {
-            owners[j - 1u] = NONE;
-            unbinned = false;
+        if open {
+            if binned {
+                m += 1u;
+            }
+            open = false;
         }
-        if j >= hi {
+        if j >= hi || (scatter && owners[j] == NONE) {
+            if !scatter && m < hi {
+                owners[m] = NONE;
+            }
             break;
         }
         if work > params.budget {
@@ -201,25 +211,25 @@ fn walk(g: u32, scatter: bool) {
             break;
         }
         // The next piece: its rows of tiles.
-        j += 1u;
         c1 = -1;
         r1 = -1;
         if scatter {
-            if owners[j - 1u] == NONE {
-                continue;
-            }
-            q = pieces[j - 1u];
+            m = j;
+            q = pieces[j];
+            j += 1u;
         } else {
-            let i = params.first + j - 1u;
+            let i = params.first + j;
+            j += 1u;
             let span = span_of(i);
-            q = vec4<f32>(sample_px(i), sample_px(i + 1u));
-            pieces[j - 1u] = q;
-            owners[j - 1u] = select(span & ~FIRST, NONE, (span & LAST) != 0u);
             if (span & LAST) != 0u {
                 continue;
             }
-            unbinned = true;
+            q = vec4<f32>(sample_px(i), sample_px(i + 1u));
+            pieces[m] = q;
+            owners[m] = span & ~FIRST;
         }
+        open = true;
+        binned = false;
         let x0 = max(tile_of(min(q.x, q.z) - reach, params.tiles_x), 0);
         let x1 = min(tile_of(max(q.x, q.z) + reach, params.tiles_x), i32(params.tiles_x) - 1);
         let y0 = max(tile_of(min(q.y, q.w) - reach, params.tiles_y), 0);
@@ -227,23 +237,18 @@ fn walk(g: u32, scatter: bool) {
         if x1 - x0 <= 1 && y1 - y0 <= 1 {
             // Most pieces: a box within 2 x 2 tiles, binned into each in this one step
             // (one more, on a diagonal, than the rows would give; `raster` skips it).
-            var binned = false;
             if x0 <= x1 && y0 <= y1 {
-                binned = bin(g, x0, y0, j - 1u, q, scatter);
+                binned = bin(g, x0, y0, m, q, scatter);
                 if x1 > x0 {
-                    binned = bin(g, x1, y0, j - 1u, q, scatter) || binned;
+                    binned = bin(g, x1, y0, m, q, scatter) || binned;
                 }
                 if y1 > y0 {
-                    binned = bin(g, x0, y1, j - 1u, q, scatter) || binned;
+                    binned = bin(g, x0, y1, m, q, scatter) || binned;
                     if x1 > x0 {
-                        binned = bin(g, x1, y1, j - 1u, q, scatter) || binned;
+                        binned = bin(g, x1, y1, m, q, scatter) || binned;
                     }
                 }
             }
-            if !scatter && !binned {
-                owners[j - 1u] = NONE;
-            }
-            unbinned = false;
             continue;
         }
         r = y0 - 1;

@@ -146,8 +146,10 @@ fn perp_squared(v: Vec, d: Vec, inverse: f32, along: f32) -> f32 {
     return vdot(p, p);
 }
 
-// The square of the bound on the distance between the piece [a, b] and its chord
-// (`bound_squared` in src/tolerance.rs).
+// The square of the bound on the distance between the piece [a, b] and its chord: the
+// bound of `bound_ratio` in src/tolerance.rs, formed here with divisions (the forward
+// check evaluates d · c' where d · c'' vanishes, where the CPU uses that quadratic's
+// minimum in closed form): the same value but for rounding.
 fn bound_squared(l: Local, a: End, b: End) -> f32 {
     let delta = b.u - a.u;
     let k = delta * delta / 8.0;
@@ -194,7 +196,7 @@ fn integral(l: Local) -> f32 {
 }
 
 // The samples of a segment in order, at equal steps of the density's piecewise-linear
-// integral (as `Cursor::invert` in src/tolerance.rs: the goal `(total / n) j` falls in the
+// integral (as `Cumulative::invert` in src/tolerance.rs: the goal `(total / n) j` falls in the
 // first step whose cumulative end reaches it, the last step taking any rounding beyond),
 // or at uniform steps. `count` and `place` both take their u from `next_u`, so that the
 // samples `place` writes are those `count` checked.

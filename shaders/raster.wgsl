@@ -69,7 +69,8 @@ struct Params {
 // Per tile and block (tile-major), the pieces the block puts in the tile; scanned, where
 // the block's entries of the tile start.
 @group(0) @binding(3) var<storage, read_write> counts: array<u32>;
-// The tiles' lists, one after another: chunk-local piece indices, in order.
+// The tiles' lists, one after another, in order: entries of a kept piece's slot and the
+// blocks of the tile it meets (see `blocks_met`).
 @group(0) @binding(4) var<storage, read_write> lists: array<u32>;
 // Per pixel of the band, premultiplied colour and opacity composited so far.
 @group(0) @binding(5) var<storage, read_write> accum: array<vec4<f32>>;
@@ -79,8 +80,9 @@ struct Params {
 // count), then whether each 16 x 16 block's are, as `raster` left them (`tile_flags`
 // gathers them).
 @group(0) @binding(6) var<storage, read_write> state: array<u32>;
-// The chunk's pieces in the band's pixels (a, b), and their splines (NONE for the one
-// from a spline's last sample to the next spline's first), written by `bin_count`.
+// The chunk's pieces that went into some tile, in the band's pixels (a, b), and their
+// splines, written by `bin_count` compacted to the front of each block's slots (owner
+// NONE after a block's last kept piece).
 @group(0) @binding(7) var<storage, read_write> pieces: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> owners: array<u32>;
 

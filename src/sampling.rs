@@ -332,18 +332,24 @@ impl Layout {
     /// Refuses a layout that is not the one `curves` gives under its own sampling: samples
     /// made for another batch, or with another `S`, would be misread.
     /// A layout placed within a tolerance is checked for its shape (every spline's samples
-    /// start at its first knot, end at its last, and a segment table to match) rather than
+    /// start at its first knot, end at its last, and a segment table to match: a sample
+    /// or more a segment, each spline's first segment at its first sample) rather than
     /// placed again.
     pub fn check_matches(&self, curves: &Curves) -> Result<()> {
         if let (Sampling::Tolerance(_), Some(placement)) = (&self.sampling, &self.placement) {
-            let p = &placement.parameters;
+            let (p, segments) = (&placement.parameters, &placement.segments);
             let fits = self.dim == curves.dim()
                 && p.splines() == curves.len()
                 && p.offsets() == self.offsets
-                && placement.segments.len() == curves.total_segments() + 1
+                && segments.len() == curves.total_segments() + 1
+                && segments.windows(2).all(|w| w[0] < w[1])
+                && segments.last() == Some(&self.len())
                 && (0..curves.len()).all(|s| {
                     let (x, t) = (curves.knots(s), p.spline(s));
-                    t.len() > curves.segments(s) && t[0] == x[0] && t[t.len() - 1] == x[x.len() - 1]
+                    segments[curves.node_offsets()[s] - s] == self.offsets[s]
+                        && t.len() > curves.segments(s)
+                        && t[0] == x[0]
+                        && t[t.len() - 1] == x[x.len() - 1]
                 });
             if fits {
                 return Ok(());
@@ -489,5 +495,34 @@ mod tests {
         let mut wrong = other.clone();
         wrong.offsets[1] += 1;
         assert!(wrong.check_matches(&curves).is_err());
+    }
+
+    /// A placed layout made for segments of 2 and 3 splines is refused for a batch of 3
+    /// and 2 with the same knot ends and sample counts, whose segment table it would
+    /// misread (the placed evaluation walks that table).
+    #[test]
+    fn a_placed_layout_is_refused_for_another_segment_split() {
+        let batch = |sizes: [usize; 2]| {
+            let mut batch = crate::Batch::new(2).unwrap();
+            for n in sizes {
+                let p: Vec<f64> = (0..=n)
+                    .flat_map(|i| [i as f64, (i * i % 3) as f64])
+                    .collect();
+                let x: Vec<f64> = (0..=n).map(|i| i as f64 * 6.0 / n as f64).collect();
+                batch
+                    .push(&p, crate::End::Natural, &crate::Knots::Explicit(x))
+                    .unwrap();
+            }
+            crate::solve(batch)
+        };
+        let (a, b) = (batch([2, 3]), batch([3, 2]));
+        let placed = Layout::new(&a, &Sampling::Tolerance(1e-3), Derivatives::None).unwrap();
+        assert!(placed.check_matches(&a).is_ok());
+        assert!(placed.offsets[1] > 4 && placed.len() - placed.offsets[1] > 4);
+        assert!(placed.check_matches(&b).is_err());
+        assert!(
+            crate::cpu::evaluate_into(&b, &placed, &mut vec![0.0; placed.floats()], None, None)
+                .is_err()
+        );
     }
 }

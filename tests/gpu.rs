@@ -173,6 +173,36 @@ fn resident_samples_are_the_read_back_ones() {
     gpu.set_max_chunk_bytes(None);
 }
 
+/// `evaluate_resident_into` evaluates moved curves into the buffers made for the first
+/// ones (a renderer's frames, with no allocation): the buffers then hold the moved
+/// curves' own samples, and curves that give another layout are refused.
+#[test]
+fn resident_buffers_are_evaluated_again() {
+    let Some(gpu) = common::gpu() else { return };
+    let sampling = Sampling::per_segment(5);
+    let first = solve(uniform(2, 50, 8, 1));
+    let moved = solve(uniform(2, 50, 8, 2));
+    let held = gpu
+        .evaluate_resident(&first, &sampling, Derivatives::First)
+        .unwrap();
+    gpu.evaluate_resident_into(&moved, &held).unwrap();
+    let want = gpu.evaluate(&moved, &sampling, Derivatives::First).unwrap();
+    let n = want.points.len();
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<u32>>();
+    assert_eq!(bits(&read_back(&gpu, &held.points, n)), bits(&want.points));
+    let d = held.derivatives.as_ref().unwrap();
+    assert_eq!(
+        bits(&read_back(&gpu, d, n)),
+        bits(want.derivatives.as_ref().unwrap())
+    );
+    let other = solve(uniform(2, 50, 9, 1));
+    let e = gpu
+        .evaluate_resident_into(&other, &held)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("laid out for 50 splines"), "{e}");
+}
+
 /// SciPy's `test_small_dx`: 100 sorted random knots in [0, 1] (gaps from 1e-4 to 5e-2),
 /// values 1e4 plus a random fraction. Rounding each point to f32 before subtracting would
 /// lose about 3.6e-4 of the largest derivative (1 in 2 800); the packed p1 - p0, formed in

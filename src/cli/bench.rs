@@ -926,6 +926,9 @@ fn render(o: &Options) -> Result<ExitCode> {
             .write_buffer(&upload, 0, bytemuck::cast_slice(host));
         Ok(())
     };
+    // The resident frames' buffers, made once as the upload's are (and as a renderer
+    // would, re-evaluating into them frame after frame).
+    let held = gpu.evaluate_resident(&curves, &sampling, Derivatives::None)?;
     // Warm up: pipelines, the spans, the first touch of every buffer.
     draw::render(&gpu, &curves, &picture)?;
     let times = interleaved(o.runs, |i| {
@@ -937,8 +940,8 @@ fn render(o: &Options) -> Result<ExitCode> {
                 count(0, &image.rgba);
             }
             1 => {
-                let resident = gpu.evaluate_resident(&curves, &sampling, Derivatives::None)?;
-                let image = canvas.draw(&gpu, &renderer, &resident.points, &view, &style)?;
+                gpu.evaluate_resident_into(&curves, &held)?;
+                let image = canvas.draw(&gpu, &renderer, &held.points, &view, &style)?;
                 count(1, &image.rgba);
             }
             2 => {
@@ -952,7 +955,7 @@ fn render(o: &Options) -> Result<ExitCode> {
             }
             // The two frames' samples alone, without the draw they share: evaluated into
             // device buffers, against evaluated on the CPU and uploaded (waited for).
-            4 => drop(gpu.evaluate_resident(&curves, &sampling, Derivatives::None)?),
+            4 => gpu.evaluate_resident_into(&curves, &held)?,
             5 => {
                 upload_samples(&mut host)?;
                 gpu.queue().submit([]);
@@ -961,8 +964,8 @@ fn render(o: &Options) -> Result<ExitCode> {
                     .map_err(|e| Error::gpu_from("waiting for the upload", e))?;
             }
             _ => {
-                let resident = gpu.evaluate_resident(&curves, &sampling, Derivatives::None)?;
-                let image = canvas.draw(&gpu, &other_renderer, &resident.points, &view, &style)?;
+                gpu.evaluate_resident_into(&curves, &held)?;
+                let image = canvas.draw(&gpu, &other_renderer, &held.points, &view, &style)?;
                 count(4, &image.rgba);
             }
         }

@@ -189,6 +189,14 @@ impl Gpu {
         self.context().resident(curves, sampling, derivatives)
     }
 
+    /// Evaluates `curves` again into buffers that an earlier [`Gpu::evaluate_resident`]
+    /// made, frame after frame, with no new allocation: the curves may have moved, but
+    /// must give the same layout (the same sampling and samples per spline; sampling by
+    /// tolerance gives the same layout only where every segment keeps its count).
+    pub fn evaluate_resident_into(&self, curves: &Curves, out: &Resident) -> Result<()> {
+        self.context().resident_into(curves, out)
+    }
+
     /// For benchmarks: the time of `kernel`'s dispatches alone (positions only, on control
     /// data already uploaded), summed over the chunks, on the host's clock and, where the
     /// device offers `TIMESTAMP_QUERY`, on the device's.

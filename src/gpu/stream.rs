@@ -345,7 +345,6 @@ impl Context<'_> {
         derivatives: Derivatives,
     ) -> Result<Resident> {
         let job = self.job(curves, sampling, derivatives)?;
-        let (dim, work) = (curves.dim(), &job.work);
         let bytes = (job.layout.floats() * 4) as u64;
         let limit = self.device.limits.max_buffer_size;
         if bytes > limit {
@@ -368,20 +367,51 @@ impl Context<'_> {
                 mapped_at_creation: false,
             })
         };
+        let out = self
+            .device
+            .scoped("allocating device-resident samples", || {
+                Ok(Resident {
+                    points: buffer("resident points"),
+                    derivatives: derivatives.first().then(|| buffer("resident derivatives")),
+                    second_derivatives: derivatives
+                        .second()
+                        .then(|| buffer("resident second derivatives")),
+                    layout: job.layout.clone(),
+                })
+            })?;
+        self.fill(curves, &job, &out)?;
+        Ok(out)
+    }
+
+    /// Evaluates `curves` again into `out`'s buffers, which must have their layout (the
+    /// same sampling, and the same samples per spline).
+    pub(crate) fn resident_into(&self, curves: &Curves, out: &Resident) -> Result<()> {
+        let layout = &out.layout;
+        let job = self.job(curves, &layout.sampling, layout.derivatives)?;
+        if job.layout != *layout {
+            return Err(Error::Invalid(format!(
+                "the device-resident samples are laid out for {} splines ({} samples, {}); \
+                 these curves give {} splines ({} samples)",
+                layout.splines(),
+                layout.len(),
+                layout.sampling,
+                job.layout.splines(),
+                job.layout.len()
+            )));
+        }
+        self.fill(curves, &job, out)
+    }
+
+    /// Evaluates `job` into `out`'s buffers, laid out for it.
+    fn fill(&self, curves: &Curves, job: &Job, out: &Resident) -> Result<()> {
+        let (dim, work, derivatives) = (curves.dim(), &job.work, job.layout.derivatives);
+        let d = &self.device.device;
         let count = work.chunks();
+        if count == 0 {
+            return Ok(());
+        }
         let mut slots = self.pool.take(self.device);
         let result = self.device.scoped("evaluating on the device", || {
-            let out = Resident {
-                points: buffer("resident points"),
-                derivatives: derivatives.first().then(|| buffer("resident derivatives")),
-                second_derivatives: derivatives
-                    .second()
-                    .then(|| buffer("resident second derivatives")),
-                layout: job.layout.clone(),
-            };
-            if count == 0 {
-                return Ok(out);
-            }
             let pipeline = self.pipeline(work, Kernel::Eval, dim, derivatives)?;
             let slot = &mut slots[0];
             let group = self.prepare(slot, work.sizes(dim, derivatives));
@@ -413,7 +443,7 @@ impl Context<'_> {
                 self.device
                     .wait(self.device.queue.submit([encoder.finish()]))?;
             }
-            Ok(out)
+            Ok(())
         });
         self.pool.give_back(slots, result.is_ok());
         result

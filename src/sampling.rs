@@ -497,9 +497,9 @@ mod tests {
         assert!(wrong.check_matches(&curves).is_err());
     }
 
-    /// A placed layout made for segments of 2 and 3 splines is refused for a batch of 3
-    /// and 2 with the same knot ends and sample counts, whose segment table it would
-    /// misread (the placed evaluation walks that table).
+    /// A placed layout made for splines of 2 and 3 segments is refused for splines of 3
+    /// and 2 with the same knot ends, which pass the other shape checks, and whose segment
+    /// table it would misread (the placed evaluation walks that table).
     #[test]
     fn a_placed_layout_is_refused_for_another_segment_split() {
         let batch = |sizes: [usize; 2]| {

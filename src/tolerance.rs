@@ -36,12 +36,12 @@
 //! units of `T` where `T` is over 1, so that its square stays within f32's range on the
 //! device). The next [`LINEAR`] counts are tried one by one, each walk stopping at its
 //! first piece over `T` (on random splines two thirds of the segments need one to three
-//! more samples than the density's count, and a failing walk costs half a passing one on
-//! average). Past those, while a count fails, it grows by the square root of the worst
-//! piece's excess over `T` (a piece's bound goes with its length squared; at least by one,
-//! at most twofold, so the check of a try stops at the first piece past `4 T`), and the
-//! count is then the smallest that passes above the last that failed, by bisection. Either
-//! way the count is a boundary of the pass/fail comparison (n passes, n − 1 fails or is
+//! more samples than the density's count, and a failing walk stops early). Past those,
+//! while a count fails, it grows by the square root of the worst piece's excess over `T`
+//! (a piece's bound goes with its length squared; at least by one, at most twofold, so
+//! the check of a try stops at the first piece past `4 T`), and the count is then the
+//! smallest that passes above the last that failed, by bisection. Either way the count is
+//! a boundary of the pass/fail comparison (n passes, n − 1 fails or is
 //! below the density's count), not the end of a path of guesses, so that the device's
 //! placement in f32 (`shaders/place.wgsl`) lands on the same count but where a piece ties
 //! the threshold. After [`TRIES`] counts, or past [`MAX_PER_SEGMENT`], it falls back to

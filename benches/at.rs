@@ -6,13 +6,10 @@
 use std::time::{Duration, Instant};
 
 use hermite::gpu::{Gpu, GpuOptions};
-use hermite::sampling::{Extrapolate, Parameters};
 use hermite::{ChunkOut, Derivatives, Sampling};
+use hermite::{Extrapolate, Parameters};
 
-/// The command's reproducible random batches.
-#[path = "../src/cli/random.rs"]
-#[allow(dead_code, reason = "the bench uses part of it")]
-mod random;
+use hermite::testing::random;
 
 fn main() {
     let gpu = match GpuOptions::from_env().and_then(|o| Gpu::with_options(&o)) {

@@ -15,10 +15,7 @@ use rayon::prelude::*;
 use std::hint::black_box;
 use std::time::Instant;
 
-/// The command's reproducible random batches.
-#[path = "../src/cli/random.rs"]
-#[allow(dead_code, reason = "the benchmark uses part of it")]
-mod random;
+use hermite::testing::random;
 
 const POINTS: usize = 16;
 const RUNS: usize = 5;

@@ -13,10 +13,7 @@ use hermite::gpu::{Gpu, GpuOptions, Kernel};
 use hermite::{Derivatives, Layout, Sampling};
 use std::time::{Duration, Instant};
 
-/// The command's reproducible random batches.
-#[path = "../src/cli/random.rs"]
-#[allow(dead_code, reason = "the benchmarks use part of it")]
-mod random;
+use hermite::testing::random;
 
 const SPLINES: usize = 100_000;
 const POINTS: usize = 16;
@@ -38,7 +35,7 @@ fn solve(c: &mut Criterion) {
             for _ in 0..iters {
                 let batch = batch.clone();
                 let t = Instant::now();
-                let curves = hermite::solve::solve_reusing(batch, std::mem::take(&mut spare));
+                let curves = hermite::solve_reusing(batch, std::mem::take(&mut spare));
                 total += t.elapsed();
                 spare = curves.into_spare();
             }

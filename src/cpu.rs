@@ -295,7 +295,7 @@ fn drive<const D: usize, T>(
 
 /// Splines `first..` at the parameters of `layout` (given or placed; `offsets` a window of
 /// the layout's), in f64, each value converted by `convert`: `u = (t - x_k) / h_k` in the
-/// segment `k` the sample was placed in, or, for given parameters, the one [`segment_of`]
+/// segment `k` the sample was placed in, or, for given parameters, the one `segment_of`
 /// finds after [`Extrapolate::place`](crate::sampling::Extrapolate::place), and the Hermite form and its derivatives there;
 /// NaN where a given parameter is outside the knots and `Nan` is asked for.
 fn at<const D: usize, T>(
@@ -492,7 +492,7 @@ mod tests {
     #[test]
     fn blocks_match_the_plain_formula() {
         for dim in 1..=4 {
-            let curves = crate::solve(crate::random::mixed(dim, 40, dim as u64));
+            let curves = crate::solve(crate::testing::random::mixed(dim, 40, dim as u64));
             for per in 1..=13 {
                 let got =
                     evaluate(&curves, &Sampling::PerSegment(per), Derivatives::First).unwrap();

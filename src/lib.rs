@@ -1,11 +1,15 @@
 //! `hermite`: evaluate very many cubic splines at once, on the GPU or the CPU.
 //!
-//! The data flow, one module a step (DESIGN.md §2): input ([`io`]) → a validated
-//! [`Batch`] ([`batch`], [`knots`]) → slopes solved on the CPU in f64 ([`solve()`]) →
-//! [`Curves`] → sampled as a [`Sampling`] asks ([`sampling`]) by the CPU ([`cpu`]) or the
-//! GPU ([`gpu`]), using the Hermite bases ([`basis`]) → [`Samples`] with their [`Layout`],
-//! streamed to a [`Sink`] ([`samples`]) → written out ([`io`]) or compared with the f64
-//! reference ([`check`]).
+//! The data flow (DESIGN.md §2): input ([`io`]) → a validated [`Batch`] of splines, each
+//! with its [`End`] conditions and [`Knots`] → slopes solved on the CPU in f64
+//! ([`solve()`]) → [`Curves`] → sampled as a [`Sampling`] asks, with the [`Derivatives`]
+//! asked for, by the CPU ([`cpu`]) or the GPU ([`gpu`]), using the Hermite bases
+//! ([`basis`]) → [`Samples`] with their [`Layout`], or streamed to a [`Sink`] → written out
+//! ([`io`]), compared with the f64 reference ([`check`]), or drawn ([`gpu::render`]).
+//!
+//! The types are at the crate root; the modules that remain are families of functions
+//! (`cpu::evaluate`, `check::compare`, `io::json::parse`, ...), the GPU and its renderer,
+//! and the sampling within a tolerance with the bound it proves ([`tolerance`]).
 //!
 //! The library never prints and reads no environment variable, except through
 //! [`gpu::GpuOptions::from_env`], which the `hermite` command calls. Its command-line
@@ -30,32 +34,31 @@
 extern crate self as hermite;
 
 pub mod basis;
-pub mod batch;
+mod batch;
 pub mod check;
 pub mod cpu;
-pub mod curves;
-pub mod error;
+mod curves;
+mod error;
 pub mod gpu;
 pub mod io;
-pub mod knots;
-pub mod samples;
-pub mod sampling;
-pub mod solve;
-pub mod tolerance;
+mod knots;
+mod samples;
+mod sampling;
+mod solve;
 
-/// The command's reproducible random batches, for the unit tests.
-#[cfg(test)]
-#[path = "cli/random.rs"]
-#[allow(dead_code, reason = "the unit tests use part of it")]
-mod random;
+/// The command's reproducible random batches and the tiny-skia reference picture, for the
+/// command, the tests and the benchmarks: not part of the library's API.
+#[cfg(any(test, feature = "cli"))]
+#[doc(hidden)]
+pub mod testing;
 
-pub use batch::{Batch, End, Side};
+pub use batch::{Batch, End, MAX_DIM, Side};
 pub use curves::{Curves, Evaluation};
-pub use error::{Error, Problem, Result};
-pub use knots::Knots;
-pub use samples::{ChunkOut, Samples, Sink};
-pub use sampling::{Derivatives, Layout, Sampling};
-pub use solve::solve;
+pub use error::{Error, F32_LIMIT, Problem, Result};
+pub use knots::{Knots, MIN_RELATIVE_GAP};
+pub use samples::{ChunkOut, Samples, Sink, Value};
+pub use sampling::{Derivatives, Extrapolate, Layout, Parameters, Placement, Sampling, tolerance};
+pub use solve::{solve, solve_reusing};
 
 /// The README's code blocks, compiled and run as doc tests.
 #[cfg(doctest)]

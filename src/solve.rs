@@ -590,7 +590,7 @@ mod tests {
     use super::*;
     use crate::knots::Knots;
 
-    /// DESIGN §1's known answer: the seed's five points, natural, uniform.
+    /// DESIGN §1's known answer: its five points, natural, uniform.
     #[test]
     fn seed_example() {
         let mut b = Batch::new(2).unwrap();
@@ -621,7 +621,7 @@ mod tests {
     /// gets alone, whatever the grouping around them.
     #[test]
     fn groups_match_single_solves() {
-        let mut rng = crate::random::Rng::new(5);
+        let mut rng = crate::testing::random::Rng::new(5);
         let ends = [End::Natural, End::NotAKnot, End::Periodic, End::CatmullRom];
         let mut batch = Batch::new(2).unwrap();
         let mut singles = Vec::new();

@@ -1052,7 +1052,7 @@ fn at_parameters_in_every_format() {
     .unwrap();
     let curves = hermite::solve(batch);
     let parameters = hermite::io::read_parameters(&dir.path().join("p.json")).unwrap();
-    let sampling = Sampling::at(parameters, hermite::sampling::Extrapolate::Nan);
+    let sampling = Sampling::at(parameters, hermite::Extrapolate::Nan);
     let want = hermite::cpu::evaluate(&curves, &sampling, Derivatives::Second).unwrap();
     let args = [
         "--at",

@@ -124,7 +124,7 @@ fn second_derivatives_are_the_curves_own() {
 /// parameters for the wrong number of splines are refused.
 #[test]
 fn given_parameters_are_curves_eval() {
-    use hermite::sampling::{Extrapolate, Parameters};
+    use hermite::{Extrapolate, Parameters};
     let curves = hermite::solve(random::mixed(2, 24, 5));
     let lists: Vec<Vec<f64>> = (0..curves.len())
         .map(|s| {

@@ -6,9 +6,7 @@
 
 mod common;
 
-#[path = "../src/cli/skia.rs"]
-#[allow(dead_code, reason = "the tests use part of it")]
-mod skia;
+use hermite::testing::skia;
 
 use std::path::Path;
 

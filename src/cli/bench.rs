@@ -311,7 +311,7 @@ impl Setup {
                 Derivatives::None,
             )?;
             let floats = layout.floats();
-            hermite::samples::ensure_fits("the benchmark's output", floats as u128 * 4)?;
+            hermite::testing::ensure_fits("the benchmark's output", floats as u128 * 4)?;
             let mut out = vec![0f32; floats];
             store_loop(&mut out); // touch every page once, outside the timings
             Setup {
@@ -354,7 +354,7 @@ impl Setup {
     fn solve_again(&mut self) -> (Curves, Duration) {
         let b = self.batch.clone();
         let t = Instant::now();
-        let c = hermite::solve::solve_reusing(b, std::mem::take(&mut self.spare));
+        let c = hermite::solve_reusing(b, std::mem::take(&mut self.spare));
         let d = t.elapsed();
         (c, d)
     }
@@ -472,7 +472,7 @@ fn gpu_figures(o: &Options, setup: &mut Setup, cpu_ceiling: Duration) -> Result<
         let out = &mut setup.out;
         let mut copy = |chunk: &ChunkOut<'_>| {
             let range = chunk.samples.start * dim..chunk.samples.end * dim;
-            hermite::samples::parallel_copy(&mut out[range], chunk.points);
+            hermite::testing::parallel_copy(&mut out[range], chunk.points);
             Ok(())
         };
         let timings = gpu.stream(&c, &sampling, Derivatives::None, &mut copy)?;
@@ -508,11 +508,7 @@ fn gpu_figures(o: &Options, setup: &mut Setup, cpu_ceiling: Duration) -> Result<
 
 /// Runs the benchmark.
 pub fn run(o: &Options) -> Result<ExitCode> {
-    if o.points < 2 || o.samples == 0 || o.splines == 0 || !(1..=4).contains(&o.dim) {
-        return Err(Error::Invalid(
-            "bench needs --points >= 2, --samples >= 1, --splines >= 1 and --dim 1 to 4".into(),
-        ));
-    }
+    validate(o)?;
     if o.sweep {
         return sweep(o);
     }
@@ -522,11 +518,18 @@ pub fn run(o: &Options) -> Result<ExitCode> {
     if let Some(t) = o.tolerance {
         return tolerance(o, t);
     }
-    if let Some(baseline) = &o.compare {
-        return super::compare::run(baseline, o);
-    }
     print(o.json, &measure(o)?);
     Ok(ExitCode::SUCCESS)
+}
+
+/// Refuses sizes the benchmark cannot run.
+pub(super) fn validate(o: &Options) -> Result<()> {
+    if o.points < 2 || o.samples == 0 || o.splines == 0 || !(1..=4).contains(&o.dim) {
+        return Err(Error::Invalid(
+            "bench needs --points >= 2, --samples >= 1, --splines >= 1 and --dim 1 to 4".into(),
+        ));
+    }
+    Ok(())
 }
 
 /// The figures of each backend `o` asks for.
@@ -687,7 +690,7 @@ fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
             if out.len() < range.end {
                 out.resize(range.end, 0.0);
             }
-            hermite::samples::parallel_copy(&mut out[range], chunk.points);
+            hermite::testing::parallel_copy(&mut out[range], chunk.points);
             Ok(())
         };
         gpu.stream(c, sampling, Derivatives::None, &mut copy)

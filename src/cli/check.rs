@@ -9,8 +9,8 @@ use serde::Serialize;
 
 use hermite::check::{Comparison, F32_TOLERANCE};
 use hermite::gpu::{Gpu, GpuOptions};
-use hermite::sampling::{Extrapolate, Parameters};
 use hermite::{Curves, Derivatives, Error, Result, Sampling};
+use hermite::{Extrapolate, Parameters};
 
 use super::random::{self, ENDS, KNOTS};
 use super::report::{Adapter, Host, VERSION};

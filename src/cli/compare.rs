@@ -40,6 +40,7 @@ struct Row {
 
 /// Runs the comparison; exit 1 when a ratio regressed.
 pub fn run(path: &Path, o: &Options) -> Result<ExitCode> {
+    bench::validate(o)?;
     if !(0.0..1.0).contains(&o.margin) {
         return Err(Error::Invalid(format!(
             "--margin {}: expected a fraction in [0, 1)",

@@ -4,10 +4,8 @@
 mod bench;
 mod check;
 mod compare;
-mod random;
 mod render;
 mod report;
-mod skia;
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -16,10 +14,11 @@ use std::time::Instant;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
+use hermite::Extrapolate;
 use hermite::check::F32_TOLERANCE;
 use hermite::gpu::{Gpu, GpuOptions};
 use hermite::io::{Defaults, Format};
-use hermite::sampling::Extrapolate;
+use hermite::testing::{random, skia};
 use hermite::{ChunkOut, Curves, Derivatives, End, Error, Knots, Result, Samples, Sampling, Sink};
 
 /// Evaluate millions of cubic splines at once on the GPU, checked against an f64 CPU reference.
@@ -48,13 +47,13 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Solve the seed's five-point example and a large generated batch, end to end.
+    /// Solve DESIGN.md §1's five-point example and a large generated batch, end to end.
     Demo,
 }
 
 #[derive(Debug, clap::Args)]
 struct EvalArgs {
-    /// Input file: .json or .csv, or - for standard input.
+    /// Input file: .json, .csv or .npy, or - for standard input.
     input: String,
     /// Output file (standard output when absent; required for npy).
     #[arg(short, long)]
@@ -152,7 +151,10 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Eval(args) => eval(&args),
         Command::Check(options) => check::check(&options),
         Command::Render(options) => render::run(&options),
-        Command::Bench(options) => bench::run(&options),
+        Command::Bench(options) => match &options.compare {
+            Some(baseline) => compare::run(baseline, &options),
+            None => bench::run(&options),
+        },
         Command::Info { json } => report::info(json),
         Command::Demo => demo(),
     };
@@ -388,7 +390,7 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The seed's five-point example: natural ends, uniform knots.
+/// DESIGN.md §1's five-point example: natural ends, uniform knots.
 fn five_points() -> Result<hermite::Batch> {
     let mut batch = hermite::Batch::new(2)?;
     batch.push(

@@ -200,7 +200,7 @@ mod tests {
     /// Chunks tile the batch exactly: segments, nodes and samples, at any budget.
     #[test]
     fn chunks_tile_the_batch() {
-        let curves = crate::solve(crate::random::mixed(2, 50, 3));
+        let curves = crate::solve(crate::testing::random::mixed(2, 50, 3));
         let per = 5;
         let layout = Layout::new(&curves, &Sampling::PerSegment(per), Derivatives::None).unwrap();
         let offsets = &layout.offsets;
@@ -246,7 +246,7 @@ mod tests {
     /// every spline whose queries they hold.
     #[test]
     fn at_chunks_cover_every_query() {
-        let curves = crate::solve(crate::random::mixed(2, 40, 8));
+        let curves = crate::solve(crate::testing::random::mixed(2, 40, 8));
         let counts: Vec<usize> = (0..curves.len()).map(|s| (s * 7) % 23).collect();
         let mut offsets = vec![0];
         for c in &counts {
@@ -309,7 +309,7 @@ mod tests {
     /// nothing, or for a second take of the same spline.
     #[test]
     fn at_chunks_count_runs_as_packing_does() {
-        let curves = crate::solve(crate::random::mixed(2, 3, 4));
+        let curves = crate::solve(crate::testing::random::mixed(2, 3, 4));
         for (counts, budgets) in [
             (vec![63, 3, 0], vec![4, 5, 6, 7, 69, 70, 71, 200]),
             (vec![99_903, 3, 17], vec![100_883, 100_884, 4096]),

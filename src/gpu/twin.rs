@@ -142,7 +142,7 @@ fn run<const D: usize>(curves: &Curves, per: u32, budget: Budget) -> [Vec<f32>; 
 #[test]
 fn twin_over_packed_tables_matches_cpu_evaluate_bit_for_bit() {
     for dim in 1..=4 {
-        let curves = crate::solve(crate::random::mixed(dim, 60, 40 + dim as u64));
+        let curves = crate::solve(crate::testing::random::mixed(dim, 60, 40 + dim as u64));
         for per in [1, 2, 5, 7, 64] {
             let want =
                 crate::cpu::evaluate(&curves, &Sampling::PerSegment(per), Derivatives::Second)

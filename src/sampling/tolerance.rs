@@ -49,9 +49,9 @@
 //! passes. More than [`MAX_PER_SEGMENT`] samples in one segment is an error.
 //! Pieces are checked against [`checked_against`]`(T)`, a hair under `T`.
 
+use super::parameters::Parameters;
 use crate::curves::Curves;
 use crate::error::{Error, Result};
-use crate::sampling::Parameters;
 
 /// The most samples one segment may get: a tolerance that needs more is refused.
 pub const MAX_PER_SEGMENT: usize = 1 << 16;

@@ -1,9 +1,7 @@
-//! Reproducible random batches for `hermite check`, `bench` and `demo`, and for the test
-//! suites, which include this file by path (no dependency: SplitMix64 is enough for test
-//! data).
+//! Reproducible random batches for `hermite check`, `bench` and `demo`, the test suites and
+//! the benchmarks (no dependency: SplitMix64 is enough for test data).
 
-use hermite::batch::MAX_DIM;
-use hermite::{Batch, End, Knots, Side};
+use hermite::{Batch, End, Knots, MAX_DIM, Side};
 
 /// SplitMix64: a small, fast, well-mixed generator.
 #[derive(Debug, Clone)]

@@ -2,8 +2,7 @@
 //! ([`Curves::bezier_xy`]) on the CPU, round caps and joins, with rayon (one pixmap per
 //! thread over a contiguous run of splines, composited in order onto white, which is what
 //! drawing them one after another gives: source-over is associative). `hermite bench
-//! --render` times it; the tests (which include this file by path) compare the GPU's
-//! picture with it.
+//! --render` times it; `tests/render.rs` compares the GPU's picture with it.
 
 use rayon::prelude::*;
 

@@ -12,9 +12,7 @@ use hermite::check::{F32_TOLERANCE, compare};
 use hermite::gpu::{Gpu, GpuOptions, Shape, Transfer};
 use hermite::{Batch, Curves, End, Knots, Samples};
 
-/// The command's reproducible random batches, shared with the tests.
-#[path = "../../src/cli/random.rs"]
-pub mod random;
+pub use hermite::testing::random;
 
 /// The GPU, or `None` (with a loud notice) when there is no adapter. With
 /// `HERMITE_REQUIRE_GPU=1` (set by CI) a missing adapter is a failure, not a skip. The

@@ -1,0 +1,18 @@
+//! What the command, the tests and the benchmarks share besides the library: reproducible
+//! random batches ([`random`]); with the `cli` feature, the independent CPU picture drawn
+//! by tiny-skia ([`skia`]); the GPU internals the kernel benchmarks drive ([`gpu`]); and
+//! the copy and size check the command's benchmark shares with the evaluators. Hidden from
+//! the documentation: not part of the API.
+
+pub mod random;
+#[cfg(feature = "cli")]
+pub mod skia;
+
+pub use crate::samples::{ensure_fits, parallel_copy};
+
+/// The GPU path's internals that the kernel benchmarks drive directly: the eval kernel's
+/// source for a dim, its Pod twins and packing, and the layout-entry builder.
+pub mod gpu {
+    pub use crate::gpu::layout::{Chunk, EvalParams, SegmentEntry, TILE, node_floats, pack};
+    pub use crate::gpu::pipelines::{layout_entry, shader};
+}

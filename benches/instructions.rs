@@ -14,13 +14,12 @@
 
 use std::time::{Duration, Instant};
 
-use hermite::gpu::layout::{Chunk, Params, SegmentEntry, TILE, node_floats, pack};
-use hermite::gpu::{Gpu, GpuOptions, shader};
+use hermite::gpu::{Gpu, GpuOptions};
+use hermite::testing::gpu::{
+    Chunk, EvalParams, SegmentEntry, TILE, layout_entry, node_floats, pack, shader,
+};
 
-/// The command's reproducible random batches.
-#[path = "../src/cli/random.rs"]
-#[allow(dead_code, reason = "the driver uses part of it")]
-mod random;
+use hermite::testing::random;
 
 const POINTS: usize = 16;
 
@@ -77,9 +76,9 @@ fn main() {
     };
     let params = |segments: usize| {
         buffer(
-            bytemuck::bytes_of(&Params {
+            bytemuck::bytes_of(&EvalParams {
                 segments: segments as u32,
-                _pad: [0; 3],
+                pad: [0; 3],
             }),
             wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         )
@@ -91,16 +90,7 @@ fn main() {
     let points = buffer(&vec![0; samples(splines) * dim * 4], storage);
     let unused = buffer(&[0; 16], storage);
 
-    let layout_entry = |binding, ty| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    };
+    let layout_entry = |binding, ty| layout_entry(binding, wgpu::ShaderStages::COMPUTE, ty);
     let read = |read_only| wgpu::BufferBindingType::Storage { read_only };
     let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: None,

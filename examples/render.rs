@@ -4,7 +4,7 @@
 //! `cargo run --release --example render [OUT.png]` (default `render-example.png`).
 
 use hermite::gpu::Gpu;
-use hermite::gpu::render::{Renderer, Spans, Style, View, sampling_for};
+use hermite::gpu::render::{Draw, Renderer, Spans, Style, View, sampling_for};
 use hermite::{Batch, Derivatives, End, Error, Knots};
 
 fn main() -> Result<(), Error> {
@@ -60,19 +60,18 @@ fn main() -> Result<(), Error> {
     let spans = Spans::new(device, &curves, &resident.layout)?;
     let mut encoder = device.create_command_encoder(&Default::default());
     let target = texture.create_view(&Default::default());
-    let white = Some(wgpu::Color::WHITE);
     let style = Style::default(); // 1.5 px, a colour per spline
-    renderer.draw(
+    let draw = Draw {
         device,
         queue,
-        &mut encoder,
-        &target,
-        white,
-        &resident.points,
-        &spans,
-        &view,
-        &style,
-    )?;
+        target: &target,
+        clear: Some(wgpu::Color::WHITE),
+        points: &resident.points,
+        spans: &spans,
+        view: &view,
+        style: &style,
+    };
+    renderer.draw(&mut encoder, &draw)?;
 
     // Read back once: rows padded to 256 bytes in the copy.
     let row = (w * 4).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);

@@ -1,13 +1,13 @@
 // Sampling within a tolerance, on the device: `count` decides each segment's number of
 // samples, `scan_blocks` / `add_blocks` turn the counts into each segment's first sample
 // (an exclusive prefix sum, block by block), and `place` writes every sample at its place.
-// Its CPU counterpart, in f64, is `Local::place` in src/tolerance.rs, whose comment proves
+// Its CPU counterpart, in f64, is `Local::place` in src/sampling/tolerance.rs, whose comment proves
 // the bound checked here (squared, so that a check takes no square root): every piece
 // [a, b] of a segment is within δ²/8 · max |P c''(a)|, |P c''(b)| of its chord, P the
 // projection off the chord where the curve moves forward along it (d̂ · c' >= 0 on the
 // piece), else the identity.
 //
-// The prelude of `place_shader(dim)` in src/gpu/place.rs (the one eval.wgsl has, and
+// The prelude of `place_shader(dim)` in src/gpu/pipelines.rs (the one eval.wgsl has, and
 // `vdot`) comes before this file. A node table and segment table are eval.wgsl's.
 
 override DERIVATIVES: u32 = 0u;  // the order of derivatives written besides positions
@@ -15,7 +15,7 @@ override DERIVATIVES: u32 = 0u;  // the order of derivatives written besides pos
 const LAST_SEGMENT: u32 = 0x80000000u;
 // In a segment's count: its samples were placed at uniform steps (the fallback).
 const UNIFORM: u32 = 0x80000000u;
-// Twins of DENSITY_STEPS, TRIES, LINEAR and MAX_PER_SEGMENT in src/tolerance.rs.
+// Twins of DENSITY_STEPS, TRIES, LINEAR and MAX_PER_SEGMENT in src/sampling/tolerance.rs.
 const STEPS: u32 = 16u;
 const TRIES: u32 = 24u;
 const LINEAR: u32 = 3u;
@@ -39,7 +39,7 @@ struct Params {
     // The window of samples `place` writes: the chunk's samples first..first + count.
     first: u32,
     count: u32,
-    // The tolerance the pieces are checked against (`checked_against` in src/tolerance.rs).
+    // The tolerance the pieces are checked against (`checked_against` in src/sampling/tolerance.rs).
     tolerance: f32,
 }
 
@@ -82,7 +82,7 @@ fn local(g: u32) -> Local {
 }
 
 // The segment with c1, c2 and c3 multiplied by `by`. A placement works in units of the
-// tolerance where it is over 1 (as `Local::place` in src/tolerance.rs), so that its square
+// tolerance where it is over 1 (as `Local::place` in src/sampling/tolerance.rs), so that its square
 // stays within f32's range; below 1 it can only underflow, where every piece fails and the
 // count falls back to uniform steps, which pass.
 fn scaled(l: Local, by: f32) -> Local {
@@ -147,7 +147,7 @@ fn perp_squared(v: Vec, d: Vec, inverse: f32, along: f32) -> f32 {
 }
 
 // The square of the bound on the distance between the piece [a, b] and its chord: the
-// bound of `bound_ratio` in src/tolerance.rs, formed here with divisions (the forward
+// bound of `bound_ratio` in src/sampling/tolerance.rs, formed here with divisions (the forward
 // check evaluates d · c' where d · c'' vanishes, where the CPU uses that quadratic's
 // minimum in closed form): the same value but for rounding.
 fn bound_squared(l: Local, a: End, b: End) -> f32 {
@@ -196,7 +196,7 @@ fn integral(l: Local) -> f32 {
 }
 
 // The samples of a segment in order, at equal steps of the density's piecewise-linear
-// integral (as `Cumulative::invert` in src/tolerance.rs: the goal `(total / n) j` falls in the
+// integral (as `Cumulative::invert` in src/sampling/tolerance.rs: the goal `(total / n) j` falls in the
 // first step whose cumulative end reaches it, the last step taking any rounding beyond),
 // or at uniform steps. `count` and `place` both take their u from `next_u`, so that the
 // samples `place` writes are those `count` checked.

@@ -5,7 +5,7 @@
 // first, compositing front to back, and stops once it is opaque (`raster`). A batch of
 // 100 000 splines covers each pixel about a thousand times, and the few strokes in front
 // decide its colour: a pixel stops after them, where triangles blended back to front
-// (the GPU's own way, shaders/render.wgsl) pay for all. src/gpu/render.rs runs the passes,
+// (the GPU's own way, shaders/render.wgsl) pay for all. src/gpu/render/tiles.rs runs the passes,
 // chunk by chunk from the batch's end, and puts the result on the caller's target.
 //
 // A spline's stroke is the union of its pieces' capsules (round caps and joins, as
@@ -13,9 +13,9 @@
 // so a pixel takes the nearest of them and composites the spline once, by the coverage of
 // a one-pixel box filter at that distance.
 
-// The side of a tile, in pixels (twin of `TILE_PX` in src/gpu/render.rs).
+// The side of a tile, in pixels (twin of `TILE_PX` in src/gpu/render/tiles.rs).
 const TILE: u32 = 64u;
-// Most list entries one invocation of `raster` may walk (`SLICE` in src/gpu/render.rs,
+// Most list entries one invocation of `raster` may walk (`SLICE` in src/gpu/render/tiles.rs,
 // which passes the slice it uses as `slice_len`): llvmpipe ends an invocation's loops after
 // 65 535 iterations, about 279 a batch of 256 entries here, so a longer list takes several
 // dispatches.
@@ -117,7 +117,7 @@ fn tile_of(v: f32, n: u32) -> i32 {
 }
 
 // A list entry: the piece's chunk-local index in its low INDEX_BITS bits (a chunk holds at
-// most 2^INDEX_BITS pieces, `MOST_PIECES` in src/gpu/render.rs), and above them the
+// most 2^INDEX_BITS pieces, `MOST_PIECES` in src/gpu/render/tiles.rs), and above them the
 // 16 x 16 blocks of the tile its box widened by the reach meets, as x0, x1, y0, y1 two
 // bits each (x0 > x1 where it meets none), so that `raster` loads only the pieces that
 // meet its block.
@@ -144,7 +144,7 @@ fn blocks_met(q: vec4<f32>, c: i32, r: i32) -> u32 {
 // where the block has fewer), or (`scatter`) walks those and writes them at the scanned
 // positions: pieces on opaque tiles, most of a dense batch's behind its front chunk, are
 // then passed over once, in the count. A piece takes at most 1 + rows + tiles steps,
-// which src/gpu/render.rs bounds; a block is begun at a size that fits most batches, and
+// which src/gpu/render/tiles.rs bounds; a block is begun at a size that fits most batches, and
 // a piece begun past `budget` iterations stops the count and raises the flag after the
 // tile starts, so that the host counts the chunk again in blocks sized for the worst
 // case (the scatter walks as the count did, over fewer pieces).

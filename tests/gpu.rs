@@ -10,10 +10,10 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use common::random::{Rng, mixed, uniform};
 use hermite::check::F32_TOLERANCE;
 use hermite::gpu::{Gpu, Shape, Transfer};
-use hermite::sampling::{Extrapolate, Parameters};
 use hermite::{
     Batch, ChunkOut, Curves, Derivatives, End, Error, Knots, Samples, Sampling, cpu, solve,
 };
+use hermite::{Extrapolate, Parameters};
 
 use common::{assert_agree, assert_matches_reference};
 
@@ -68,7 +68,7 @@ fn adapter_is_named() {
     assert!(gpu.describe().contains(name.as_str()));
 }
 
-/// The seed's five points (DESIGN.md §1): p(0.5) = (0.433036, 1.09375).
+/// DESIGN.md §1's five points: p(0.5) = (0.433036, 1.09375).
 #[test]
 fn seed_example_known_answer() {
     let Some(mut gpu) = common::gpu() else { return };
@@ -393,7 +393,7 @@ fn smallest_chunk(dim: usize, per: u32) -> u64 {
     let per = u64::from(per);
     let sample = 4 * dim as u64;
     ((per + 1) * sample)
-        .max(8 * hermite::gpu::layout::node_floats(dim) as u64)
+        .max(8 * hermite::testing::gpu::node_floats(dim) as u64)
         .max((32 * (per + 1)).div_ceil(sample) * sample)
 }
 
@@ -491,7 +491,7 @@ fn tiny_chunk_limits_are_refused_or_work_never_panic() {
                         if bytes >= smallest_chunk(dim, per) {
                             panics.push(format!("{what}: refused although it is enough: {m}"));
                         } else if bytes >= u64::from(per + 1) * dim as u64 * 4
-                            && bytes >= 8 * hermite::gpu::layout::node_floats(dim) as u64
+                            && bytes >= 8 * hermite::testing::gpu::node_floats(dim) as u64
                         {
                             refused_above_output.push(what);
                         }

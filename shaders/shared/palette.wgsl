@@ -1,5 +1,5 @@
 // The strokes' colours, put before shaders/render.wgsl and shaders/raster.wgsl by
-// src/gpu/render.rs: hsl(h, 70 %, 40 %) with h = spline * 137.507764° (what the SVG output
+// src/gpu/render/ (its CPU twin is `Palette::colour` in src/gpu/render/view.rs): hsl(h, 70 %, 40 %) with h = spline * 137.507764° (what the SVG output
 // uses) where `palette` is 0, `solid` for every spline where it is 1.
 
 fn hue_to_rgb(p: f32, q: f32, t0: f32) -> f32 {

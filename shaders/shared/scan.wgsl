@@ -1,7 +1,8 @@
 // An exclusive prefix sum over `data` (its first `n` values), in place, block by block:
 // each workgroup scans SCAN_BLOCK values and writes their total to `sums`; the sums are
-// scanned the same way (src/gpu/place.rs runs the levels), and `add_blocks` adds each
-// block's scanned sum back to its values. Used on the counts of shaders/place.wgsl.
+// scanned the same way (src/gpu/scan.rs records the levels), and `add_blocks` adds each
+// block's scanned sum back to its values. Used on the per-segment counts of
+// shaders/place.wgsl and on the per-tile counts of shaders/raster.wgsl.
 const SCAN_THREADS: u32 = 256u;
 const PER_THREAD: u32 = 4u;
 const SCAN_BLOCK: u32 = 1024u;

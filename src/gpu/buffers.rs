@@ -7,7 +7,8 @@ use std::time::Instant;
 
 use super::device::Device;
 use super::layout::{
-    AtChunk, Chunk, Knot, Params, Query, SegmentEntry, node_floats, pack, pack_at, query_entries,
+    AtChunk, Chunk, EvalParams, Knot, Query, SegmentEntry, node_floats, pack, pack_at,
+    query_entries,
 };
 use crate::curves::Curves;
 use crate::error::{Error, Result};
@@ -106,7 +107,7 @@ impl SlotPool {
             slots.push(Slot {
                 params: device.device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("params"),
-                    size: size_of::<Params>() as u64,
+                    size: size_of::<EvalParams>() as u64,
                     usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                     mapped_at_creation: false,
                 }),
@@ -278,23 +279,17 @@ pub(crate) fn pack_queries(
     );
 }
 
-/// Hands the slot's packed tables to its input buffers, and `counts` (segments or queries,
-/// and runs for `at`) to its parameters: copied into the mapped buffers
+/// Hands the slot's packed tables to its input buffers, and `params` (an [`EvalParams`] or
+/// an `AtParams`) to its parameters: copied into the mapped buffers
 /// ([`Transfer::Mapped`]), else through the queue (which copies twice: into its staging
 /// memory, then into the buffer).
 pub(crate) fn upload(
     device: &Device,
     transfer: Transfer,
     slot: &mut Slot,
-    counts: [usize; 2],
+    params: &[u8],
 ) -> Result<()> {
-    let params = Params {
-        segments: counts[0] as u32,
-        _pad: [counts[1] as u32, 0, 0],
-    };
-    device
-        .queue
-        .write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
+    device.queue.write_buffer(&slot.params, 0, params);
     // A table's data is at least 4 bytes (buffers are at least 16): pad empty ones.
     let tables: Vec<(&wgpu::Buffer, &[u8])> = slot
         .inputs

@@ -259,7 +259,7 @@ impl Device {
 
     /// Maps the first `bytes` of `buffer` (whose copies are submitted) for reading, waits
     /// for it within the bound, hands its bytes to `f` and unmaps; `what` names the buffer
-    /// in errors.
+    /// in errors. Faults reported meanwhile come first.
     pub(crate) fn read<T>(
         &self,
         buffer: &wgpu::Buffer,
@@ -267,41 +267,67 @@ impl Device {
         what: &str,
         f: impl FnOnce(&[u8]) -> T,
     ) -> Result<T> {
-        let (tx, rx) = std::sync::mpsc::channel();
-        buffer.map_async(wgpu::MapMode::Read, ..bytes, move |r| {
-            let _ = tx.send(r);
-        });
-        self.wait(self.queue.submit([]))?;
-        match rx.recv_timeout(self.wait_bound) {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(Error::gpu_from(format!("mapping {what}"), e)),
-            Err(_) => return Err(Error::gpu(format!("{what}: the mapping never completed"))),
-        }
-        let value = {
-            let view = buffer
-                .get_mapped_range(..bytes)
-                .map_err(|e| Error::gpu_from(format!("reading {what}"), e))?;
-            f(&view)
-        };
-        buffer.unmap();
-        Ok(value)
+        let value = read(&self.device, self.wait_bound, buffer, bytes, what, f);
+        self.check_faults()?;
+        value
     }
 
     /// Waits, within the bound, for `submission` to finish and its callbacks to run.
     pub(crate) fn wait(&self, submission: wgpu::SubmissionIndex) -> Result<()> {
-        let r = self.device.poll(wgpu::PollType::Wait {
-            submission_index: Some(submission),
-            timeout: Some(self.wait_bound),
-        });
+        let r = wait(&self.device, Some(submission), self.wait_bound);
         self.check_faults()?;
-        match r {
-            Ok(_) => Ok(()),
-            Err(wgpu::PollError::Timeout) => Err(Error::gpu(format!(
-                "the device did not finish within {:?}",
-                self.wait_bound
-            ))),
-            Err(e) => Err(Error::gpu_from("waiting for the device", e)),
-        }
+        r
+    }
+}
+
+/// The one bounded readback, on any device (this crate's or a caller's): maps the first
+/// `bytes` of `buffer`, whose copies are submitted, for reading, waits for it at most
+/// `bound`, hands its bytes to `f` and unmaps; `what` names the buffer in errors.
+pub(crate) fn read<T>(
+    device: &wgpu::Device,
+    bound: Duration,
+    buffer: &wgpu::Buffer,
+    bytes: u64,
+    what: &str,
+    f: impl FnOnce(&[u8]) -> T,
+) -> Result<T> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buffer.map_async(wgpu::MapMode::Read, ..bytes, move |r| {
+        let _ = tx.send(r);
+    });
+    wait(device, None, bound)?;
+    match rx.recv_timeout(bound) {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => return Err(Error::gpu_from(format!("mapping {what}"), e)),
+        Err(_) => return Err(Error::gpu(format!("{what}: the mapping never completed"))),
+    }
+    let value = {
+        let view = buffer
+            .get_mapped_range(..bytes)
+            .map_err(|e| Error::gpu_from(format!("reading {what}"), e))?;
+        f(&view)
+    };
+    buffer.unmap();
+    Ok(value)
+}
+
+/// Waits at most `bound` for `submission` (`None`: everything submitted) to finish and its
+/// callbacks to run.
+fn wait(
+    device: &wgpu::Device,
+    submission: Option<wgpu::SubmissionIndex>,
+    bound: Duration,
+) -> Result<()> {
+    let r = device.poll(wgpu::PollType::Wait {
+        submission_index: submission,
+        timeout: Some(bound),
+    });
+    match r {
+        Ok(_) => Ok(()),
+        Err(wgpu::PollError::Timeout) => Err(Error::gpu(format!(
+            "the device did not finish within {bound:?}"
+        ))),
+        Err(e) => Err(Error::gpu_from("waiting for the device", e)),
     }
 }
 

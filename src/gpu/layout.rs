@@ -1,4 +1,5 @@
-//! What the CPU hands the kernel: the Pod twins of `shaders/eval.wgsl`'s structs, the
+//! What the CPU hands the kernels: the Pod twins of `shaders/eval.wgsl`'s and
+//! `shaders/at.wgsl`'s structs and tables, the
 //! [`Chunk`] one dispatch covers, and the packing of a chunk's control data into its
 //! node and segment tables.
 
@@ -7,19 +8,31 @@ use bytemuck::{Pod, Zeroable};
 use crate::curves::Curves;
 use crate::sampling::{Extrapolate, Parameters};
 
-/// Per-dispatch parameters. Twin of `Params` in `shaders/eval.wgsl`.
+/// Per-dispatch parameters of the per-segment kernels: twin of `Params` in
+/// `shaders/eval.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct Params {
+pub struct EvalParams {
     /// Segments in this chunk.
     pub segments: u32,
     /// Padding to the 16-byte size of a WGSL uniform struct.
-    pub _pad: [u32; 3],
+    pub pad: [u32; 3],
 }
-const _: () = assert!(
-    size_of::<Params>() == 16,
-    "Params must match the WGSL struct"
-);
+const _: () = assert!(size_of::<EvalParams>() == 16);
+
+/// Per-dispatch parameters of the kernels at given parameters: twin of `Params` in
+/// `shaders/at.wgsl`. The same binding as [`EvalParams`].
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct AtParams {
+    /// Queries (parameters) in this chunk.
+    pub queries: u32,
+    /// Runs of at most [`RUN`] queries of one spline (`at_lanes` takes one a invocation).
+    pub runs: u32,
+    /// Padding to 16 bytes.
+    pub pad: [u32; 2],
+}
+const _: () = assert!(size_of::<AtParams>() == size_of::<EvalParams>());
 
 /// Segments per workgroup (the kernel's `TILE`, also its workgroup size).
 pub const TILE: u32 = 64;

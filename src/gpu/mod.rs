@@ -1,25 +1,42 @@
-//! The GPU path, a chain with no circle: [`device`] (adapter, device, faults, waits) ←
-//! [`pipelines`] (the kernel per dim, pipeline cache) ← [`buffers`] (device memory, the
-//! two [`Transfer`] paths) ← [`stream`] (chunks in flight) ← [`Gpu`] here. [`layout`]
-//! holds the Pod twins of the kernel's data and the packing; [`plan`] cuts a batch into
-//! chunks, testable without a GPU.
+//! The GPU path. Its files form a chain, each using only those before it:
+//!
+//! 1. `device.rs`: adapter choice, the device, faults, the bounded waits and the one
+//!    bounded readback; no kernels.
+//! 2. `pipelines.rs`: the per-dim prelude before `shaders/eval.wgsl`, `at.wgsl` and
+//!    `place.wgsl`, the pipeline cache, the bind-group-layout entry builder.
+//! 3. `buffers.rs`: growable buffers, the slot pool, the two [`Transfer`] paths.
+//! 4. `scan.rs`: the prefix sum (`shaders/shared/scan.wgsl`), for the placement within a
+//!    tolerance and the tile rasteriser alike.
+//! 5. `stream.rs`: chunks in flight (per segment, or at parameters), device-resident
+//!    results, kernel timing.
+//! 6. `place.rs`: sampling within a tolerance on the device (count, scan, place, in
+//!    windows).
+//! 7. this file: [`Gpu`], [`GpuOptions`]; [`Gpu`] chooses between the stream of step 5 and
+//!    the placement of step 6.
+//! 8. [`render`]: strokes drawn from samples on the device.
+//!
+//! Beside the chain, with no GPU: `layout.rs` holds the Pod twins of the kernels' data and
+//! the packing of control data into tables; `plan.rs` cuts a batch into chunks;
+//! `twin.rs` (tests only) runs the kernel's indexing on the CPU.
 
-pub mod buffers;
-pub mod device;
-pub mod layout;
-pub mod pipelines;
+mod buffers;
+mod device;
+pub(crate) mod layout;
+pub(crate) mod pipelines;
 mod place;
-pub mod plan;
+mod plan;
 pub mod render;
-pub mod stream;
+mod scan;
+mod stream;
 #[cfg(test)]
 mod twin;
 
+use std::sync::OnceLock;
 use std::time::Duration;
 
 pub use buffers::Transfer;
 pub use device::{AdapterChoice, DEFAULT_WAIT_BOUND, Found, RANKING, is_hardware};
-pub use pipelines::{Kernel, Shape, shader};
+pub use pipelines::{Kernel, Shape};
 pub use stream::{KernelTime, Resident, Timings};
 
 use crate::curves::Curves;
@@ -29,6 +46,8 @@ use crate::sampling::{Derivatives, Sampling};
 use buffers::SlotPool;
 use device::Device;
 use pipelines::Pipelines;
+use place::Placer;
+use scan::Scan;
 use stream::{Context, Settings};
 
 /// How [`Gpu::with_options`] opens and uses a device. The library reads no environment
@@ -90,6 +109,8 @@ pub struct Gpu {
     device: Device,
     pipelines: Pipelines,
     pool: SlotPool,
+    /// The prefix sum of the placement within a tolerance, made on first use.
+    scan: OnceLock<Scan>,
     settings: Settings,
 }
 
@@ -134,6 +155,7 @@ impl Gpu {
             device,
             pipelines,
             pool: SlotPool::default(),
+            scan: OnceLock::new(),
         };
         if let Some(t) = options.transfer {
             gpu.set_transfer(t)?;
@@ -148,6 +170,24 @@ impl Gpu {
             pool: &self.pool,
             settings: self.settings,
         }
+    }
+
+    /// The placement within a tolerance on the device.
+    fn placer(&self) -> Result<Placer<'_>> {
+        let scan = match self.scan.get() {
+            Some(scan) => scan,
+            None => {
+                let d = &self.device;
+                let scan = d.scoped("creating the prefix sum", || Ok(Scan::new(&d.device)))?;
+                self.scan.get_or_init(|| scan)
+            }
+        };
+        Ok(Placer {
+            device: &self.device,
+            pipelines: &self.pipelines,
+            scan,
+            max_chunk_bytes: self.settings.max_chunk_bytes,
+        })
     }
 
     /// Samples every spline of `curves` into memory.
@@ -172,7 +212,12 @@ impl Gpu {
         derivatives: Derivatives,
         sink: &mut (impl Sink + ?Sized),
     ) -> Result<Timings> {
-        self.context().stream(curves, sampling, derivatives, sink)
+        // Within a tolerance the samples are placed on the device; the other rules, and
+        // resident buffers within a tolerance, stream chunks of known size.
+        match sampling {
+            Sampling::Tolerance(t) => self.placer()?.stream(curves, *t, derivatives, sink),
+            _ => self.context().stream(curves, sampling, derivatives, sink),
+        }
     }
 
     /// Samples every spline of `curves` into buffers that stay on this device, usable as

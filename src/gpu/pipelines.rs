@@ -14,7 +14,6 @@ use crate::sampling::Derivatives;
 const EVAL: &str = include_str!("../../shaders/eval.wgsl");
 const AT: &str = include_str!("../../shaders/at.wgsl");
 const PLACE: &str = include_str!("../../shaders/place.wgsl");
-const SCAN: &str = include_str!("../../shaders/scan.wgsl");
 
 /// The kernel for points of `dim` coordinates: `shaders/eval.wgsl` after a prelude that
 /// fixes what WGSL cannot choose by override constant. `Vec`, a point's type, keeps the
@@ -42,11 +41,6 @@ pub fn at_shader(dim: usize) -> String {
 pub fn place_shader(dim: usize) -> String {
     let dot = if dim == 1 { "a * b" } else { "dot(a, b)" };
     prelude(dim) + &format!("fn vdot(a: Vec, b: Vec) -> f32 {{ return {dot}; }}\n\n") + PLACE
-}
-
-/// The prefix sum (`scan_blocks`, `add_blocks`): `shaders/scan.wgsl`, the same for every dim.
-pub fn scan_shader() -> String {
-    SCAN.to_string()
 }
 
 /// Sample `i`'s value and the derivatives asked for (`DERIVATIVES`), `ELEMENTS` stores an
@@ -188,16 +182,7 @@ impl Pipelines {
     /// (read-only storage), points and derivatives (read-write storage).
     pub(crate) fn new(device: &Device) -> Result<Self> {
         device.scoped("the bind group layout", || {
-            let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
-                binding,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            };
+            let entry = |binding, ty| layout_entry(binding, wgpu::ShaderStages::COMPUTE, ty);
             let storage = |read_only| wgpu::BufferBindingType::Storage { read_only };
             let d = &device.device;
             let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -308,9 +293,8 @@ impl Pipelines {
             .clone()
     }
 
-    /// A tolerance kernel (`count`, `place`: `shaders/place.wgsl` for `dim`) or a prefix
-    /// sum kernel (`scan_blocks`, `add_blocks`: `shaders/scan.wgsl`), with the bind group
-    /// layout its entry point's bindings imply.
+    /// A tolerance kernel (`count`, `place`: `shaders/place.wgsl` for `dim`), with the
+    /// bind group layout its entry point's bindings imply.
     pub(crate) fn placing(
         &self,
         device: &Device,
@@ -318,25 +302,53 @@ impl Pipelines {
         dim: usize,
         derivatives: Derivatives,
     ) -> Result<wgpu::ComputePipeline> {
-        let scan = entry.starts_with("scan") || entry.starts_with("add");
-        let dim = if scan { 0 } else { dim };
         let key = (entry, dim, 0, derivatives.order());
         let constants = [("DERIVATIVES", f64::from(derivatives.order()))];
-        let constants: &[(&str, f64)] = if scan { &[] } else { &constants };
-        self.cached(device, key, None, constants, || {
-            if scan {
-                self.module(device, "scan.wgsl", 0, |_| scan_shader())
-            } else {
-                self.module(device, "place.wgsl", dim, place_shader)
-            }
+        self.cached(device, key, None, &constants, || {
+            self.module(device, "place.wgsl", dim, place_shader)
         })
     }
+}
+
+/// A bind group layout's entry for a buffer, uniform or storage, at `binding`, seen by
+/// `visibility`: the one builder of every layout here, the renderer's and the benchmarks'.
+pub fn layout_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+    ty: wgpu::BufferBindingType,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// One compute pass of `workgroups` (x, y) workgroups, with no timestamps.
+pub(crate) fn dispatch(
+    encoder: &mut wgpu::CommandEncoder,
+    pipeline: &wgpu::ComputePipeline,
+    group: &wgpu::BindGroup,
+    workgroups: (u32, u32),
+) {
+    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: None,
+        timestamp_writes: None,
+    });
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, group, &[]);
+    pass.dispatch_workgroups(workgroups.0, workgroups.1, 1);
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gpu::layout::{LAST_SEGMENT, Params};
+    use crate::gpu::layout::{AtParams, EvalParams, LAST_SEGMENT};
 
     /// The kernel parses and validates with naga (no GPU needed) for every dim, its
     /// workgroups are [`TILE`] wide, and the Rust twins match its layout.
@@ -382,13 +394,6 @@ mod tests {
                 assert_eq!(e.workgroup_size, [TILE, 1, 1], "{entry}: workgroup size");
             }
         }
-        let scan = naga::front::wgsl::parse_str(&scan_shader()).expect("scan.wgsl");
-        naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::default(),
-        )
-        .validate(&scan)
-        .expect("scan.wgsl validates");
         let module = naga::front::wgsl::parse_str(&shader(2)).unwrap();
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).unwrap();
@@ -397,7 +402,19 @@ mod tests {
             .iter()
             .find(|(_, t)| t.name.as_deref() == Some("Params"))
             .expect("Params in eval.wgsl");
-        assert_eq!(layouter[params.0].size as usize, size_of::<Params>());
+        assert_eq!(layouter[params.0].size as usize, size_of::<EvalParams>());
+        let at = naga::front::wgsl::parse_str(&at_shader(2)).unwrap();
+        let mut at_layouter = naga::proc::Layouter::default();
+        at_layouter.update(at.to_ctx()).unwrap();
+        let at_params = at
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some("Params"))
+            .expect("Params in at.wgsl");
+        assert_eq!(
+            at_layouter[at_params.0].size as usize,
+            size_of::<AtParams>()
+        );
         let constant = |name: &str| {
             let (_, c) = module
                 .constants

@@ -1,6 +1,7 @@
-//! Sampling within a tolerance on the device (`shaders/place.wgsl`, `shaders/scan.wgsl`).
+//! Sampling within a tolerance on the device (`shaders/place.wgsl`, and the prefix sum of
+//! [`super::scan`]).
 //! Per chunk of segments: `count` decides how many samples each segment needs (the
-//! placement of [`crate::tolerance`], in f32, against a tolerance a hair under `T`), a
+//! placement of [`crate::sampling::tolerance`], in f32, against a tolerance a hair under `T`), a
 //! parallel prefix sum turns the counts into each segment's first sample, and only those
 //! starts (4 bytes a segment) come back; then `place` writes every sample, its local
 //! parameter and its derivatives at its place, one window of the chunk's samples at a
@@ -16,14 +17,19 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::buffers::buffer;
+use super::device::Device;
 use super::layout::{Chunk, SegmentEntry, TILE, node_floats, pack};
+use super::pipelines::{Pipelines, dispatch};
 use super::plan::{Budget, plan};
-use super::stream::{Context, Timings};
+use super::scan::{Scan, ScanBuffers};
+use super::stream::Timings;
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::samples::{ChunkOut, Sink};
+use crate::sampling::tolerance::{
+    Local, MAX_PER_SEGMENT, Placement, checked_against, too_many, validate,
+};
 use crate::sampling::{Derivatives, Layout, Parameters, Sampling};
-use crate::tolerance::{Local, MAX_PER_SEGMENT, Placement, checked_against, too_many, validate};
 
 /// Twin of `Params` in `shaders/place.wgsl`.
 #[repr(C)]
@@ -35,9 +41,6 @@ struct PlaceParams {
     tolerance: f32,
 }
 
-/// Values one workgroup of `scan_blocks` scans (twin of `SCAN_BLOCK`).
-pub(super) const SCAN_BLOCK: usize = 1024;
-
 /// The device buffers of a call, sized for its largest chunk.
 struct Buffers {
     params: wgpu::Buffer,
@@ -47,11 +50,8 @@ struct Buffers {
     starts: wgpu::Buffer,
     /// `count`'s flags: the first segment refused (as `!g`), and whether one was deferred.
     flags: wgpu::Buffer,
-    /// The prefix sum's levels: each one's parameters, and above `starts` (level 0) its
-    /// values, the block sums of the level below.
-    scan: Vec<(wgpu::Buffer, Option<wgpu::Buffer>)>,
-    /// Where the top level's one block writes its sum.
-    spare: wgpu::Buffer,
+    /// The prefix sum's levels above `starts`.
+    scan: ScanBuffers,
     /// The window's outputs: `u`, positions, first and second derivatives.
     outputs: [wgpu::Buffer; 4],
     /// Their `MAP_READ` copies; and one for the flags, the deferred counts and the starts.
@@ -59,22 +59,29 @@ struct Buffers {
     starts_readback: wgpu::Buffer,
 }
 
-/// Sizes of each level of the prefix sum over `n` values: `n`, then its block sums, and
-/// so on up to a level of one block.
-pub(super) fn scan_levels(n: usize) -> Vec<usize> {
-    let mut levels = vec![n];
-    while *levels.last().expect("non-empty") > SCAN_BLOCK {
-        levels.push(levels.last().expect("non-empty").div_ceil(SCAN_BLOCK));
-    }
-    levels
+/// What placing on the device works with, borrowed from its `Gpu`.
+pub(super) struct Placer<'a> {
+    pub(super) device: &'a Device,
+    pub(super) pipelines: &'a Pipelines,
+    pub(super) scan: &'a Scan,
+    /// A cap on the bytes of one output binding (`Gpu::set_max_chunk_bytes`).
+    pub(super) max_chunk_bytes: Option<u64>,
 }
 
-impl Context<'_> {
+/// What every chunk of one call shares: its buffers, tolerance, derivatives and window.
+struct PlaceCall<'a> {
+    b: &'a Buffers,
+    tolerance: f64,
+    derivatives: Derivatives,
+    window: usize,
+}
+
+impl Placer<'_> {
     /// Samples `curves` within `tolerance` on the device and hands the result to `sink`. A
     /// segment whose search is longer than one invocation may take (`LANE_WORK` in
     /// `shaders/place.wgsl`: thousands of samples in one segment) is placed and evaluated
     /// here, in f64, and its samples put in their place among the device's.
-    pub(crate) fn stream_placed(
+    pub(super) fn stream(
         &self,
         curves: &Curves,
         tolerance: f64,
@@ -84,8 +91,7 @@ impl Context<'_> {
         validate(tolerance)?;
         curves.check_f32()?;
         let dim = curves.dim();
-        let budget =
-            Budget::for_limits(&self.device.limits, self.settings.max_chunk_bytes, dim, 1)?;
+        let budget = Budget::for_limits(&self.device.limits, self.max_chunk_bytes, dim, 1)?;
         // Chunks of segments as for one sample a segment: a node and segment table each,
         // and per segment a count and a start (4 bytes each, within the same bindings).
         let per_one = Layout::new(curves, &Sampling::PerSegment(1), Derivatives::None)?;
@@ -100,17 +106,14 @@ impl Context<'_> {
         if !chunks.is_empty() {
             self.device.scoped("placing samples on the device", || {
                 let b = self.buffers(&chunks, dim, window, derivatives);
+                let job = PlaceCall {
+                    b: &b,
+                    tolerance,
+                    derivatives,
+                    window,
+                };
                 for chunk in &chunks {
-                    self.place_chunk(
-                        curves,
-                        chunk,
-                        &b,
-                        tolerance,
-                        derivatives,
-                        window,
-                        &mut out,
-                        &mut timings,
-                    )?;
+                    self.place_chunk(curves, chunk, &job, &mut out, &mut timings)?;
                 }
                 Ok(())
             })?;
@@ -139,17 +142,6 @@ impl Context<'_> {
         let d = &self.device.device;
         let nodes = chunks.iter().map(|c| c.nodes.len()).max().unwrap_or(0) as u64;
         let segments = chunks.iter().map(|c| c.segments).max().unwrap_or(0);
-        // Level i's parameters, and its values for i >= 1 (level 0 is `starts`).
-        let scan = scan_levels(segments + 1)
-            .iter()
-            .enumerate()
-            .map(|(i, &n)| {
-                (
-                    buffer(d, "scan params", 16, U::UNIFORM | U::COPY_DST),
-                    (i > 0).then(|| buffer(d, "block sums", n as u64 * 4, U::STORAGE)),
-                )
-            })
-            .collect();
         let bytes = window as u64 * 4 * dim as u64;
         let output = |i: usize| {
             let size = match i {
@@ -186,8 +178,7 @@ impl Context<'_> {
                 U::STORAGE | U::COPY_SRC | U::COPY_DST,
             ),
             flags: buffer(d, "flags", 8, U::STORAGE | U::COPY_SRC | U::COPY_DST),
-            scan,
-            spare: buffer(d, "top block sum", 16, U::STORAGE),
+            scan: ScanBuffers::new(d, segments + 1),
             outputs: [o0.0, o1.0, o2.0, o3.0],
             readback: [o0.1, o1.1, o2.1, o3.1],
             starts_readback: buffer(
@@ -200,21 +191,20 @@ impl Context<'_> {
     }
 
     /// Counts, scans and places one chunk of segments, appending to `out`.
-    #[expect(
-        clippy::too_many_arguments,
-        reason = "one chunk's whole context; private"
-    )]
     fn place_chunk(
         &self,
         curves: &Curves,
         chunk: &Chunk,
-        b: &Buffers,
-        tolerance: f64,
-        derivatives: Derivatives,
-        window: usize,
+        job: &PlaceCall<'_>,
         out: &mut Placed,
         timings: &mut Timings,
     ) -> Result<()> {
+        let &PlaceCall {
+            b,
+            tolerance,
+            derivatives,
+            window,
+        } = job;
         let (d, q, dim) = (&self.device.device, &self.device.queue, curves.dim());
         // Each of the chunk's segments: its spline, and its segment in it.
         let owners: Vec<(usize, usize)> = segments_from(curves, chunk.start)
@@ -254,11 +244,11 @@ impl Context<'_> {
             label: Some("count"),
         });
         encoder.clear_buffer(&b.flags, 0, None);
-        pass(
+        dispatch(
             &mut encoder,
             &count,
             &group,
-            (chunk.segments as u32).div_ceil(TILE),
+            ((chunk.segments as u32).div_ceil(TILE), 1),
         );
         encoder.copy_buffer_to_buffer(&b.flags, 0, &b.starts_readback, 0, 8);
         let t = Instant::now();
@@ -286,7 +276,8 @@ impl Context<'_> {
         let mut encoder = d.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("scan"),
         });
-        self.scan(&mut encoder, b, chunk.segments + 1)?;
+        self.scan
+            .record(d, q, &mut encoder, &b.starts, &b.scan, chunk.segments + 1);
         let starts_bytes = (chunk.segments as u64 + 1) * 4;
         encoder.copy_buffer_to_buffer(&b.starts, 0, &b.starts_readback, 0, starts_bytes);
         let t = Instant::now();
@@ -332,11 +323,11 @@ impl Context<'_> {
             let mut encoder = d.create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("place"),
             });
-            pass(
+            dispatch(
                 &mut encoder,
                 &place,
                 &group,
-                (chunk.segments as u32).div_ceil(TILE),
+                ((chunk.segments as u32).div_ceil(TILE), 1),
             );
             for i in 0..arrays {
                 let bytes = (samples * if i == 0 { 1 } else { dim } * 4) as u64;
@@ -464,39 +455,6 @@ impl Context<'_> {
             })
     }
 
-    /// Records the exclusive prefix sum of the first `n` values of `starts`: each level's
-    /// blocks scanned with their sums written to the level above, up to one block, then
-    /// each level's scanned sums added back from the top down.
-    fn scan(&self, encoder: &mut wgpu::CommandEncoder, b: &Buffers, n: usize) -> Result<()> {
-        let blocks = self.placing("scan_blocks", 0, Derivatives::None)?;
-        let add = self.placing("add_blocks", 0, Derivatives::None)?;
-        let levels = scan_levels(n);
-        let data = |i: usize| b.scan[i].1.as_ref().unwrap_or(&b.starts);
-        let mut groups = Vec::new();
-        for (i, &len) in levels.iter().enumerate() {
-            let sums = if i + 1 < levels.len() {
-                data(i + 1)
-            } else {
-                &b.spare
-            };
-            let uniform = &b.scan[i].0;
-            self.device
-                .queue
-                .write_buffer(uniform, 0, bytemuck::bytes_of(&[len as u32, 0, 0, 0]));
-            let entries = [(0, uniform), (1, data(i)), (2, sums)];
-            let scan_group = self.group(&blocks, &entries);
-            let add_group = self.group(&add, &entries);
-            groups.push((scan_group, add_group, len.div_ceil(SCAN_BLOCK) as u32));
-        }
-        for (scan_group, _, workgroups) in &groups {
-            pass(encoder, &blocks, scan_group, *workgroups);
-        }
-        for (_, add_group, workgroups) in groups.iter().rev().skip(1) {
-            pass(encoder, &add, add_group, *workgroups);
-        }
-        Ok(())
-    }
-
     /// Maps `bytes` of `buffer`, hands them to `f`, and unmaps.
     fn read<T>(&self, buffer: &wgpu::Buffer, bytes: u64, f: impl FnOnce(&[u8]) -> T) -> Result<T> {
         self.device.read(buffer, bytes, "placed samples", f)
@@ -530,22 +488,6 @@ fn fill<const D: usize>(
             out.second_derivatives[range].copy_from_slice(&scale(l.d2(u), 1.0 / (h * h)));
         }
     }
-}
-
-/// One compute pass of `workgroups` workgroups.
-fn pass(
-    encoder: &mut wgpu::CommandEncoder,
-    pipeline: &wgpu::ComputePipeline,
-    group: &wgpu::BindGroup,
-    workgroups: u32,
-) {
-    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-        label: Some("place"),
-        timestamp_writes: None,
-    });
-    pass.set_pipeline(pipeline);
-    pass.set_bind_group(0, group, &[]);
-    pass.dispatch_workgroups(workgroups, 1, 1);
 }
 
 /// The spline and segment of each of a chunk's segments in turn, from segment `start.1`
@@ -669,18 +611,5 @@ impl Placed {
             offsets,
             placement: Some(Arc::new(placement)),
         })
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn scan_levels_reach_one_block() {
-        assert_eq!(scan_levels(1), [1]);
-        assert_eq!(scan_levels(1024), [1024]);
-        assert_eq!(scan_levels(1025), [1025, 2]);
-        assert_eq!(scan_levels(4_194_305), [4_194_305, 4097, 5]);
     }
 }

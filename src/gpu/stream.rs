@@ -10,14 +10,14 @@ use super::buffers::{
     Slot, SlotPool, SlotSizes, Transfer, pack_eval, pack_queries, prepare, upload,
 };
 use super::device::Device;
-use super::layout::{AtChunk, Chunk, TILE};
+use super::layout::{AtChunk, AtParams, Chunk, EvalParams, TILE};
 use super::pipelines::{Kernel, Pipelines, Shape};
 use super::plan::{Budget, plan, plan_at};
 use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::samples::{ChunkOut, Sink};
+use crate::sampling::Placement;
 use crate::sampling::{Derivatives, Extrapolate, Layout, Parameters, Sampling};
-use crate::tolerance::Placement;
 
 /// How a [`super::Gpu`] evaluates: its kernel shape, memory path and chunk cap.
 #[derive(Debug, Clone, Copy)]
@@ -72,10 +72,11 @@ const CPU_ADAPTER_MAX_SAMPLES: u32 = 65_000;
 /// What one call evaluates: the layout and the chunks, by kernel.
 struct Job {
     layout: Layout,
-    work: Work,
+    work: Chunks,
 }
 
-enum Work {
+/// A call's chunks, as the kernel that evaluates them takes them.
+enum Chunks {
     /// S samples per segment: the basis table and the segment chunks.
     Segments {
         per: u32,
@@ -84,32 +85,32 @@ enum Work {
     },
     /// Given parameters, or parameters placed within a tolerance (on the CPU).
     At {
-        parameters: Given,
+        parameters: AtParameters,
         extrapolate: Extrapolate,
         chunks: Vec<AtChunk>,
     },
 }
 
-/// The parameters of an `At` work, shared with its layout.
-enum Given {
+/// The parameters of [`Chunks::At`], shared with its layout: the caller's, or placed.
+enum AtParameters {
     Parameters(Arc<Parameters>),
     Placed(Arc<Placement>),
 }
 
-impl Given {
+impl AtParameters {
     fn get(&self) -> &Parameters {
         match self {
-            Given::Parameters(p) => p,
-            Given::Placed(p) => &p.parameters,
+            AtParameters::Parameters(p) => p,
+            AtParameters::Placed(p) => &p.parameters,
         }
     }
 }
 
-impl Work {
+impl Chunks {
     fn chunks(&self) -> usize {
         match self {
-            Work::Segments { chunks, .. } => chunks.len(),
-            Work::At { chunks, .. } => chunks.len(),
+            Chunks::Segments { chunks, .. } => chunks.len(),
+            Chunks::At { chunks, .. } => chunks.len(),
         }
     }
 
@@ -117,11 +118,27 @@ impl Work {
     /// queries and runs.
     fn chunk(&self, i: usize) -> (Range<usize>, [usize; 2]) {
         match self {
-            Work::Segments { chunks, .. } => (chunks[i].samples.clone(), [chunks[i].segments, 0]),
-            Work::At { chunks, .. } => {
+            Chunks::Segments { chunks, .. } => (chunks[i].samples.clone(), [chunks[i].segments, 0]),
+            Chunks::At { chunks, .. } => {
                 let c = &chunks[i];
                 (c.samples.clone(), [c.samples.len(), c.runs])
             }
+        }
+    }
+
+    /// The kernel's parameters for a chunk of `counts` (from [`Chunks::chunk`]).
+    fn params(&self, counts: [usize; 2]) -> [u8; 16] {
+        let [n, runs] = counts.map(|c| c as u32);
+        match self {
+            Chunks::Segments { .. } => bytemuck::cast(EvalParams {
+                segments: n,
+                pad: [0; 3],
+            }),
+            Chunks::At { .. } => bytemuck::cast(AtParams {
+                queries: n,
+                runs,
+                pad: [0; 2],
+            }),
         }
     }
 
@@ -129,7 +146,7 @@ impl Work {
     /// per query (tiles) or per run of a spline's queries (lanes).
     fn invocations(&self, counts: [usize; 2], shape: Shape) -> usize {
         match (self, shape) {
-            (Work::At { .. }, Shape::Lanes) => counts[1],
+            (Chunks::At { .. }, Shape::Lanes) => counts[1],
             _ => counts[0],
         }
     }
@@ -139,7 +156,7 @@ impl Work {
     /// invocation, and llvmpipe ends an invocation's loops after 65 535 iterations).
     fn shape(&self, shape: Shape) -> Shape {
         match self {
-            Work::Segments { per, .. } if *per > LANES_MAX_SAMPLES => Shape::Tiles,
+            Chunks::Segments { per, .. } if *per > LANES_MAX_SAMPLES => Shape::Tiles,
             _ => shape,
         }
     }
@@ -147,25 +164,25 @@ impl Work {
     /// The pipeline's kernel and S for `kernel` (eval or its ceiling) on this work.
     fn kernel(&self, kernel: Kernel) -> (Kernel, u32) {
         match self {
-            Work::Segments { per, .. } => (kernel, *per),
-            Work::At { .. } => (Kernel::At, 1),
+            Chunks::Segments { per, .. } => (kernel, *per),
+            Chunks::At { .. } => (Kernel::At, 1),
         }
     }
 
     fn sizes(&self, dim: usize, derivatives: Derivatives) -> SlotSizes {
         match self {
-            Work::Segments { chunks, per, .. } => {
+            Chunks::Segments { chunks, per, .. } => {
                 SlotSizes::for_chunks(chunks, dim, *per, derivatives)
             }
-            Work::At { chunks, .. } => SlotSizes::for_at(chunks, dim, derivatives),
+            Chunks::At { chunks, .. } => SlotSizes::for_at(chunks, dim, derivatives),
         }
     }
 
     /// Packs chunk `i` into the slot's host tables.
     fn pack(&self, slot: &mut Slot, curves: &Curves, i: usize) {
         match self {
-            Work::Segments { table, chunks, .. } => pack_eval(slot, curves, &chunks[i], table),
-            Work::At {
+            Chunks::Segments { table, chunks, .. } => pack_eval(slot, curves, &chunks[i], table),
+            Chunks::At {
                 parameters,
                 extrapolate,
                 chunks,
@@ -197,7 +214,7 @@ impl Context<'_> {
                     )));
                 }
                 let budget = Budget::for_limits(limits, cap, dim, *per)?;
-                Work::Segments {
+                Chunks::Segments {
                     per: *per,
                     table: crate::basis::table(*per),
                     chunks: plan(curves, *per as usize, &layout.offsets, budget),
@@ -208,8 +225,8 @@ impl Context<'_> {
                 extrapolate,
             } => {
                 let budget = Budget::for_limits(limits, cap, dim, 1)?;
-                Work::At {
-                    parameters: Given::Parameters(Arc::clone(parameters)),
+                Chunks::At {
+                    parameters: AtParameters::Parameters(Arc::clone(parameters)),
                     extrapolate: *extrapolate,
                     chunks: plan_at(curves, &layout.offsets, budget)?,
                 }
@@ -219,8 +236,8 @@ impl Context<'_> {
             Sampling::Tolerance(_) => {
                 let budget = Budget::for_limits(limits, cap, dim, 1)?;
                 let placement = layout.placement.as_ref().expect("placed with the layout");
-                Work::At {
-                    parameters: Given::Placed(Arc::clone(placement)),
+                Chunks::At {
+                    parameters: AtParameters::Placed(Arc::clone(placement)),
                     extrapolate: Extrapolate::Extend,
                     chunks: plan_at(curves, &layout.offsets, budget)?,
                 }
@@ -231,7 +248,7 @@ impl Context<'_> {
 
     fn pipeline(
         &self,
-        work: &Work,
+        work: &Chunks,
         kernel: Kernel,
         dim: usize,
         derivatives: Derivatives,
@@ -256,9 +273,6 @@ impl Context<'_> {
         derivatives: Derivatives,
         sink: &mut (impl Sink + ?Sized),
     ) -> Result<Timings> {
-        if let Sampling::Tolerance(t) = sampling {
-            return self.stream_placed(curves, *t, derivatives, sink);
-        }
         let job = self.job(curves, sampling, derivatives)?;
         let (dim, work) = (curves.dim(), &job.work);
         sink.begin(&job.layout)?;
@@ -317,7 +331,7 @@ impl Context<'_> {
     /// took; returns the chunk's samples and the invocations its dispatch needs.
     fn load(
         &self,
-        work: &Work,
+        work: &Chunks,
         slot: &mut Slot,
         curves: &Curves,
         i: usize,
@@ -328,7 +342,12 @@ impl Context<'_> {
         timings.pack += t.elapsed();
         let (samples, counts) = work.chunk(i);
         let t = Instant::now();
-        upload(self.device, self.settings.transfer, slot, counts)?;
+        upload(
+            self.device,
+            self.settings.transfer,
+            slot,
+            &work.params(counts),
+        )?;
         timings.upload += t.elapsed();
         Ok((
             samples,

@@ -9,7 +9,7 @@ use crate::error::{Error, Result, one_line};
 /// How long one wait on the device may take before it is reported as a fault.
 pub const DEFAULT_WAIT_BOUND: Duration = Duration::from_secs(120);
 
-/// Which adapter [`Device::open`] takes.
+/// Which adapter `Device::open` takes.
 #[derive(Debug, Clone)]
 pub struct AdapterChoice {
     /// The backends to look on.
@@ -38,7 +38,7 @@ impl AdapterChoice {
     }
 
     /// Every adapter on the chosen backends, best first (hardware before software), and
-    /// the index of the one [`Device::open`] takes, if any.
+    /// the index of the one `Device::open` takes, if any.
     pub fn list(&self) -> (Vec<wgpu::AdapterInfo>, Option<usize>) {
         let found = self.survey();
         let chosen = found.iter().position(|a| self.accepts(&a.info));

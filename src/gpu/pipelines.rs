@@ -125,7 +125,7 @@ pub enum Kernel {
 /// within f32 rounding).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Shape {
-    /// `eval`: a workgroup stages [`TILE`] segments, then neighbouring invocations write
+    /// `eval`: a workgroup stages `TILE` (64) segments, then neighbouring invocations write
     /// neighbouring samples (coalesced stores, what real GPUs want).
     Tiles,
     /// `eval_lanes`: one invocation per segment looping over its samples (fastest where

@@ -54,6 +54,13 @@ pub struct Timings {
     pub chunk_bytes: u64,
 }
 
+/// What every chunk of one streamed call shares: its pipeline, derivatives and dim.
+struct Call<'a> {
+    pipeline: &'a wgpu::ComputePipeline,
+    derivatives: Derivatives,
+    dim: usize,
+}
+
 /// A chunk submitted and not yet read back.
 struct InFlight {
     samples: Range<usize>,
@@ -290,6 +297,11 @@ impl Context<'_> {
             return Ok(timings);
         }
         let pipeline = self.pipeline(work, Kernel::Eval, dim, derivatives)?;
+        let call = Call {
+            pipeline: &pipeline,
+            derivatives,
+            dim,
+        };
         let mut slots = self.pool.take(self.device);
         let result = self.device.scoped("evaluating", || {
             let groups: Vec<wgpu::BindGroup> = slots
@@ -304,15 +316,7 @@ impl Context<'_> {
                 }
                 let (samples, invocations) =
                     self.load(work, &mut slots[at], curves, i, &mut timings)?;
-                let f = self.submit(
-                    &slots[at],
-                    &groups[at],
-                    &pipeline,
-                    samples,
-                    invocations,
-                    derivatives,
-                    dim,
-                );
+                let f = self.submit(&call, &slots[at], &groups[at], samples, invocations);
                 in_flight[at] = Some(f);
             }
             // Chunk i went to slot i % 2: the older of the last two is in slot count % 2.
@@ -470,20 +474,19 @@ impl Context<'_> {
 
     /// Dispatches one uploaded chunk (and its copies to staging), then asks for its
     /// results to be mapped.
-    #[expect(
-        clippy::too_many_arguments,
-        reason = "one chunk's whole context; private"
-    )]
     fn submit(
         &self,
+        call: &Call<'_>,
         slot: &Slot,
         group: &wgpu::BindGroup,
-        pipeline: &wgpu::ComputePipeline,
         samples: Range<usize>,
         invocations: usize,
-        derivatives: Derivatives,
-        dim: usize,
     ) -> InFlight {
+        let &Call {
+            pipeline,
+            derivatives,
+            dim,
+        } = call;
         let bytes = (samples.len() * dim * 4) as u64;
         let mut encoder =
             self.device

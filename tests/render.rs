@@ -52,10 +52,7 @@ fn difference(gpu: &Image, reference: &tiny_skia::Pixmap) -> (usize, usize) {
 /// tiny-skia, and compares each GPU picture with tiny-skia's.
 fn compare(gpu: &Gpu, curves: &Curves, picture: &Picture, what: &str) {
     for method in [Method::Triangles, Method::Tiles] {
-        let picture = Picture {
-            method,
-            ..picture.clone()
-        };
+        let picture = picture.clone().with_method(method);
         compare_one(gpu, curves, &picture, &format!("{what}, {method:?}"));
     }
 }
@@ -185,52 +182,30 @@ fn graphs() -> Curves {
 #[test]
 fn the_seed_example_matches_tiny_skia() {
     let Some(gpu) = common::gpu() else { return };
-    let picture = Picture {
-        size: [400, 300],
-        ..Picture::default()
-    };
+    let picture = Picture::DEFAULT.with_size([400, 300]).unwrap();
     compare(&gpu, &seed(), &picture, "seed, quarter-pixel tolerance");
-    let per_segment = Picture {
-        sampling: Some(Sampling::per_segment(64)),
-        ..picture
-    };
+    let per_segment = picture.with_sampling(Sampling::per_segment(64)).unwrap();
     compare(&gpu, &seed(), &per_segment, "seed, 64 samples per segment");
 }
 
 #[test]
 fn closed_small_degenerate_and_thick_curves_match_tiny_skia() {
     let Some(gpu) = common::gpu() else { return };
-    let picture = Picture {
-        size: [360, 400],
-        ..Picture::default()
-    };
+    let picture = Picture::DEFAULT.with_size([360, 400]).unwrap();
     compare(&gpu, &periodic(), &picture, "periodic");
     compare(&gpu, &degenerate(), &picture, "near-degenerate and small");
-    let thick = Picture {
-        style: Style {
-            line_width: 7.0,
-            ..Style::default()
-        },
-        ..picture.clone()
-    };
+    let thick = picture
+        .clone()
+        .with_style(Style::DEFAULT.with_line_width(7.0).unwrap());
     compare(&gpu, &periodic(), &thick, "periodic, 7 px");
-    let thin = Picture {
-        style: Style {
-            line_width: 0.7,
-            ..Style::default()
-        },
-        ..picture
-    };
+    let thin = picture.with_style(Style::DEFAULT.with_line_width(0.7).unwrap());
     compare(&gpu, &periodic(), &thin, "periodic, 0.7 px");
 }
 
 #[test]
 fn graphs_of_one_dimensional_splines_match_tiny_skia() {
     let Some(gpu) = common::gpu() else { return };
-    let picture = Picture {
-        size: [500, 320],
-        ..Picture::default()
-    };
+    let picture = Picture::DEFAULT.with_size([500, 320]).unwrap();
     compare(&gpu, &graphs(), &picture, "1-D graphs");
 }
 
@@ -242,12 +217,11 @@ fn graphs_of_one_dimensional_splines_match_tiny_skia() {
 fn tiles_in_chunks_bands_and_slices_match_one_pass_and_tiny_skia() {
     let Some(mut gpu) = common::gpu() else { return };
     let curves = hermite::solve(common::random::uniform(2, 800, 16, 7));
-    let picture = Picture {
-        size: [400, 400],
-        sampling: Some(Sampling::per_segment(16)),
-        method: Method::Tiles,
-        ..Picture::default()
-    };
+    let picture = Picture::DEFAULT
+        .with_size([400, 400])
+        .and_then(|p| p.with_sampling(Sampling::per_segment(16)))
+        .unwrap()
+        .with_method(Method::Tiles);
     let whole = render::render(&gpu, &curves, &picture).unwrap();
     gpu.set_max_chunk_bytes(Some(1 << 20));
     let parts = render::render(&gpu, &curves, &picture).unwrap();
@@ -284,23 +258,15 @@ fn long_pieces_are_binned_again_and_match_tiny_skia() {
         let points = [-1.0, rng.uniform(-1.0, 1.0), 1.0, rng.uniform(-1.0, 1.0)];
         batch.push(&points, End::Natural, &Knots::Uniform).unwrap();
     }
-    let picture = Picture {
-        size: [1024, 1024],
-        sampling: Some(Sampling::per_segment(1)),
-        style: Style {
-            line_width: 24.0,
-            ..Style::default()
-        },
-        ..Picture::default()
-    };
+    let picture = Picture::DEFAULT
+        .with_sampling(Sampling::per_segment(1))
+        .unwrap()
+        .with_style(Style::DEFAULT.with_line_width(24.0).unwrap());
     let curves = hermite::solve(batch);
     compare(&gpu, &curves, &picture, "6 000 long lines");
     // Bindings of 512 KiB: 32 bands of rows.
     gpu.set_max_chunk_bytes(Some(512 << 10));
-    let tiles = Picture {
-        method: Method::Tiles,
-        ..picture
-    };
+    let tiles = picture.with_method(Method::Tiles);
     compare_one(&gpu, &curves, &tiles, "6 000 long lines, 512 KiB bindings");
     // Lines 64 px wide in 1 MiB bindings: a chunk's lists overflow one binding and the
     // chunk is halved until they fit. (Three points on a line, equally spaced: a straight
@@ -315,14 +281,10 @@ fn long_pieces_are_binned_again_and_match_tiny_skia() {
         batch.push(&points, End::Natural, &Knots::Uniform).unwrap();
     }
     gpu.set_max_chunk_bytes(Some(1 << 20));
-    let wide = Picture {
-        size: [256, 256],
-        style: Style {
-            line_width: 64.0,
-            ..Style::default()
-        },
-        ..tiles
-    };
+    let wide = tiles
+        .with_size([256, 256])
+        .unwrap()
+        .with_style(Style::DEFAULT.with_line_width(64.0).unwrap());
     compare_one(
         &gpu,
         &hermite::solve(batch),
@@ -351,11 +313,10 @@ fn no_segment_joins_two_splines() {
                 .collect();
             batch.push(&points, End::Natural, &Knots::Uniform).unwrap();
         }
-        let picture = Picture {
-            size: [300, 300],
-            sampling: Some(Sampling::per_segment(8)),
-            ..Picture::default()
-        };
+        let picture = Picture::DEFAULT
+            .with_size([300, 300])
+            .and_then(|p| p.with_sampling(Sampling::per_segment(8)))
+            .unwrap();
         compare(
             &gpu,
             &hermite::solve(batch),
@@ -415,10 +376,7 @@ fn the_command_writes_the_picture() {
     let (width, height, rgba) = read_png(&dir.path().join("out.png"));
     assert_eq!((width, height), (320, 200));
     let curves = seed();
-    let style = Style {
-        line_width: 2.0,
-        ..Style::default()
-    };
+    let style = Style::DEFAULT.with_line_width(2.0).unwrap();
     let reference = skia::draw(&curves, &render::view_of(&curves, [320, 200]), &style, 2);
     let (bad, stroked) = difference(
         &Image {

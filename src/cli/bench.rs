@@ -903,10 +903,7 @@ fn render(o: &Options) -> Result<ExitCode> {
     let mut other_renderer = Renderer::new(gpu.device(), FORMAT)?;
     other_renderer.set_method(other);
     let threads = rayon::current_num_threads();
-    let picture = Picture {
-        size: o.size,
-        ..Picture::default()
-    };
+    let picture = Picture::DEFAULT.with_size(o.size)?;
     // The upload path's vertex buffer, made once as a renderer would.
     let upload = gpu.device().create_buffer(&wgpu::BufferDescriptor {
         label: Some("uploaded samples"),

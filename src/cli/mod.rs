@@ -469,10 +469,7 @@ fn demo() -> Result<ExitCode> {
             batch.push(&p, End::Natural, &Knots::Uniform)?;
         }
         let curves = hermite::solve(batch);
-        let picture = hermite::gpu::render::Picture {
-            size: [1024, 768],
-            ..Default::default()
-        };
+        let picture = hermite::gpu::render::Picture::DEFAULT.with_size([1024, 768])?;
         let image = hermite::gpu::render::render(gpu, &curves, &picture)?;
         hermite::io::png::write(&path, image.width, image.height, &image.rgba)?;
         println!(

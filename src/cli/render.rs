@@ -82,24 +82,14 @@ pub fn open_gpu() -> Result<hermite::gpu::Gpu> {
 
 /// Runs `hermite render`.
 pub fn run(o: &Options) -> Result<ExitCode> {
-    let style = Style {
-        line_width: o.line_width,
-        ..Style::default()
-    };
-    style.validate()?;
-    if o.size.contains(&0) {
-        return Err(Error::Invalid(format!(
-            "picture size {}x{}: each side must be at least 1 pixel",
-            o.size[0], o.size[1]
-        )));
-    }
-    let sampling = match (o.samples, o.tolerance) {
-        (Some(s), _) => Some(Sampling::per_segment(s)),
-        (None, Some(t)) => Some(Sampling::Tolerance(t)),
-        (None, None) => None,
-    };
-    if let Some(s) = &sampling {
-        s.validate()?;
+    let mut picture = Picture::DEFAULT
+        .with_style(Style::DEFAULT.with_line_width(o.line_width)?)
+        .with_size(o.size)?
+        .with_method(o.raster.into());
+    match (o.samples, o.tolerance) {
+        (Some(s), _) => picture = picture.with_sampling(Sampling::per_segment(s))?,
+        (None, Some(t)) => picture = picture.with_sampling(Sampling::Tolerance(t))?,
+        (None, None) => {}
     }
     let started = Instant::now();
     // The output first: an unwritable path is an error before any work.
@@ -107,12 +97,6 @@ pub fn run(o: &Options) -> Result<ExitCode> {
     let batch = hermite::io::read_input(&o.input, &Default::default())?;
     let curves = hermite::solve(batch);
     let gpu = open_gpu()?;
-    let picture = Picture {
-        size: o.size,
-        style,
-        sampling,
-        method: o.raster.into(),
-    };
     let image = render::render(&gpu, &curves, &picture)?;
     hermite::io::png::write_into(file, image.width, image.height, &image.rgba)?;
     eprintln!(

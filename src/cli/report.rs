@@ -7,7 +7,7 @@ use serde::Serialize;
 use serde_json::Value;
 
 use hermite::Result;
-use hermite::gpu::{AdapterChoice, Found, GpuOptions, RANKING};
+use hermite::gpu::{Found, GpuOptions, RANKING};
 
 /// This build of `hermite`.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
@@ -148,10 +148,7 @@ struct Info {
 
 fn survey(options: &GpuOptions) -> Info {
     let choice = &options.adapter;
-    let auto_choice = AdapterChoice {
-        hardware_only: true,
-        ..choice.clone()
-    };
+    let auto_choice = choice.clone().with_hardware_only(true);
     let found: Vec<Found> = choice.survey();
     let chosen = found.iter().position(|f| choice.accepts(&f.info));
     let auto = found.iter().position(|f| auto_choice.accepts(&f.info));

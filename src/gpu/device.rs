@@ -9,8 +9,10 @@ use crate::error::{Error, Result, one_line};
 /// How long one wait on the device may take before it is reported as a fault.
 pub const DEFAULT_WAIT_BOUND: Duration = Duration::from_secs(120);
 
-/// Which adapter `Device::open` takes.
+/// Which adapter a [`super::Gpu`] opens: [`AdapterChoice::DEFAULT`], changed by the
+/// `with_*` methods.
 #[derive(Debug, Clone)]
+#[non_exhaustive]
 pub struct AdapterChoice {
     /// The backends to look on.
     pub backends: wgpu::Backends,
@@ -23,15 +25,39 @@ pub struct AdapterChoice {
 
 impl Default for AdapterChoice {
     fn default() -> Self {
-        AdapterChoice {
-            backends: wgpu::Backends::PRIMARY,
-            name: None,
-            hardware_only: false,
-        }
+        AdapterChoice::DEFAULT
     }
 }
 
 impl AdapterChoice {
+    /// The best adapter of the primary backends, hardware first, then software.
+    pub const DEFAULT: AdapterChoice = AdapterChoice {
+        backends: wgpu::Backends::PRIMARY,
+        name: None,
+        hardware_only: false,
+    };
+
+    /// This choice among `backends`' adapters.
+    pub fn with_backends(self, backends: wgpu::Backends) -> Self {
+        AdapterChoice { backends, ..self }
+    }
+
+    /// This choice among adapters whose name contains `name` (case-insensitive).
+    pub fn with_name(self, name: impl Into<String>) -> Self {
+        AdapterChoice {
+            name: Some(name.into()),
+            ..self
+        }
+    }
+
+    /// This choice among hardware GPUs only (`true`), or software adapters too.
+    pub fn with_hardware_only(self, hardware_only: bool) -> Self {
+        AdapterChoice {
+            hardware_only,
+            ..self
+        }
+    }
+
     /// Whether `info` may be chosen.
     pub fn accepts(&self, info: &wgpu::AdapterInfo) -> bool {
         self.refuses(info).is_none()

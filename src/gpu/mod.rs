@@ -50,10 +50,12 @@ use place::Placer;
 use scan::Scan;
 use stream::{Context, Settings};
 
-/// How [`Gpu::with_options`] opens and uses a device. The library reads no environment
-/// variable; [`GpuOptions::from_env`] is the one documented place that does, for the
-/// `hermite` command.
+/// How [`Gpu::with_options`] opens and uses a device: [`GpuOptions::DEFAULT`], changed by
+/// the `with_*` methods. The library reads no environment variable;
+/// [`GpuOptions::from_env`] is the one documented place that does, for the `hermite`
+/// command.
 #[derive(Debug, Clone, Default)]
+#[non_exhaustive]
 pub struct GpuOptions {
     /// Which adapter to open.
     pub adapter: AdapterChoice,
@@ -67,6 +69,45 @@ pub struct GpuOptions {
 }
 
 impl GpuOptions {
+    /// The best adapter ([`AdapterChoice::DEFAULT`]), the shape and memory path it suits,
+    /// chunks as large as its limits allow.
+    pub const DEFAULT: GpuOptions = GpuOptions {
+        adapter: AdapterChoice::DEFAULT,
+        shape: None,
+        transfer: None,
+        max_chunk_bytes: None,
+    };
+
+    /// These options opening the adapter `adapter` chooses.
+    pub fn with_adapter(self, adapter: AdapterChoice) -> Self {
+        GpuOptions { adapter, ..self }
+    }
+
+    /// These options with the kernel shape `shape`.
+    pub fn with_shape(self, shape: Shape) -> Self {
+        GpuOptions {
+            shape: Some(shape),
+            ..self
+        }
+    }
+
+    /// These options with the memory path `transfer` (refused when the device is opened
+    /// if it cannot map storage buffers and `transfer` is [`Transfer::Mapped`]).
+    pub fn with_transfer(self, transfer: Transfer) -> Self {
+        GpuOptions {
+            transfer: Some(transfer),
+            ..self
+        }
+    }
+
+    /// These options with one output binding capped at `bytes`.
+    pub fn with_max_chunk_bytes(self, bytes: u64) -> Self {
+        GpuOptions {
+            max_chunk_bytes: Some(bytes),
+            ..self
+        }
+    }
+
     /// The options the environment asks for: `WGPU_BACKEND` (e.g. `vulkan`),
     /// `WGPU_ADAPTER_NAME` (a case-insensitive substring of the adapter's name),
     /// `HERMITE_KERNEL` (`tiles` or `lanes`) and `HERMITE_TRANSFER` (`mapped` or
@@ -117,7 +158,7 @@ pub struct Gpu {
 impl Gpu {
     /// Opens the best adapter (hardware first, then software) with default options.
     pub fn new() -> Result<Self> {
-        Gpu::with_options(&GpuOptions::default())
+        Gpu::with_options(&GpuOptions::DEFAULT)
     }
 
     /// Opens the adapter `options` choose.
@@ -137,7 +178,7 @@ impl Gpu {
     /// Evaluates on a device and queue the caller already owns (a renderer's, say). Its
     /// limits and features are used as they are; its error handlers are left alone.
     pub fn from_device(device: wgpu::Device, queue: wgpu::Queue) -> Result<Self> {
-        Gpu::build(Device::from_wgpu(device, queue), &GpuOptions::default())
+        Gpu::build(Device::from_wgpu(device, queue), &GpuOptions::DEFAULT)
     }
 
     fn build(device: Device, options: &GpuOptions) -> Result<Self> {

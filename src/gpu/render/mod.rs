@@ -118,8 +118,10 @@ impl Renderer {
     }
 }
 
-/// What [`render`] draws.
+/// What [`render`] draws: [`Picture::DEFAULT`], changed by the `with_*` methods, which
+/// refuse what cannot be drawn on any device.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Picture {
     /// Width and height in pixels.
     pub size: [u32; 2],
@@ -133,12 +135,50 @@ pub struct Picture {
 
 impl Default for Picture {
     fn default() -> Self {
-        Picture {
-            size: [1024, 1024],
-            style: Style::default(),
-            sampling: None,
-            method: Method::Auto,
+        Picture::DEFAULT
+    }
+}
+
+impl Picture {
+    /// 1024 × 1024 pixels, [`Style::DEFAULT`], samples within [`TOLERANCE_PX`],
+    /// [`Method::Auto`].
+    pub const DEFAULT: Picture = Picture {
+        size: [1024, 1024],
+        style: Style::DEFAULT,
+        sampling: None,
+        method: Method::Auto,
+    };
+
+    /// This picture at `size` pixels, refusing a side of 0 (a device refuses sides past
+    /// its `max_texture_dimension_2d` when drawing).
+    pub fn with_size(self, size: [u32; 2]) -> Result<Self> {
+        if size.contains(&0) {
+            return Err(Error::Invalid(format!(
+                "picture size {}x{}: each side must be at least 1 pixel",
+                size[0], size[1]
+            )));
         }
+        Ok(Picture { size, ..self })
+    }
+
+    /// This picture with `style`.
+    pub fn with_style(self, style: Style) -> Self {
+        Picture { style, ..self }
+    }
+
+    /// This picture sampled by `sampling` rather than within [`TOLERANCE_PX`], refusing a
+    /// sampling that gives no samples.
+    pub fn with_sampling(self, sampling: Sampling) -> Result<Self> {
+        sampling.validate()?;
+        Ok(Picture {
+            sampling: Some(sampling),
+            ..self
+        })
+    }
+
+    /// This picture drawn by `method`.
+    pub fn with_method(self, method: Method) -> Self {
+        Picture { method, ..self }
     }
 }
 

@@ -89,8 +89,10 @@ impl Palette {
     }
 }
 
-/// How strokes look.
+/// How strokes look: [`Style::DEFAULT`], changed by the `with_*` methods, which refuse
+/// what cannot be drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Style {
     /// The stroke width in pixels (positive and finite).
     pub line_width: f32,
@@ -100,15 +102,35 @@ pub struct Style {
 
 impl Default for Style {
     fn default() -> Self {
-        Style {
-            line_width: LINE_WIDTH,
-            palette: Palette::Hues,
-        }
+        Style::DEFAULT
     }
 }
 
 impl Style {
-    /// Refuses a width that is not positive and finite.
+    /// [`LINE_WIDTH`] pixels, a colour per spline.
+    pub const DEFAULT: Style = Style {
+        line_width: LINE_WIDTH,
+        palette: Palette::Hues,
+    };
+
+    /// This style with strokes `pixels` wide, refusing a width that is not positive and
+    /// finite.
+    pub fn with_line_width(self, pixels: f32) -> Result<Self> {
+        let style = Style {
+            line_width: pixels,
+            ..self
+        };
+        style.validate()?;
+        Ok(style)
+    }
+
+    /// This style with `palette`'s colours.
+    pub fn with_palette(self, palette: Palette) -> Self {
+        Style { palette, ..self }
+    }
+
+    /// Refuses a width that is not positive and finite (the fields are public: a draw
+    /// checks again).
     pub fn validate(&self) -> Result<()> {
         if self.line_width > 0.0 && self.line_width.is_finite() {
             Ok(())

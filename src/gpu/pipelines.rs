@@ -336,9 +336,21 @@ pub(crate) fn dispatch(
     group: &wgpu::BindGroup,
     workgroups: (u32, u32),
 ) {
+    dispatch_timed(encoder, pipeline, group, workgroups, None);
+}
+
+/// One compute pass of `workgroups` (x, y) workgroups, writing device timestamps at its
+/// start and end where `timestamp_writes` asks.
+pub(crate) fn dispatch_timed(
+    encoder: &mut wgpu::CommandEncoder,
+    pipeline: &wgpu::ComputePipeline,
+    group: &wgpu::BindGroup,
+    workgroups: (u32, u32),
+    timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+) {
     let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
         label: None,
-        timestamp_writes: None,
+        timestamp_writes,
     });
     pass.set_pipeline(pipeline);
     pass.set_bind_group(0, group, &[]);

@@ -11,7 +11,7 @@ use super::buffers::{
 };
 use super::device::Device;
 use super::layout::{AtChunk, AtParams, Chunk, EvalParams, TILE};
-use super::pipelines::{Kernel, Pipelines, Shape};
+use super::pipelines::{Kernel, Pipelines, Shape, dispatch_timed};
 use super::plan::{Budget, plan, plan_at};
 use crate::curves::Curves;
 use crate::error::{Error, Result};
@@ -717,11 +717,6 @@ fn dispatch(
     invocations: usize,
     timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
 ) {
-    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-        label: Some("eval"),
-        timestamp_writes,
-    });
-    pass.set_pipeline(pipeline);
-    pass.set_bind_group(0, group, &[]);
-    pass.dispatch_workgroups((invocations as u32).div_ceil(TILE), 1, 1);
+    let workgroups = ((invocations as u32).div_ceil(TILE), 1);
+    dispatch_timed(encoder, pipeline, group, workgroups, timestamp_writes);
 }

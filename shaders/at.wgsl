@@ -83,7 +83,15 @@ fn evaluate(i: u32, t: vec2<f32>, s: Piece) {
     let inv_h = 1.0 / s.h;
     // p0 + H3 (p1 - p0) + H1 d0 + H2 d1, H1 = u (u - 1)^2, H2 = u^2 (u - 1), H3 = u^2 (3 - 2u).
     let v = u - 1.0;
-    let value = s.p0 + (u * u * (3.0 - 2.0 * u)) * s.dp + (u * v * v) * s.d0 + (u * u * v) * s.d1;
+    var value = s.p0 + (u * u * (3.0 - 2.0 * u)) * s.dp + (u * v * v) * s.d0 + (u * u * v) * s.d1;
+    if u < 0.0 || u > 1.0 {
+        // Beyond the segment, in powers of u by Horner's rule: far out the weights grow as
+        // u^3 and overflow f32 (u near 5e12) before the value they cancel down to does;
+        // here each partial sum is at most about the value's size.
+        let c2 = 3.0 * s.dp - 2.0 * s.d0 - s.d1;
+        let c3 = s.d0 + s.d1 - 2.0 * s.dp;
+        value = s.p0 + u * (s.d0 + u * (c2 + u * c3));
+    }
     var derivative = Vec(0.0);
     var second = Vec(0.0);
     if DERIVATIVES >= 1u {

@@ -217,8 +217,9 @@ impl End {
                 end: Side::from_json(&pair[1])?,
             }),
             serde_json::Value::Array(pair) => Err(Problem::Conflict(format!(
-                "an end pair is [START, END], not {} conditions",
-                pair.len()
+                "an end pair is [START, END], not {} condition{}",
+                pair.len(),
+                if pair.len() == 1 { "" } else { "s" }
             ))),
             other => Err(Problem::UnknownEnd(other.to_string())),
         }

@@ -21,11 +21,11 @@ pub enum Error {
     #[error("{0}")]
     Invalid(String),
     /// The output would not fit in memory (or in the address space); refused before allocating.
-    #[error("output too large: {what} needs {bytes} bytes")]
+    #[error("output too large: {what} needs {}", bytes_needed(*bytes))]
     TooLarge {
         /// What was being sized.
         what: String,
-        /// How many bytes it would need.
+        /// How many bytes it would need (`u128::MAX`: more than can be counted).
         bytes: u128,
     },
     /// Reading or writing a file failed.
@@ -146,13 +146,16 @@ pub enum Problem {
     },
     /// An `end` name the library does not know.
     #[error(
-        "unknown end '{0}' (expected natural, clamped, not-a-knot, periodic, catmull-rom, pchip, \
-         akima, makima, or a pair [START, END] of natural, not-a-knot, {{\"first\": [...]}} and \
-         {{\"second\": [...]}})"
+        "unknown end '{}' (expected natural, clamped, not-a-knot, periodic, catmull-rom, pchip, \
+         akima, makima or a [START, END] pair)",
+        clip(.0)
     )]
     UnknownEnd(String),
     /// A `knots` name the library does not know.
-    #[error("unknown knots '{0}' (expected uniform, chordal, centripetal or an array)")]
+    #[error(
+        "unknown knots '{}' (expected uniform, chordal, centripetal or an array)",
+        clip(.0)
+    )]
     UnknownKnots(String),
     /// Keys that cannot go together.
     #[error("{0}")]
@@ -211,4 +214,52 @@ pub(crate) fn one_line(message: impl std::fmt::Display) -> String {
         .filter(|l| !l.is_empty())
         .collect::<Vec<_>>()
         .join("; ")
+}
+
+/// Text from the input, cut to at most 24 characters so that the error stays one short line.
+fn clip(text: &str) -> String {
+    match text.char_indices().nth(24) {
+        Some((at, _)) => format!("{}...", &text[..at]),
+        None => text.to_owned(),
+    }
+}
+
+/// `N bytes`, or, saturated, that the count is past counting.
+fn bytes_needed(bytes: u128) -> String {
+    if bytes == u128::MAX {
+        "more bytes than can be counted".into()
+    } else {
+        format!("{bytes} bytes")
+    }
+}
+
+/// A number in its shortest form that reads back the same: `0.25`, `1e-300` (not 300
+/// decimal digits), `1e20`.
+pub fn shortest(x: f64) -> String {
+    let plain = x.to_string();
+    let exponent = format!("{x:e}");
+    if exponent.len() < plain.len() {
+        exponent
+    } else {
+        plain
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn shortest_numbers() {
+        for (x, text) in [
+            (0.25, "0.25"),
+            (1e-300, "1e-300"),
+            (5e-324, "5e-324"),
+            (1e20, "1e20"),
+            (-3.5, "-3.5"),
+            (f64::INFINITY, "inf"),
+            (123456.0, "123456"),
+        ] {
+            assert_eq!(super::shortest(x), text);
+            assert_eq!(super::shortest(x).parse::<f64>().ok(), Some(x));
+        }
+    }
 }

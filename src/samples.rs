@@ -81,6 +81,8 @@ pub trait Value: bytemuck::Pod + Default + Send + Sync + std::fmt::Display + Par
     const NPY: &'static str;
     /// Whether it is NaN.
     fn nan(self) -> bool;
+    /// Whether it is neither infinite nor NaN.
+    fn finite(self) -> bool;
 }
 
 impl Value for f32 {
@@ -88,12 +90,18 @@ impl Value for f32 {
     fn nan(self) -> bool {
         self.is_nan()
     }
+    fn finite(self) -> bool {
+        self.is_finite()
+    }
 }
 
 impl Value for f64 {
     const NPY: &'static str = "<f8";
     fn nan(self) -> bool {
         self.is_nan()
+    }
+    fn finite(self) -> bool {
+        self.is_finite()
     }
 }
 

@@ -165,7 +165,7 @@ impl std::fmt::Display for Sampling {
             Sampling::At { parameters, .. } => {
                 write!(f, "{} given parameters", parameters.values.len())
             }
-            Sampling::Tolerance(t) => write!(f, "tolerance {t}"),
+            Sampling::Tolerance(t) => write!(f, "tolerance {}", crate::error::shortest(*t)),
         }
     }
 }

@@ -50,7 +50,7 @@
 //! Pieces are checked against [`checked_against`]`(T)`, a hair under `T`.
 
 use crate::curves::Curves;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, shortest};
 use crate::sampling::Parameters;
 
 /// The most samples one segment may get: a tolerance that needs more is refused.
@@ -80,7 +80,8 @@ pub fn validate(tolerance: f64) -> Result<()> {
         Ok(())
     } else {
         Err(Error::Invalid(format!(
-            "the tolerance must be positive and finite, not {tolerance}"
+            "the tolerance must be positive and finite, not {}",
+            shortest(tolerance)
         )))
     }
 }
@@ -399,10 +400,12 @@ impl Cumulative {
     }
 }
 
-/// The error for segment `k` of spline `s`, which needs `n` samples for `tolerance`.
-pub(crate) fn too_many(s: usize, k: usize, n: usize, tolerance: f64) -> Error {
+/// The error for segment `k` of spline `s`, which needs more than [`MAX_PER_SEGMENT`]
+/// samples for `tolerance` (the count, saturated far past it, is not named).
+pub(crate) fn too_many(s: usize, k: usize, tolerance: f64) -> Error {
     Error::Invalid(format!(
-        "spline {s}: segment {k} needs {n} samples for tolerance {tolerance}, more than {MAX_PER_SEGMENT}"
+        "spline {s}: segment {k} needs more than {MAX_PER_SEGMENT} samples for tolerance {}",
+        shortest(tolerance)
     ))
 }
 
@@ -432,7 +435,7 @@ pub fn place(curves: &Curves, tolerance: f64) -> Result<Placement> {
             let (mut t, mut counts) = (Vec::new(), Vec::with_capacity(segments));
             for k in 0..segments {
                 crate::with_dim!(curves.dim(), D => Local::<D>::of(curves, s, k).place(tolerance, u))
-                    .map_err(|n| too_many(s, k, n, tolerance))?;
+                    .map_err(|_| too_many(s, k, tolerance))?;
                 let h = x[k + 1] - x[k];
                 t.extend(u.iter().map(|u| x[k] + u * h));
                 if k + 1 == segments {

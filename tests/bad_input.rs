@@ -33,6 +33,27 @@ fn listing(dir: &Path) -> Vec<String> {
     names
 }
 
+/// The longest error line allowed, in characters.
+const MOST_CHARACTERS: usize = 200;
+
+/// What is wrong with `stderr` as an error: anything but one line, ended, of fewer than
+/// [`MOST_CHARACTERS`] characters.
+fn not_one_short_line(stderr: &str) -> Option<String> {
+    let lines: Vec<&str> = stderr.lines().collect();
+    if lines.len() != 1 || !stderr.ends_with('\n') {
+        return Some(format!("stderr is not one line: {stderr:?}"));
+    }
+    let n = lines[0].chars().count();
+    (n >= MOST_CHARACTERS).then(|| format!("an error line of {n} characters: {stderr:?}"))
+}
+
+/// Asserts that `stderr` is one short error line (see [`not_one_short_line`]).
+fn assert_one_short_line(stderr: &str, what: &str) {
+    if let Some(bad) = not_one_short_line(stderr) {
+        panic!("{what}: {bad}");
+    }
+}
+
 /// One bad input: its file name and contents, extra arguments, and what the error must say.
 struct Case {
     what: &'static str,
@@ -307,6 +328,13 @@ const CASES: &[Case] = &[
         &["spline 1:", "unknown end", "loose"],
     ),
     case(
+        "an unknown end of 150 characters (cut short in the message)",
+        "in.json",
+        r#"{"splines":[{"points":[[0],[1],[2]],"end":"looselooselooselooselooselooselooselooselooselooselooselooselooselooselooselooselooselooselooselooselooselooselooselooselooselooselooselooselooseloose"}]}"#,
+        &[],
+        &["spline 0:", "unknown end 'looseloose", "...'"],
+    ),
+    case(
         "an end pair of the wrong length",
         "in.json",
         r#"{"splines":[{"points":[[0],[1],[2]],"end":["natural","natural","natural"]}]}"#,
@@ -442,10 +470,7 @@ fn check(case: &Case) -> Vec<String> {
         None => bad.push(format!("killed: {:?}", out.status)),
         _ => {}
     }
-    let lines: Vec<&str> = stderr.lines().collect();
-    if lines.len() != 1 || !stderr.ends_with('\n') {
-        bad.push(format!("stderr is not one line: {stderr:?}"));
-    }
+    bad.extend(not_one_short_line(&stderr));
     for want in case.expect {
         if !stderr.contains(want) {
             bad.push(format!("stderr lacks {want:?}: {stderr:?}"));
@@ -522,7 +547,7 @@ fn too_large_is_refused_before_allocating_and_names_the_bytes() {
         );
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_ne!(out.status.code(), Some(0), "{stderr}");
-        assert_eq!(stderr.lines().count(), 1, "{stderr:?}");
+        assert_one_short_line(&stderr, out_name);
         let s = 4_000_000_000u128;
         let (smallest, total) = ((2 * s + 1) * 8, (9 * s + 3) * 8);
         let named: u128 = stderr
@@ -653,7 +678,7 @@ fn failing_run_leaves_existing_output_untouched() {
             let out = eval(dir.path(), file, out_name, args);
             let stderr = String::from_utf8_lossy(&out.stderr);
             assert_ne!(out.status.code(), Some(0), "{file} {text}: {stderr}");
-            assert_eq!(stderr.lines().count(), 1, "{stderr:?}");
+            assert_one_short_line(&stderr, text);
             assert_eq!(
                 std::fs::read(dir.path().join(out_name)).unwrap(),
                 before,
@@ -683,7 +708,7 @@ fn unwritable_output_is_one_line() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_ne!(out.status.code(), Some(0));
     assert_ne!(out.status.code(), Some(101), "{stderr}");
-    assert_eq!(stderr.lines().count(), 1, "{stderr:?}");
+    assert_one_short_line(&stderr, "missing/dir/out.csv");
     assert!(stderr.contains("missing/dir/out.csv"), "{stderr:?}");
     assert_eq!(listing(dir.path()), ["in.json"]);
 }
@@ -796,8 +821,7 @@ fn csv_output_with_derivatives_from_csv_input() {
 fn json_output() {
     let dir = good_dir();
     succeed(dir.path(), "in.json", "out.json", &["--samples", "7"]);
-    let text = std::fs::read_to_string(dir.path().join("out.json")).unwrap();
-    let v: serde_json::Value = serde_json::from_str(&text).expect("output is JSON");
+    let v = common::parse_json_output(&dir.path().join("out.json"));
     let splines = v["splines"].as_array().unwrap();
     assert_eq!(splines.len(), 3);
     for (s, &m) in SEGMENTS.iter().enumerate() {
@@ -819,8 +843,7 @@ fn json_output() {
         "d.json",
         &["--samples", "2", "--derivatives"],
     );
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("d.json")).unwrap()).unwrap();
+    let v: serde_json::Value = common::parse_json_output(&dir.path().join("d.json"));
     for (s, &m) in SEGMENTS.iter().enumerate() {
         let d = v["splines"][s]["derivatives"].as_array().unwrap();
         assert_eq!(d.len(), m * 2 + 1);
@@ -889,9 +912,7 @@ fn empty_splines_list_is_valid() {
     let text = std::fs::read_to_string(dir.path().join("out.csv")).unwrap();
     assert_eq!(text.lines().collect::<Vec<_>>(), ["spline,segment,t,x,y"]);
     succeed(dir.path(), "in.json", "out.json", &[]);
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("out.json")).unwrap())
-            .unwrap();
+    let v: serde_json::Value = common::parse_json_output(&dir.path().join("out.json"));
     assert_eq!(v["splines"].as_array().map(Vec::len), Some(0));
 }
 
@@ -1019,7 +1040,7 @@ fn bad_parameters_fail_with_one_line_and_no_output() {
         let out = eval(dir.path(), "in.json", "out.csv", &args);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{name} {text}: {stderr}");
-        assert_eq!(stderr.lines().count(), 1, "{name} {text}: {stderr:?}");
+        assert_one_short_line(&stderr, &format!("{name} {text}"));
         for want in expect {
             assert!(
                 stderr.contains(want),
@@ -1083,14 +1104,12 @@ fn at_parameters_in_every_format() {
         }
     }
     assert!(
-        rows[1][3] == "NaN",
+        rows[1][3] == "nan",
         "t = -1 is outside spline 0: {:?}",
         rows[1]
     );
     succeed(dir.path(), "in.json", "out.json", &args);
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("out.json")).unwrap())
-            .unwrap_or_else(|e| panic!("JSON with NaN? {e}"));
+    let v = common::parse_json_output(&dir.path().join("out.json"));
     let t = |s: usize| -> Vec<f64> {
         v["splines"][s]["t"]
             .as_array()
@@ -1127,18 +1146,24 @@ fn at_parameters_in_every_format() {
 #[test]
 fn tolerance_through_the_command_line() {
     let dir = good_dir();
-    for bad in [
-        &["--tolerance", "0"][..],
-        &["--tolerance", "-1"],
-        &["--tolerance", "nan"],
-        &["--tolerance", "inf"],
-        &["--tolerance", "1e-3", "--samples", "4"],
+    // Numbers in their shortest form, and no saturated count: a segment "needs more than
+    // 65536 samples".
+    let too_fine = "spline 0: segment 0 needs more than 65536 samples for tolerance";
+    for (bad, says) in [
+        (&["--tolerance", "0"][..], "tolerance"),
+        (&["--tolerance", "-1"], "tolerance"),
+        (&["--tolerance", "nan"], "tolerance"),
+        (&["--tolerance", "inf"], "tolerance"),
+        (&["--tolerance", "1e-3", "--samples", "4"], "tolerance"),
+        (&["--tolerance=-1e-300"], "finite, not -1e-300"),
+        (&["--tolerance", "1e-300"], &format!("{too_fine} 1e-300")),
+        (&["--tolerance", "5e-324"], &format!("{too_fine} 5e-324")),
     ] {
         let out = eval(dir.path(), "in.json", "out.csv", bad);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{bad:?}: {stderr}");
-        assert_eq!(stderr.lines().count(), 1, "{bad:?}: {stderr:?}");
-        assert!(stderr.contains("tolerance"), "{bad:?}: {stderr:?}");
+        assert_one_short_line(&stderr, &format!("{bad:?}"));
+        assert!(stderr.contains(says), "{bad:?}: {stderr:?}");
         assert!(!dir.path().join("out.csv").exists());
     }
     let args = ["--tolerance", "1e-4", "--derivatives"];
@@ -1176,9 +1201,7 @@ fn tolerance_through_the_command_line() {
         .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
         .collect();
     assert_eq!(values, t, "OUT.t.npy");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("out.json")).unwrap())
-            .unwrap();
+    let json: serde_json::Value = common::parse_json_output(&dir.path().join("out.json"));
     let n: usize = json["splines"]
         .as_array()
         .unwrap()
@@ -1186,4 +1209,611 @@ fn tolerance_through_the_command_line() {
         .map(|s| s["points"].as_array().unwrap().len())
         .sum();
     assert_eq!(n, t.len(), "JSON samples");
+}
+
+// ---- outputs never destroy what is not theirs --------------------------------------------
+
+/// Runs `hermite ARGS...` in `dir`.
+fn run_in(dir: &Path, args: &[&str]) -> Output {
+    std::fs::create_dir_all("/tmp/xdg").ok();
+    Command::new(HERMITE)
+        .current_dir(dir)
+        .env("XDG_RUNTIME_DIR", "/tmp/xdg")
+        .args(args)
+        .output()
+        .expect("hermite runs")
+}
+
+/// The backends to run the command on: the CPU, and the GPU where there is one.
+fn backends() -> Vec<&'static str> {
+    let mut backends = vec!["cpu"];
+    if common::gpu().is_some() {
+        backends.push("gpu");
+    }
+    backends
+}
+
+/// Every name in `dir` with what it holds: a link's target, a file's bytes, else its type.
+fn snapshot(dir: &Path) -> Vec<(String, String)> {
+    listing(dir)
+        .into_iter()
+        .map(|name| {
+            let path = dir.join(&name);
+            let meta = std::fs::symlink_metadata(&path).unwrap();
+            let what = if meta.is_symlink() {
+                format!("-> {}", std::fs::read_link(&path).unwrap().display())
+            } else if meta.is_file() {
+                format!("{:?}", std::fs::read(&path).unwrap())
+            } else {
+                format!("{:?}", meta.file_type())
+            };
+            (name, what)
+        })
+        .collect()
+}
+
+/// Writes NPY input `name.npy` (float64, points of dim 2) with `name.offsets.npy`.
+fn npy_input(dir: &Path, name: &str, points: &[f64], offsets: &[u64]) {
+    let mut bytes = Vec::new();
+    hermite::io::npy::header(&mut bytes, "<f8", &[points.len() / 2, 2]).unwrap();
+    hermite::io::npy::write_data(&mut bytes, points).unwrap();
+    std::fs::write(dir.join(format!("{name}.npy")), bytes).unwrap();
+    let mut bytes = Vec::new();
+    hermite::io::npy::write_u64(&mut bytes, offsets).unwrap();
+    std::fs::write(dir.join(format!("{name}.offsets.npy")), bytes).unwrap();
+}
+
+/// An output that is an input under any name (itself, an NPY sibling, PARAMS or its
+/// offsets, a link, a hard link, another path) is refused before anything is written:
+/// exit 2, one line naming both, every file as it was and nothing added.
+#[cfg(unix)]
+#[test]
+fn an_output_that_is_an_input_is_refused_before_anything_is_written() {
+    let dir = good_dir();
+    let d = dir.path();
+    std::fs::write(d.join("p.json"), r#"{"at": [[0.5, 1], [0], []]}"#).unwrap();
+    npy_input(
+        d,
+        "in",
+        &[0.0, 0.0, 1.0, 2.0, 3.0, 3.0, 5.0, 0.0, 6.0, 1.0],
+        &[0, 3],
+    );
+    let mut bytes = Vec::new();
+    hermite::io::npy::write_f64(&mut bytes, &[0.5, 1.0, 2.0]).unwrap();
+    std::fs::write(d.join("p.npy"), bytes).unwrap();
+    let mut bytes = Vec::new();
+    hermite::io::npy::write_u64(&mut bytes, &[0, 1, 3]).unwrap();
+    std::fs::write(d.join("p.offsets.npy"), bytes).unwrap();
+    std::os::unix::fs::symlink("in.json", d.join("link.json")).unwrap();
+    std::fs::hard_link(d.join("in.json"), d.join("hard.json")).unwrap();
+    // An output's NPY sibling that is the input.
+    std::os::unix::fs::symlink("in.json", d.join("b.offsets.npy")).unwrap();
+    std::fs::create_dir(d.join("sub")).unwrap();
+    let before = snapshot(d);
+    let cases: &[(&[&str], &str)] = &[
+        (&["eval", "in.json", "-o", "in.json"], "in.json"),
+        (
+            &["eval", "in.json", "-o", "in.json", "--format", "svg"],
+            "in.json",
+        ),
+        (&["eval", "in.json", "-o", "./sub/../in.json"], "in.json"),
+        (&["eval", "in.npy", "-o", "in.npy"], "in.npy"),
+        (
+            &["eval", "in.npy", "-o", "in.offsets.npy"],
+            "in.offsets.npy",
+        ),
+        (
+            &["eval", "in.json", "--at", "p.json", "-o", "p.json"],
+            "p.json",
+        ),
+        (
+            &[
+                "eval",
+                "in.json",
+                "--at",
+                "p.npy",
+                "-o",
+                "p.offsets.npy",
+                "--format",
+                "csv",
+            ],
+            "p.offsets.npy",
+        ),
+        (&["eval", "in.json", "-o", "link.json"], "in.json"),
+        (&["eval", "in.json", "-o", "hard.json"], "in.json"),
+        (&["eval", "in.json", "-o", "b.npy"], "in.json"),
+        (
+            &["eval", "hard.json", "-o", "in.json", "--format", "csv"],
+            "hard.json",
+        ),
+    ];
+    for backend in backends() {
+        for (args, input) in cases {
+            let mut args = args.to_vec();
+            args.extend(["--backend", backend]);
+            let out = run_in(d, &args);
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+            assert_one_short_line(&stderr, &format!("{args:?}"));
+            assert!(
+                stderr.contains(&format!("is the input {input}")),
+                "{args:?}: {stderr}"
+            );
+            assert_eq!(snapshot(d), before, "{args:?} changed the folder");
+        }
+    }
+    for args in [
+        &["render", "in.json", "-o", "in.json"][..],
+        &["render", "in.npy", "-o", "in.offsets.npy"],
+    ] {
+        let out = run_in(d, args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert_one_short_line(&stderr, &format!("{args:?}"));
+        assert!(stderr.contains("is the input"), "{args:?}: {stderr}");
+        assert_eq!(snapshot(d), before, "{args:?} changed the folder");
+    }
+}
+
+/// Opens `path` for writing without waiting for a reader (`O_NONBLOCK`), so that a reader
+/// still waiting on a FIFO gets its end of file; nothing happens when none waits.
+#[cfg(target_os = "linux")]
+fn release_reader(path: &Path) {
+    use std::os::unix::fs::OpenOptionsExt;
+    let _ = std::fs::OpenOptions::new()
+        .write(true)
+        .custom_flags(0o4000)
+        .open(path);
+}
+
+/// Runs `args` with `-o FIFO`, a thread reading the FIFO meanwhile; returns what it read.
+/// A hard link to the FIFO lets the reader go even if the run replaced the FIFO's name.
+#[cfg(target_os = "linux")]
+fn through_fifo(dir: &Path, fifo: &str, args: &[&str]) -> Vec<u8> {
+    let path = dir.join(fifo);
+    let status = Command::new("mkfifo").arg(&path).status().unwrap();
+    assert!(status.success(), "mkfifo");
+    let spare = dir.join(format!("{fifo}.spare"));
+    std::fs::hard_link(&path, &spare).unwrap();
+    let reader = std::thread::spawn({
+        let path = path.clone();
+        move || std::fs::read(path).unwrap()
+    });
+    let mut all = args.to_vec();
+    all.extend(["-o", fifo]);
+    let out = run_in(dir, &all);
+    release_reader(&spare);
+    let got = reader.join().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{all:?}: {stderr}");
+    use std::os::unix::fs::FileTypeExt;
+    let kind = std::fs::symlink_metadata(&path).unwrap().file_type();
+    assert!(kind.is_fifo(), "{all:?}: the FIFO was replaced by {kind:?}");
+    std::fs::remove_file(&path).unwrap();
+    std::fs::remove_file(&spare).unwrap();
+    got
+}
+
+/// Outputs that are not regular files are written, not replaced: a character device made
+/// by mknod (as /dev/null), a link to it, a FIFO with a reader (which reads exactly what a
+/// file gets), and /dev/fd/1 (a pipe, or a regular file opened for appending, which keeps
+/// what it held). No temporary file is left beside them.
+#[cfg(target_os = "linux")]
+#[test]
+fn outputs_that_are_not_regular_files_are_written_not_replaced() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = good_dir();
+    let d = dir.path();
+    let made = Command::new("mknod")
+        .arg(d.join("null"))
+        .args(["c", "1", "3"])
+        .status()
+        .unwrap();
+    assert!(made.success(), "mknod (the tests run as root)");
+    std::os::unix::fs::symlink("null", d.join("null-link")).unwrap();
+    for backend in backends() {
+        let common_args = ["eval", "in.json", "--backend", backend, "--samples", "3"];
+        for format in ["csv", "json", "npy"] {
+            let want_name = format!("want.{format}");
+            let mut args = common_args.to_vec();
+            args.extend(["--format", format, "-o", want_name.as_str()]);
+            let out = run_in(d, &args);
+            assert_eq!(out.status.code(), Some(0), "{args:?}");
+            let want = std::fs::read(d.join(&want_name)).unwrap();
+            for node in ["null", "null-link"] {
+                let mut args = common_args.to_vec();
+                args.extend(["--format", format, "-o", node]);
+                let out = run_in(d, &args);
+                let stderr = String::from_utf8_lossy(&out.stderr);
+                assert_eq!(out.status.code(), Some(0), "{args:?}: {stderr}");
+                let kind = std::fs::metadata(d.join("null")).unwrap().file_type();
+                assert!(
+                    kind.is_char_device(),
+                    "{args:?}: the device became {kind:?}"
+                );
+                let link = std::fs::symlink_metadata(d.join("null-link")).unwrap();
+                assert!(link.is_symlink(), "{args:?}: the link was replaced");
+                if format == "npy" {
+                    std::fs::remove_file(d.join(format!("{node}.offsets.npy"))).unwrap();
+                }
+            }
+            let mut args = common_args.to_vec();
+            args.extend(["--format", format]);
+            let got = through_fifo(d, "fifo", &args);
+            assert!(
+                got == want,
+                "{backend} {format}: the FIFO's reader got other bytes"
+            );
+            if format == "npy" {
+                let sibling = std::fs::read(d.join("fifo.offsets.npy")).unwrap();
+                assert_eq!(sibling, std::fs::read(d.join("want.offsets.npy")).unwrap());
+                std::fs::remove_file(d.join("fifo.offsets.npy")).unwrap();
+            }
+            if format != "npy" {
+                let mut args = common_args.to_vec();
+                args.extend(["--format", format, "-o", "/dev/fd/1"]);
+                let out = run_in(d, &args);
+                assert_eq!(out.status.code(), Some(0), "{args:?}");
+                assert!(
+                    out.stdout == want,
+                    "{backend} {format}: /dev/fd/1 on a pipe"
+                );
+                let file = d.join("stdout.txt");
+                std::fs::write(&file, "kept\n").unwrap();
+                let stdout = std::fs::OpenOptions::new()
+                    .append(true)
+                    .open(&file)
+                    .unwrap();
+                let out = Command::new(HERMITE)
+                    .current_dir(d)
+                    .env("XDG_RUNTIME_DIR", "/tmp/xdg")
+                    .args(&args)
+                    .stdout(stdout)
+                    .output()
+                    .unwrap();
+                assert_eq!(out.status.code(), Some(0), "{args:?}");
+                let mut expected = b"kept\n".to_vec();
+                expected.extend(&want);
+                assert!(
+                    std::fs::read(&file).unwrap() == expected,
+                    "{backend} {format}: /dev/fd/1 on a file opened for appending"
+                );
+                std::fs::remove_file(&file).unwrap();
+            }
+        }
+        std::fs::remove_file(d.join("want.offsets.npy")).unwrap();
+        for format in ["csv", "json", "npy"] {
+            std::fs::remove_file(d.join(format!("want.{format}"))).unwrap();
+        }
+        assert_eq!(listing(d), ["in.json", "null", "null-link"], "{backend}");
+    }
+    if backends().contains(&"gpu") {
+        let png = through_fifo(d, "fifo", &["render", "in.json", "--size", "64x48"]);
+        assert!(png.starts_with(b"\x89PNG\r\n"), "render into a FIFO");
+        let out = run_in(d, &["render", "in.json", "--size", "64x48", "-o", "null"]);
+        assert_eq!(out.status.code(), Some(0));
+        let kind = std::fs::metadata(d.join("null")).unwrap().file_type();
+        assert!(kind.is_char_device(), "render replaced the device");
+    }
+    assert_eq!(listing(d), ["in.json", "null", "null-link"]);
+}
+
+/// Replacing a regular file keeps its permission bits (OUT and its NPY siblings); a
+/// symbolic link at OUT is replaced, not followed (its target keeps its bytes); a hard
+/// link at OUT is replaced by a new file, the other names keeping the old bytes.
+#[cfg(unix)]
+#[test]
+fn replacing_keeps_the_mode_and_replaces_links_without_following_them() {
+    use std::os::unix::fs::PermissionsExt;
+    let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o7777;
+    for backend in backends() {
+        for format in ["csv", "json", "npy"] {
+            let dir = good_dir();
+            let d = dir.path();
+            let out = format!("out.{format}");
+            let args = ["--backend", backend, "--samples", "2"];
+            std::fs::write(d.join(&out), "old").unwrap();
+            std::fs::set_permissions(d.join(&out), PermissionsExt::from_mode(0o664)).unwrap();
+            if format == "npy" {
+                std::fs::write(d.join("out.offsets.npy"), "old").unwrap();
+                let sibling = PermissionsExt::from_mode(0o640);
+                std::fs::set_permissions(d.join("out.offsets.npy"), sibling).unwrap();
+            }
+            let run = run_in(
+                d,
+                &[&["eval", "in.json", "-o", out.as_str()][..], &args].concat(),
+            );
+            assert_eq!(run.status.code(), Some(0), "{backend} {format}");
+            assert_eq!(mode(&d.join(&out)), 0o664, "{backend} {format}");
+            assert_ne!(std::fs::read(d.join(&out)).unwrap(), b"old");
+            if format == "npy" {
+                assert_eq!(mode(&d.join("out.offsets.npy")), 0o640, "{backend}");
+            }
+            std::fs::write(d.join("target"), "precious").unwrap();
+            let link = format!("link.{format}");
+            std::os::unix::fs::symlink("target", d.join(&link)).unwrap();
+            let run = run_in(
+                d,
+                &[&["eval", "in.json", "-o", link.as_str()][..], &args].concat(),
+            );
+            assert_eq!(run.status.code(), Some(0), "{backend} {format}");
+            assert_eq!(
+                std::fs::read_to_string(d.join("target")).unwrap(),
+                "precious"
+            );
+            let meta = std::fs::symlink_metadata(d.join(&link)).unwrap();
+            assert!(
+                meta.is_file(),
+                "{backend} {format}: the link is replaced by the file"
+            );
+            assert_eq!(
+                std::fs::read(d.join(&link)).unwrap(),
+                std::fs::read(d.join(&out)).unwrap()
+            );
+            let hard = format!("hard.{format}");
+            std::fs::hard_link(d.join("target"), d.join(&hard)).unwrap();
+            let run = run_in(
+                d,
+                &[&["eval", "in.json", "-o", hard.as_str()][..], &args].concat(),
+            );
+            assert_eq!(run.status.code(), Some(0), "{backend} {format}");
+            assert_eq!(
+                std::fs::read_to_string(d.join("target")).unwrap(),
+                "precious"
+            );
+            assert_eq!(
+                std::fs::read(d.join(&hard)).unwrap(),
+                std::fs::read(d.join(&out)).unwrap()
+            );
+        }
+    }
+}
+
+// ---- output that is what it says ---------------------------------------------------------
+
+/// A natural spline of 4 points in the plane.
+const NATURAL_4: &str = r#"{"splines": [{"points": [[0, 0], [1, 2], [3, 3], [6, 3]]}]}"#;
+
+/// The fields of the CSV rows of `path` after the header.
+fn csv_rows(path: &Path) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_owned).collect())
+        .collect()
+}
+
+/// Values past the float's range, far outside the knots, are `null` in JSON (read by a
+/// strict parser) on both backends and precisions, and `inf`/`-inf` in CSV; NaN (under
+/// `--extrapolate nan`) is `null` in JSON and `nan` in CSV, as NumPy and Python read them.
+#[test]
+fn non_finite_values_are_null_in_json_and_inf_or_nan_in_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("in.json"), NATURAL_4).unwrap();
+    // f32 overflows near 1e30 (the value grows as t^3), f64 near 1e200.
+    std::fs::write(d.join("p32.json"), r#"{"at": [[1e30, 0.5, -1e30]]}"#).unwrap();
+    std::fs::write(d.join("p64.json"), r#"{"at": [[1e200, 0.5, -1e200]]}"#).unwrap();
+    let mut runs = vec![("cpu", "f32", "p32.json"), ("cpu", "f64", "p64.json")];
+    if backends().contains(&"gpu") {
+        runs.push(("gpu", "f32", "p32.json"));
+    }
+    let mut far_csv = Vec::new();
+    for (backend, precision, params) in runs {
+        let what = format!("{backend} {precision}");
+        for extrapolate in ["extend", "nan"] {
+            let base = [
+                "eval",
+                "in.json",
+                "--at",
+                params,
+                "--extrapolate",
+                extrapolate,
+                "--backend",
+                backend,
+                "--precision",
+                precision,
+                "--derivatives",
+                "2",
+            ];
+            let run = run_in(d, &[&base[..], &["-o", "out.json"]].concat());
+            assert_eq!(run.status.code(), Some(0), "{what}");
+            let v = common::parse_json_output(&d.join("out.json"));
+            let spline = &v["splines"][0];
+            for key in ["points", "derivatives", "second_derivatives"] {
+                let rows = spline[key].as_array().unwrap();
+                for far in [0, 2] {
+                    let row = rows[far].as_array().unwrap();
+                    if key == "points" || extrapolate == "nan" {
+                        assert!(row.iter().all(|x| x.is_null()), "{what} {key}: {row:?}");
+                    }
+                }
+                let middle = rows[1].as_array().unwrap();
+                assert!(
+                    middle.iter().all(|x| x.is_number()),
+                    "{what} {key}: {middle:?}"
+                );
+            }
+            let run = run_in(d, &[&base[..], &["-o", "out.csv"]].concat());
+            assert_eq!(run.status.code(), Some(0), "{what}");
+            let rows = csv_rows(&d.join("out.csv"));
+            for far in [0, 2] {
+                let fields = &rows[far][3..];
+                for f in fields {
+                    let x: f64 = f.parse().unwrap_or_else(|_| panic!("{what}: {f:?}"));
+                    assert!(x.is_finite() || ["inf", "-inf", "nan"].contains(&f.as_str()));
+                }
+                let allowed: &[&str] = match (extrapolate, precision) {
+                    ("nan", _) => &["nan"],
+                    (_, "f32") => &["inf", "-inf"],
+                    _ => &["inf", "-inf", "nan"],
+                };
+                for position in &fields[..2] {
+                    assert!(allowed.contains(&position.as_str()), "{what}: {fields:?}");
+                }
+            }
+            if extrapolate == "extend" && precision == "f32" {
+                far_csv.push((
+                    what.clone(),
+                    [rows[0][3..5].to_vec(), rows[2][3..5].to_vec()],
+                ));
+            }
+        }
+    }
+    // The GPU overflows to the same infinities as the CPU.
+    for (what, far) in &far_csv {
+        assert_eq!(far, &far_csv[0].1, "{what} against {}", far_csv[0].0);
+    }
+}
+
+/// Far outside the knots (t = 5e12, where the weights of the Hermite form overflow f32
+/// but the value, about -2.5e37, does not) the GPU writes the value the CPU does.
+#[test]
+fn gpu_extrapolates_far_without_overflowing_before_the_value() {
+    if !backends().contains(&"gpu") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("in.json"), NATURAL_4).unwrap();
+    std::fs::write(d.join("p.json"), r#"{"at": [[5e12, -5e12, 1e12, -3e12]]}"#).unwrap();
+    let mut values = Vec::new();
+    for backend in ["cpu", "gpu"] {
+        let args = [
+            "eval",
+            "in.json",
+            "--at",
+            "p.json",
+            "--backend",
+            backend,
+            "-o",
+            "out.json",
+        ];
+        let run = run_in(d, &args);
+        assert_eq!(run.status.code(), Some(0), "{backend}");
+        let v = common::parse_json_output(&d.join("out.json"));
+        let rows: Vec<Option<f64>> = v["splines"][0]["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|r| r.as_array().unwrap().iter().map(serde_json::Value::as_f64))
+            .collect();
+        values.push(rows);
+    }
+    assert!(
+        values[0][0].is_some(),
+        "the CPU's value at 5e12 fits f32: {:?}",
+        values[0]
+    );
+    for (cpu, gpu) in values[0].iter().zip(&values[1]) {
+        if let Some(cpu) = cpu {
+            let gpu = gpu.unwrap_or_else(|| panic!("gpu null where the cpu has {cpu:e}"));
+            assert!(
+                (gpu - cpu).abs() <= 1e-5 * cpu.abs(),
+                "gpu {gpu:e}, cpu {cpu:e}"
+            );
+        }
+    }
+}
+
+// ---- errors -------------------------------------------------------------------------------
+
+/// A NaN in `--at` NPY parameters names the spline, as an infinite one does; an end pair
+/// of one condition says "1 condition".
+#[test]
+fn nan_parameters_name_the_spline_and_one_condition_is_singular() {
+    let dir = good_dir();
+    let d = dir.path();
+    for (value, says) in [(f64::NAN, "NaN"), (f64::INFINITY, "inf")] {
+        let mut bytes = Vec::new();
+        hermite::io::npy::write_f64(&mut bytes, &[0.5, 1.0, 2.0, value]).unwrap();
+        std::fs::write(d.join("p.npy"), bytes).unwrap();
+        let mut bytes = Vec::new();
+        hermite::io::npy::write_u64(&mut bytes, &[0, 1, 3]).unwrap();
+        std::fs::write(d.join("p.offsets.npy"), bytes).unwrap();
+        for backend in backends() {
+            let args = [
+                "eval",
+                "in.json",
+                "--at",
+                "p.npy",
+                "--backend",
+                backend,
+                "-o",
+                "o.csv",
+            ];
+            let out = run_in(d, &args);
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{stderr}");
+            assert_one_short_line(&stderr, says);
+            assert!(
+                stderr.contains(&format!(
+                    "p.npy: spline 2: parameter 0 is not finite ({says})"
+                )),
+                "{stderr}"
+            );
+            assert!(!d.join("o.csv").exists());
+        }
+    }
+    std::fs::write(
+        d.join("one.json"),
+        r#"{"splines":[{"points":[[0],[1],[2]],"end":["natural"]}]}"#,
+    )
+    .unwrap();
+    let out = eval(d, "one.json", "o.csv", &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert_one_short_line(&stderr, "one condition");
+    assert!(stderr.contains("not 1 condition"), "{stderr}");
+    assert!(!stderr.contains("conditions"), "{stderr}");
+}
+
+/// The tolerance too fine for any segment is refused on the GPU as on the CPU, in one
+/// short line with the number in its shortest form.
+#[test]
+fn too_fine_a_tolerance_is_one_short_line_on_both_backends() {
+    let dir = good_dir();
+    for backend in backends() {
+        for t in ["1e-300", "5e-324"] {
+            let args = [
+                "eval",
+                "in.json",
+                "--tolerance",
+                t,
+                "--backend",
+                backend,
+                "-o",
+                "o.csv",
+            ];
+            let out = run_in(dir.path(), &args);
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{backend} {t}: {stderr}");
+            assert_one_short_line(&stderr, &format!("{backend} {t}"));
+            assert!(
+                stderr.contains(&format!("needs more than 65536 samples for tolerance {t}")),
+                "{backend} {t}: {stderr}"
+            );
+            assert_eq!(listing(dir.path()), ["in.json"]);
+        }
+    }
+}
+
+/// On a CPU adapter, `render --samples` past what it draws is refused with advice that
+/// render takes (--samples, --tolerance), not `eval`'s `--backend cpu`.
+#[test]
+fn render_advice_on_a_cpu_adapter_names_render_options() {
+    let Some(gpu) = common::gpu() else { return };
+    if gpu.info().device_type != wgpu::DeviceType::Cpu {
+        eprintln!("NOT TESTED: {} is not a CPU adapter", gpu.info().name);
+        return;
+    }
+    let dir = good_dir();
+    let args = ["render", "in.json", "--samples", "70000", "-o", "o.png"];
+    let out = run_in(dir.path(), &args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert_one_short_line(&stderr, "render --samples 70000");
+    assert!(stderr.contains("--samples 65000 or fewer"), "{stderr}");
+    assert!(!stderr.contains("--backend"), "{stderr}");
+    assert_eq!(listing(dir.path()), ["in.json"]);
 }

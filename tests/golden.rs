@@ -47,6 +47,9 @@ fn compare(backend: &str, envs: &[(&str, &str)], expected: &str) {
         let name = want.file_name().unwrap();
         let got = std::fs::read(dir.path().join(name))
             .unwrap_or_else(|e| panic!("{backend}: {} not written: {e}", name.display()));
+        if want.extension().is_some_and(|e| e == "json") {
+            common::parse_json_output(&dir.path().join(name));
+        }
         assert!(
             got == std::fs::read(&want).unwrap(),
             "{backend} {envs:?}: {} differs from fixtures/golden/{expected}",

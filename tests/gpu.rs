@@ -1062,8 +1062,7 @@ fn tolerance_on_the_device_through_the_command_line() {
         .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
         .collect();
     assert_eq!(column, t, "the CSV t column");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(run("out.json")).unwrap()).unwrap();
+    let json: serde_json::Value = common::parse_json_output(&run("out.json"));
     let json_t: Vec<f64> = json["splines"]
         .as_array()
         .unwrap()
@@ -1082,5 +1081,80 @@ fn tolerance_on_the_device_through_the_command_line() {
             (a - b).abs() <= 4e-16 * b.abs(),
             "the JSON t: {a} against {b}"
         );
+    }
+}
+
+/// Far outside the knots (|t| up to 1e13, where the Hermite weights, growing as u^3,
+/// overflow f32 before the value does) the GPU, in every configuration, gives the CPU's
+/// f32 value wherever that is finite, in every dimension, end condition and knot spacing:
+/// within 1e-5 of the size of the terms of the cubic in u (their sum cancels).
+#[test]
+fn at_far_outside_the_knots_every_dimension() {
+    let Some(mut gpu) = common::gpu() else { return };
+    let far = [1e2, 1e5, 1e8, 1e10, 1e11, 1e12, 3e12, 5e12, 1e13];
+    for dim in 1..=4 {
+        let curves = solve(mixed(dim, 24, 900 + dim as u64));
+        let lists: Vec<Vec<f64>> = (0..curves.len())
+            .map(|s| {
+                let x = curves.knots(s);
+                assert!(x.iter().all(|k| k.abs() < 50.0), "knots near 0");
+                far.iter().flat_map(|&t| [t, -t]).collect()
+            })
+            .collect();
+        let sampling = Sampling::at(Parameters::from_lists(&lists).unwrap(), Extrapolate::Extend);
+        let want = cpu::evaluate(&curves, &sampling, Derivatives::Second).unwrap();
+        // Per sample and coordinate, the size of the cubic's terms in the end segment,
+        // for the value and its two derivatives.
+        let mut sizes = Vec::new();
+        for (s, ts) in lists.iter().enumerate() {
+            let (x, p, m) = (curves.knots(s), curves.points(s), curves.slopes(s));
+            for &t in ts {
+                let k = if t < x[0] { 0 } else { x.len() - 2 };
+                let h = x[k + 1] - x[k];
+                let u = ((t - x[k]) / h).abs();
+                for c in 0..dim {
+                    let dp = (p[(k + 1) * dim + c] - p[k * dim + c]).abs();
+                    let (d0, d1) = ((h * m[k * dim + c]).abs(), (h * m[(k + 1) * dim + c]).abs());
+                    let (c2, c3) = (3.0 * dp + 2.0 * d0 + d1, 2.0 * dp + d0 + d1);
+                    sizes.push([
+                        u.powi(3) * c3 + u * u * c2 + u * d0 + p[k * dim + c].abs(),
+                        (3.0 * u * u * c3 + 2.0 * u * c2 + d0) / h,
+                        (6.0 * u * c3 + 2.0 * c2) / (h * h),
+                    ]);
+                }
+            }
+        }
+        let mut finite = 0;
+        common::for_each_configuration(&mut gpu, |gpu, config| {
+            let got = gpu
+                .evaluate(&curves, &sampling, Derivatives::Second)
+                .unwrap();
+            let arrays = [
+                (&got.points, &want.points),
+                (
+                    got.derivatives.as_ref().unwrap(),
+                    want.derivatives.as_ref().unwrap(),
+                ),
+                (
+                    got.second_derivatives.as_ref().unwrap(),
+                    want.second_derivatives.as_ref().unwrap(),
+                ),
+            ];
+            for (order, (got, want)) in arrays.into_iter().enumerate() {
+                for (i, (&g, &w)) in got.iter().zip(want).enumerate() {
+                    if !w.is_finite() {
+                        continue;
+                    }
+                    finite += 1;
+                    let size = sizes[i][order];
+                    assert!(
+                        (f64::from(g) - f64::from(w)).abs() <= 1e-5 * size,
+                        "dim {dim}, {config}, order {order}, value {i}: gpu {g:e}, cpu {w:e}, \
+                         terms {size:e}"
+                    );
+                }
+            }
+        });
+        assert!(finite > 0, "dim {dim}: some values fit f32");
     }
 }

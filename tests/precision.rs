@@ -63,7 +63,7 @@ fn read_csv(path: &Path, dim: usize, splines: usize) -> Written {
 }
 
 fn read_json(path: &Path) -> Written {
-    let v: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let v = common::parse_json_output(path);
     v["splines"]
         .as_array()
         .unwrap()

@@ -10,7 +10,7 @@ mod report;
 mod skia;
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -327,6 +327,12 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
              --derivatives and --precision do not apply"
                 .into(),
         ));
+    }
+    if let Some(out) = &args.output {
+        let mut read = hermite::io::files_read(Path::new(&args.input));
+        read.extend(args.at.iter().flat_map(|p| hermite::io::files_read(p)));
+        let written = hermite::io::files_written(out, format, &sampling, derivatives);
+        hermite::io::refuse_overwriting_inputs(&read, &written)?;
     }
     let started = Instant::now();
     let batch = hermite::io::read_input(&args.input, &defaults)?;

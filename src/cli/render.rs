@@ -1,7 +1,7 @@
 //! `hermite render INPUT -o OUT.png`: the splines drawn on the GPU from samples that stay
 //! on the device, read back once and written as an RGBA8 PNG (DESIGN.md §3, Render).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -102,11 +102,26 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         s.validate()?;
     }
     let started = Instant::now();
+    hermite::io::refuse_overwriting_inputs(
+        &hermite::io::files_read(Path::new(&o.input)),
+        std::slice::from_ref(&o.output),
+    )?;
     // The output first: an unwritable path is an error before any work.
     let file = hermite::io::AtomicFile::create(&o.output)?;
     let batch = hermite::io::read_input(&o.input, &Default::default())?;
     let curves = hermite::solve(batch);
     let gpu = open_gpu()?;
+    let most = hermite::gpu::stream::CPU_ADAPTER_MAX_SAMPLES;
+    if let Some(Sampling::PerSegment(per)) = sampling
+        && per > most
+        && gpu.info().device_type == wgpu::DeviceType::Cpu
+    {
+        // The library's advice is the command's --backend cpu, which render does not take.
+        return Err(Error::Invalid(format!(
+            "--samples {per}: a CPU adapter ({}) draws at most {most} samples per segment;              give --samples {most} or fewer, or --tolerance",
+            gpu.info().name
+        )));
+    }
     let picture = Picture {
         size: o.size,
         style,

@@ -20,10 +20,10 @@ use super::layout::{Chunk, SegmentEntry, TILE, node_floats, pack};
 use super::plan::{Budget, plan};
 use super::stream::{Context, Timings};
 use crate::curves::Curves;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, shortest};
 use crate::samples::{ChunkOut, Sink};
 use crate::sampling::{Derivatives, Layout, Parameters, Sampling};
-use crate::tolerance::{Local, MAX_PER_SEGMENT, Placement, checked_against, too_many, validate};
+use crate::tolerance::{Local, Placement, checked_against, too_many, validate};
 
 /// Twin of `Params` in `shaders/place.wgsl`.
 #[repr(C)]
@@ -270,9 +270,7 @@ impl Context<'_> {
         })?;
         if refused != 0 {
             let (s, k) = owners[!refused as usize];
-            return Err(Error::Invalid(format!(
-                "spline {s}: segment {k} needs more than {MAX_PER_SEGMENT} samples for tolerance {tolerance}"
-            )));
+            return Err(too_many(s, k, tolerance));
         }
         // Segments whose search is too long for one invocation: placed here, in f64, their
         // counts written where the scan will read them.
@@ -299,7 +297,7 @@ impl Context<'_> {
         timings.readback += t.elapsed();
         if starts.windows(2).any(|w| w[1] <= w[0]) {
             return Err(Error::TooLarge {
-                what: format!("samples within tolerance {tolerance}"),
+                what: format!("samples within tolerance {}", shortest(tolerance)),
                 bytes: u128::MAX,
             });
         }
@@ -421,7 +419,7 @@ impl Context<'_> {
         for (g, (_, &(s, k))) in deferred {
             let mut us = Vec::new();
             crate::with_dim!(curves.dim(), D => Local::<D>::of(curves, s, k).place(tolerance, &mut us))
-                .map_err(|n| too_many(s, k, n, tolerance))?;
+                .map_err(|_| too_many(s, k, tolerance))?;
             if k + 1 == curves.segments(s) {
                 us.push(1.0);
             }

@@ -67,7 +67,7 @@ const LANES_MAX_SAMPLES: u32 = 16_384;
 
 /// The most samples per segment on a CPU adapter: `eval` loops over up to S of them in one
 /// invocation, and llvmpipe ends an invocation's loops after 65 535 iterations in all.
-const CPU_ADAPTER_MAX_SAMPLES: u32 = 65_000;
+pub const CPU_ADAPTER_MAX_SAMPLES: u32 = 65_000;
 
 /// What one call evaluates: the layout and the chunks, by kernel.
 struct Job {

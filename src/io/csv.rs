@@ -197,15 +197,19 @@ fn format_rows<T: Value>(
         let n = i - chunk.samples.start;
         let (segment, t) = layout.parameter(curves, s, i - offsets[s]);
         write!(out, "{s},{segment},{t}")?;
-        for v in &chunk.points[n * dim..(n + 1) * dim] {
-            write!(out, ",{v}")?;
-        }
-        for d in [chunk.derivatives, chunk.second_derivatives]
-            .into_iter()
-            .flatten()
-        {
-            for v in &d[n * dim..(n + 1) * dim] {
-                write!(out, ",{v}")?;
+        let arrays = [
+            Some(chunk.points),
+            chunk.derivatives,
+            chunk.second_derivatives,
+        ];
+        for d in arrays.into_iter().flatten() {
+            for &v in &d[n * dim..(n + 1) * dim] {
+                // As NumPy and Python write them: inf, -inf and nan.
+                if v.nan() {
+                    out.write_all(b",nan")?;
+                } else {
+                    write!(out, ",{v}")?;
+                }
             }
         }
         writeln!(out)?;

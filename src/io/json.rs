@@ -278,15 +278,16 @@ impl<T: Value> super::Writer<T> for Writer<'_, T> {
     }
 }
 
-/// `[[x, y], ...]`: the samples in `values`, `dim` a row (NaN as `null`).
+/// `[[x, y], ...]`: the samples in `values`, `dim` a row (NaN and infinities as `null`).
 fn rows<T: Value>(out: &mut dyn Write, values: &[T], dim: usize) -> std::io::Result<()> {
     out.write_all(b"[")?;
     for (i, row) in values.chunks_exact(dim).enumerate() {
         out.write_all(if i > 0 { b",[" } else { b"[" })?;
         for (c, v) in row.iter().enumerate() {
             let sep = if c > 0 { "," } else { "" };
-            // JSON has no NaN: a value outside the knots under `--extrapolate nan` is null.
-            if v.nan() {
+            // JSON has no NaN or infinity: a value outside the knots under `--extrapolate
+            // nan`, or one past the float's range far outside them, is null.
+            if !v.finite() {
                 write!(out, "{sep}null")?;
             } else {
                 write!(out, "{sep}{v}")?;

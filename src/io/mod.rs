@@ -19,7 +19,7 @@ use crate::curves::Curves;
 use crate::error::{Error, Result};
 use crate::knots::Knots;
 use crate::samples::{ChunkOut, Sink, Value};
-use crate::sampling::{Layout, Parameters};
+use crate::sampling::{Derivatives, Layout, Parameters, Sampling};
 
 /// Defaults for splines that do not say (all CSV and NPY splines; JSON splines without the key).
 #[derive(Debug, Clone, Default)]
@@ -89,6 +89,92 @@ pub fn read_parameters(path: &Path) -> Result<Parameters> {
             other.unwrap_or("")
         ))),
     }
+}
+
+/// `PATH.suffix.npy` beside `PATH.npy`: the sibling files of NPY input and output.
+pub fn npy_sibling(path: &Path, suffix: &str) -> PathBuf {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!("{stem}.{suffix}.npy"))
+}
+
+/// The files that reading `path` (INPUT of [`read_input`] or PARAMS of [`read_parameters`];
+/// `-` is standard input) opens: the file, and for NPY its `.offsets.npy` sibling.
+pub fn files_read(path: &Path) -> Vec<PathBuf> {
+    if path == Path::new("-") {
+        return Vec::new();
+    }
+    let mut files = vec![path.to_path_buf()];
+    if path.extension().is_some_and(|e| e == "npy") {
+        files.push(npy_sibling(path, "offsets"));
+    }
+    files
+}
+
+/// The files that [`write_samples`] writes for `path` in `format`: the file, and for NPY
+/// its siblings (`.offsets.npy`; `.t.npy` unless sampled per segment; the derivatives').
+pub fn files_written(
+    path: &Path,
+    format: Format,
+    sampling: &Sampling,
+    derivatives: Derivatives,
+) -> Vec<PathBuf> {
+    let mut files = vec![path.to_path_buf()];
+    if format == Format::Npy {
+        files.push(npy_sibling(path, "offsets"));
+        if !matches!(sampling, Sampling::PerSegment(_)) {
+            files.push(npy_sibling(path, "t"));
+        }
+        if derivatives.first() {
+            files.push(npy_sibling(path, "derivatives"));
+        }
+        if derivatives.second() {
+            files.push(npy_sibling(path, "second_derivatives"));
+        }
+    }
+    files
+}
+
+/// Refuses a run that would write over a file it reads: each of `written` that exists is
+/// compared with each of `read` by device and inode, links followed, so that another name
+/// for an input (a link, `./a.json`, `/dev/stdout` redirected to it) is caught too.
+/// Called before anything is written.
+#[cfg(unix)]
+pub fn refuse_overwriting_inputs(read: &[PathBuf], written: &[PathBuf]) -> Result<()> {
+    use std::os::unix::fs::MetadataExt;
+    let id = |p: &Path| std::fs::metadata(p).ok().map(|m| (m.dev(), m.ino()));
+    let inputs: Vec<(&PathBuf, (u64, u64))> =
+        read.iter().filter_map(|p| Some((p, id(p)?))).collect();
+    for out in written {
+        let Some(o) = id(out) else { continue };
+        if let Some((input, _)) = inputs.iter().find(|(_, i)| *i == o) {
+            return Err(Error::Invalid(format!(
+                "{}: this output is the input {}; write it elsewhere",
+                out.display(),
+                input.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Elsewhere outputs are compared with inputs by name.
+#[cfg(not(unix))]
+pub fn refuse_overwriting_inputs(read: &[PathBuf], written: &[PathBuf]) -> Result<()> {
+    let name = |p: &Path| std::fs::canonicalize(p).ok();
+    for out in written {
+        let Some(o) = name(out) else { continue };
+        if let Some(input) = read.iter().find(|p| name(p).as_ref() == Some(&o)) {
+            return Err(Error::Invalid(format!(
+                "{}: this output is the input {}; write it elsewhere",
+                out.display(),
+                input.display()
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Puts the file name in front of an invalid-input message.

@@ -99,12 +99,7 @@ impl<'a> Writer<'a> {
 
     /// `OUT.suffix.npy` beside `OUT.npy`.
     fn sibling(&self, suffix: &str) -> PathBuf {
-        let stem = self
-            .path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        self.path.with_file_name(format!("{stem}.{suffix}.npy"))
+        super::npy_sibling(self.path, suffix)
     }
 }
 

@@ -180,7 +180,8 @@ pub fn read_batch(path: &Path, defaults: &super::Defaults) -> Result<Batch> {
 }
 
 /// Reads the parameters of `--at PARAMS.npy`: `PARAMS.npy`, float64 (or float32), 1-D, all
-/// splines' parameters one after another, none NaN; and its sibling `PARAMS.offsets.npy`,
+/// splines' parameters one after another (NaN and infinities are refused, naming the
+/// spline, by [`Parameters::new`](crate::sampling::Parameters::new)); and its sibling `PARAMS.offsets.npy`,
 /// each spline's first parameter, as for [`read_offsets`] except that a spline may have no
 /// parameter (offsets non-decreasing, each at most the total). Returns the values and the
 /// offsets with the total appended.
@@ -194,12 +195,6 @@ pub fn read_parameters(path: &Path) -> Result<(Vec<f64>, Vec<usize>)> {
         )));
     }
     let values = floats(path, &array)?;
-    if let Some(i) = values.iter().position(|v| v.is_nan()) {
-        return Err(Error::Parse(format!(
-            "{}: parameter {i} is NaN",
-            path.display()
-        )));
-    }
     let offsets_path = sibling(path, "offsets");
     need(
         path,
@@ -212,11 +207,7 @@ pub fn read_parameters(path: &Path) -> Result<(Vec<f64>, Vec<usize>)> {
 
 /// `IN.suffix.npy` beside `IN.npy`.
 fn sibling(path: &Path, suffix: &str) -> PathBuf {
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!("{stem}.{suffix}.npy"))
+    super::npy_sibling(path, suffix)
 }
 
 /// Refuses a missing sibling `offsets` of `path`, saying what it must hold.
@@ -889,7 +880,7 @@ mod tests {
     }
 
     #[test]
-    fn parameters_may_leave_a_spline_empty_but_not_be_nan() {
+    fn parameters_may_leave_a_spline_empty_but_not_be_nan_naming_the_spline() {
         let dir = tempfile::tempdir().unwrap();
         let d = dir.path();
         let p = put(d, "at.npy", &npy("<f8", &[3], &f8(&[0.5, -1.0, 9.0])));
@@ -908,10 +899,10 @@ mod tests {
         let mut values = vec![0.0; 9];
         values[7] = f64::NAN;
         let p = put(d, "nan.npy", &npy("<f8", &[9], &f8(&values)));
-        put(d, "nan.offsets.npy", &npy("<u8", &[1], &u8s(&[0])));
+        put(d, "nan.offsets.npy", &npy("<u8", &[2], &u8s(&[0, 5])));
         assert_eq!(
-            err(read_parameters(&p)),
-            format!("{}: parameter 7 is NaN", p.display())
+            crate::io::read_parameters(&p).unwrap_err().to_string(),
+            format!("{}: spline 1: parameter 2 is not finite (NaN)", p.display())
         );
         let p = put(d, "two.npy", &npy("<f8", &[1, 2], &f8(&[0.0, 1.0])));
         assert!(err(read_parameters(&p)).contains("expected a 1-D array of parameters"));

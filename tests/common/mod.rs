@@ -298,11 +298,16 @@ pub fn read_csv(path: &Path, dim: usize, per: u32) -> (CsvRows, Samples) {
     (rows, samples)
 }
 
+/// Parses a JSON output of the command with a strict parser (serde_json reads no `inf`,
+/// `NaN` or trailing commas): every test that writes JSON reads it through here.
+pub fn parse_json_output(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{} is not JSON: {e}", path.display()))
+}
+
 /// Reads a JSON output back: the `t` of every spline, and the samples.
 pub fn read_json(path: &Path, dim: usize, per: u32) -> (Vec<Vec<f64>>, Samples) {
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(path).expect("read json output"))
-            .expect("the output is JSON");
+    let v = parse_json_output(path);
     let splines = v["splines"].as_array().expect("splines");
     let (mut offsets, mut points) = (vec![0], Vec::new());
     let mut ts = Vec::new();

@@ -1097,8 +1097,8 @@ fn at_far_outside_the_knots_every_dimension() {
         let lists: Vec<Vec<f64>> = (0..curves.len())
             .map(|s| {
                 let x = curves.knots(s);
-                assert!(x.iter().all(|k| k.abs() < 50.0), "knots near 0");
-                far.iter().flat_map(|&t| [t, -t]).collect()
+                let (first, last) = (x[0], x[x.len() - 1]);
+                far.iter().flat_map(|&d| [last + d, first - d]).collect()
             })
             .collect();
         let sampling = Sampling::at(Parameters::from_lists(&lists).unwrap(), Extrapolate::Extend);

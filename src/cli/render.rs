@@ -118,7 +118,8 @@ pub fn run(o: &Options) -> Result<ExitCode> {
     {
         // The library's advice is the command's --backend cpu, which render does not take.
         return Err(Error::Invalid(format!(
-            "--samples {per}: a CPU adapter ({}) draws at most {most} samples per segment;              give --samples {most} or fewer, or --tolerance",
+            "--samples {per}: a CPU adapter ({}) draws at most {most} samples per segment; \
+             give --samples {most} or fewer, or --tolerance",
             gpu.info().name
         )));
     }

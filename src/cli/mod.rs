@@ -485,6 +485,11 @@ fn demo() -> Result<ExitCode> {
             t.elapsed().as_secs_f64() * 1e3,
             path.display()
         );
+    } else {
+        // The picture is drawn by the GPU renderer; say why there is none rather than nothing.
+        println!(
+            "3. No picture: drawing it needs a GPU adapter (`hermite info` lists them), and none opened"
+        );
     }
     Ok(if c.passed() {
         ExitCode::SUCCESS

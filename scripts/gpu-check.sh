@@ -1,5 +1,5 @@
 #!/bin/bash
-# One pass of hermite on a hardware GPU, for a session lent one: the adapter, correctness at
+# One pass of hermite on a hardware GPU, for a machine that has one: the adapter, correctness at
 # scale, both kernel shapes, sampling within a tolerance and at given parameters against the
 # uniform path (the ratios the tessellation targets are set in), and drawing against
 # tiny-skia (the rendering targets). About 7 minutes on one H100 with 16 cores.

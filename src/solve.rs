@@ -590,9 +590,9 @@ mod tests {
     use super::*;
     use crate::knots::Knots;
 
-    /// DESIGN §1's known answer: the seed's five points, natural, uniform.
+    /// DESIGN §1's known answer: the five-point example, natural, uniform.
     #[test]
-    fn seed_example() {
+    fn five_point_example() {
         let mut b = Batch::new(2).unwrap();
         let p = [0.0, 0.0, 1.0, 2.0, 3.0, 3.0, 6.0, 3.0, 8.0, 0.0];
         b.push(&p, End::Natural, &Knots::Uniform).unwrap();

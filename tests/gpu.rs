@@ -68,9 +68,9 @@ fn adapter_is_named() {
     assert!(gpu.describe().contains(name.as_str()));
 }
 
-/// The seed's five points (DESIGN.md §1): p(0.5) = (0.433036, 1.09375).
+/// The five-point example (DESIGN.md §1): p(0.5) = (0.433036, 1.09375).
 #[test]
-fn seed_example_known_answer() {
+fn five_point_example_known_answer() {
     let Some(mut gpu) = common::gpu() else { return };
     let mut batch = Batch::new(2).unwrap();
     batch
@@ -81,7 +81,13 @@ fn seed_example_known_answer() {
         )
         .unwrap();
     let curves = solve(batch);
-    let samples = check(&mut gpu, &curves, 2, Derivatives::Second, "seed example");
+    let samples = check(
+        &mut gpu,
+        &curves,
+        2,
+        Derivatives::Second,
+        "five-point example",
+    );
     assert_eq!(samples.layout.offsets, [0, 9]);
     let p = &samples.points[2..4];
     assert!((f64::from(p[0]) - 0.433036).abs() < 1e-5, "p(0.5) = {p:?}");

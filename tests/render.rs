@@ -1,6 +1,6 @@
 //! `hermite render` and `gpu::render`: the GPU's picture against an independent one —
 //! tiny-skia stroking the splines' exact Bézier segments at the same size, width and
-//! colours — for the seed example, closed periodic curves, near-degenerate and very small
+//! colours — for the five-point example, closed periodic curves, near-degenerate and very small
 //! curves, 1-D graphs and thick lines; no golden file made by the code under test. And
 //! the command's errors: one line, exit 2, no output file.
 
@@ -185,7 +185,7 @@ fn graphs() -> Curves {
 }
 
 #[test]
-fn the_seed_example_matches_tiny_skia() {
+fn the_five_point_example_matches_tiny_skia() {
     let Some(gpu) = common::gpu() else { return };
     let picture = Picture {
         size: [400, 300],

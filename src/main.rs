@@ -6,6 +6,7 @@ use clap::Parser;
 
 fn main() -> std::process::ExitCode {
     quiet_lavapipe();
+    end_quietly_on_closed_pipe();
     // Interrupted (Ctrl-C, SIGTERM): remove half-written outputs; destinations are untouched.
     let _ = ctrlc::set_handler(|| {
         hermite::io::remove_pending();
@@ -39,6 +40,28 @@ fn quiet_lavapipe() {
         };
     }
 }
+
+/// A reader that closes standard output early (`hermite eval in.json | head -2`) ends the
+/// run as it ends `cat`: Rust ignores `SIGPIPE`, so that every later write would fail with
+/// an error; the default action instead ends the process there, silently, status 141 in a
+/// shell. Nothing is left to remove then: output to standard output has no temporary file,
+/// and output to a file writes nothing to standard output.
+#[cfg(unix)]
+fn end_quietly_on_closed_pipe() {
+    #[expect(
+        unsafe_code,
+        reason = "signal is sound here: no other thread exists yet, and SIG_DFL runs no code"
+    )]
+    // SAFETY: called first thing in main, before any thread is spawned; the default action
+    // installs no handler.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+/// Elsewhere a closed pipe is an error like any other.
+#[cfg(not(unix))]
+fn end_quietly_on_closed_pipe() {}
 
 /// Elsewhere there is no lavapipe to quiet.
 #[cfg(not(unix))]

@@ -8,7 +8,7 @@ mod common;
 use common::random;
 
 /// The crates a library user does not want from a spline library.
-const COMMAND_LINE_CRATES: [&str; 3] = ["clap", "ctrlc", "env_logger"];
+const COMMAND_LINE_CRATES: [&str; 4] = ["clap", "ctrlc", "env_logger", "indicatif"];
 
 /// The normal dependency tree of this package, one crate name per line.
 fn tree(features: &[&str]) -> Vec<String> {

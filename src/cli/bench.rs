@@ -122,9 +122,13 @@ fn interleaved<const N: usize>(
     mut f: impl FnMut(usize) -> Result<Duration>,
 ) -> Result<[Vec<Duration>; N]> {
     let mut times: [Vec<Duration>; N] = std::array::from_fn(|_| Vec::new());
-    for _ in 0..runs.max(1) {
+    let runs = runs.max(1);
+    let progress = super::progress::bar((runs * N) as u64, "measurements", true);
+    for run in 0..runs {
+        progress.set_message(format!("bench run {} of {runs}", run + 1));
         for (i, t) in times.iter_mut().enumerate() {
             t.push(f(i)?);
+            progress.inc(1);
         }
     }
     Ok(times)

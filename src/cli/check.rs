@@ -175,9 +175,13 @@ fn fold(
 
 /// Runs the check on `gpu`, printing prose as it goes unless `quiet`.
 fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()> {
+    // Each dim's splines go through three passes (per segment, at parameters, the slope
+    // rules), four with a tolerance: the bar counts splines through passes.
+    let passes = if o.tolerance.is_some() { 4 } else { 3 };
+    let progress = super::progress::bar((o.splines * passes) as u64, "spline checks", true);
     let say = |line: String| {
         if !quiet {
-            println!("{line}");
+            progress.suspend(|| println!("{line}"));
         }
     };
     report.device = gpu.describe();
@@ -206,6 +210,7 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
             .into_iter()
             .enumerate()
         {
+            progress.set_message(format!("dim {dim}, {what}"));
             let got = gpu.evaluate(&curves, sampling, Derivatives::Second)?;
             let each = hermite::check::compare_each(&curves, &got)?;
             let c = fold(&mut groups, &each, mixed, dim, offset, mode == 0);
@@ -215,8 +220,10 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
             ));
             modes[mode].merge(&c, 0);
             total.merge(&c, 0);
+            progress.inc(count as u64);
         }
         // The other slope rules (per-end pairs, pchip, akima, makima), per segment.
+        progress.set_message(format!("dim {dim}, slope rules"));
         let rules = hermite::solve(random::rules(
             dim,
             count,
@@ -231,8 +238,10 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
         ));
         modes[2].merge(&c, 0);
         total.merge(&c, 0);
+        progress.inc(count as u64);
         if let (Some(t), Some(p)) = (o.tolerance, &mut polyline) {
             // Splines of magnitude 1, so that one absolute tolerance suits them all.
+            progress.set_message(format!("dim {dim}, tolerance {t:e}"));
             let seed = o.seed.wrapping_add(20 + dim as u64);
             let curves = hermite::solve(random::mixed_unit(dim, count, seed));
             let started = Instant::now();
@@ -259,9 +268,11 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
             within &= far <= t;
             modes[3].merge(&c, 0);
             total.merge(&c, 0);
+            progress.inc(count as u64);
         }
         offset += count;
     }
+    progress.finish_and_clear();
     if let Some(p) = &mut polyline {
         p.points_per_segment /= segments.max(1) as f64;
         p.within = within;

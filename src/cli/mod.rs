@@ -4,6 +4,7 @@
 mod bench;
 mod check;
 mod compare;
+mod progress;
 mod random;
 mod render;
 mod report;
@@ -20,7 +21,7 @@ use hermite::check::F32_TOLERANCE;
 use hermite::gpu::{Gpu, GpuOptions};
 use hermite::io::{Defaults, Format};
 use hermite::sampling::Extrapolate;
-use hermite::{ChunkOut, Curves, Derivatives, End, Error, Knots, Result, Samples, Sampling, Sink};
+use hermite::{Curves, Derivatives, End, Error, Knots, Result, Samples, Sampling, Sink};
 
 /// Evaluate millions of cubic splines at once on the GPU, checked against an f64 CPU reference.
 #[derive(Debug, Parser)]
@@ -28,11 +29,18 @@ use hermite::{ChunkOut, Curves, Derivatives, End, Error, Knots, Result, Samples,
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// No progress and no closing summary line on standard error (warnings and errors
+    /// still print).
+    #[arg(long, global = true)]
+    quiet: bool,
+    /// Progress on standard error: auto (when it is a terminal), always, or never.
+    #[arg(long, global = true, value_enum, value_name = "WHEN", default_value_t = progress::When::Auto)]
+    progress: progress::When,
 }
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Solve and sample the splines of INPUT (.json, .csv, or - for standard input).
+    /// Solve and sample the splines of INPUT (.json, .csv or .npy, or - for standard input).
     Eval(EvalArgs),
     /// Compare the GPU with the f64 CPU reference on a random batch, sampled per segment and
     /// at random parameters inside and outside the knots; exit 1 on mismatch.
@@ -48,13 +56,14 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Solve the seed's five-point example and a large generated batch, end to end.
+    /// Solve the five-point example and a large generated batch, end to end, verified, and
+    /// draw a picture of them in the temporary folder.
     Demo,
 }
 
 #[derive(Debug, clap::Args)]
 struct EvalArgs {
-    /// Input file: .json or .csv, or - for standard input.
+    /// Input file: .json, .csv or .npy (with IN.offsets.npy), or - for standard input.
     input: String,
     /// Output file (standard output when absent; required for npy).
     #[arg(short, long)]
@@ -97,9 +106,6 @@ struct EvalArgs {
     #[arg(long, default_value = "uniform")]
     knots: String,
 }
-
-/// Outputs at least this large show progress on a terminal.
-const PROGRESS_SAMPLES: usize = 5_000_000;
 
 /// `--format`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -148,6 +154,7 @@ pub enum BackendChoice {
 
 /// Runs a parsed command line; errors are printed as one line on standard error.
 pub fn run(cli: Cli) -> ExitCode {
+    progress::configure(cli.progress, cli.quiet);
     let result = match cli.command {
         Command::Eval(args) => eval(&args),
         Command::Check(options) => check::check(&options),
@@ -247,34 +254,6 @@ impl Backend {
     }
 }
 
-/// Passes chunks on, showing progress on standard error.
-struct Progress<'a, T> {
-    inner: &'a mut dyn Sink<T>,
-    total: usize,
-    watch: bool,
-}
-
-impl<T> Sink<T> for Progress<'_, T> {
-    fn begin(&mut self, layout: &hermite::Layout) -> Result<()> {
-        self.total = layout.len();
-        self.watch &= self.total >= PROGRESS_SAMPLES;
-        self.inner.begin(layout)
-    }
-
-    fn chunk(&mut self, chunk: &ChunkOut<'_, T>) -> Result<()> {
-        self.inner.chunk(chunk)?;
-        if self.watch {
-            let end = chunk.samples.end;
-            eprint!(
-                "\rhermite: {end} / {} samples ({:.0} %)",
-                self.total,
-                100.0 * end as f64 / self.total as f64
-            );
-        }
-        Ok(())
-    }
-}
-
 fn eval(args: &EvalArgs) -> Result<ExitCode> {
     let format = match (args.format, &args.output) {
         (Some(FormatArg::Csv), _) => Format::Csv,
@@ -333,7 +312,7 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
     let curves = hermite::solve(batch);
     if format == Format::Svg {
         hermite::io::write_svg(args.output.as_deref(), &curves)?;
-        if let Some(path) = &args.output {
+        if let Some(path) = args.output.as_ref().filter(|_| !progress::quiet()) {
             eprintln!(
                 "hermite: {} splines ({} Bézier segments) in {:.3} s -> {}",
                 curves.len(),
@@ -344,8 +323,9 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
         }
         return Ok(ExitCode::SUCCESS);
     }
-    // Progress on standard error, chunk by chunk, when someone is watching a long run.
-    let watch = std::io::stderr().is_terminal();
+    // Progress on standard error, chunk by chunk, but not over samples written to the
+    // same terminal.
+    let watch = args.output.is_some() || !std::io::stdout().is_terminal();
     let (backend, written) = if args.precision == Precision::F64 {
         if args.backend == BackendChoice::Gpu {
             return Err(Error::Invalid(
@@ -356,27 +336,20 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
         }
         let written =
             hermite::io::write_samples(args.output.as_deref(), format, &curves, |sink| {
-                hermite::cpu::stream_reference(&curves, &sampling, derivatives, sink)
+                let mut counted = progress::Counted::new(sink, watch);
+                hermite::cpu::stream_reference(&curves, &sampling, derivatives, &mut counted)
             })?;
         ("cpu (f64 reference)".to_string(), written)
     } else {
         let backend = Backend::open(args.backend)?;
         let written =
             hermite::io::write_samples(args.output.as_deref(), format, &curves, |sink| {
-                let mut progress = Progress {
-                    inner: sink,
-                    total: 0,
-                    watch,
-                };
-                let result = backend.stream(&curves, &sampling, derivatives, &mut progress);
-                if progress.watch {
-                    eprintln!();
-                }
-                result
+                let mut counted = progress::Counted::new(sink, watch);
+                backend.stream(&curves, &sampling, derivatives, &mut counted)
             })?;
         (backend.describe(), written)
     };
-    if let Some(path) = &args.output {
+    if let Some(path) = args.output.as_ref().filter(|_| !progress::quiet()) {
         eprintln!(
             "hermite: {written} samples of {} splines on {} in {:.3} s -> {}",
             curves.len(),
@@ -388,7 +361,7 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The seed's five-point example: natural ends, uniform knots.
+/// The five-point example (DESIGN.md §1): natural ends, uniform knots.
 fn five_points() -> Result<hermite::Batch> {
     let mut batch = hermite::Batch::new(2)?;
     batch.push(
@@ -401,12 +374,12 @@ fn five_points() -> Result<hermite::Batch> {
 
 fn demo() -> Result<ExitCode> {
     println!("1. The five-point example: natural end, uniform knots");
-    let seed = hermite::solve(five_points()?);
-    for (i, m) in seed.slopes(0).chunks(2).enumerate() {
+    let example = hermite::solve(five_points()?);
+    for (i, m) in example.slopes(0).chunks(2).enumerate() {
         println!("   D_{i} = ({:.6}, {:.6})", m[0], m[1]);
     }
     for x in [0.5, 1.5, 2.5, 3.5] {
-        let e = seed.eval(0, x);
+        let e = example.eval(0, x);
         println!("   p({x}) = ({:.6}, {:.6})", e.value[0], e.value[1]);
     }
     let backend = match open_gpu() {

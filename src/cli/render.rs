@@ -104,9 +104,19 @@ pub fn run(o: &Options) -> Result<ExitCode> {
     let started = Instant::now();
     // The output first: an unwritable path is an error before any work.
     let file = hermite::io::AtomicFile::create(&o.output)?;
+    // The draw is one call into the library: the spinner names the step and its time.
+    let step = super::progress::spinner(format!("reading {}", o.input));
     let batch = hermite::io::read_input(&o.input, &Default::default())?;
+    step.set_message(format!("solving {} splines", batch.len()));
     let curves = hermite::solve(batch);
+    step.set_message("opening the GPU");
     let gpu = open_gpu()?;
+    step.set_message(format!(
+        "drawing {} splines ({} segments) on {}",
+        curves.len(),
+        curves.total_segments(),
+        gpu.describe()
+    ));
     let picture = Picture {
         size: o.size,
         style,
@@ -114,7 +124,12 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         method: o.raster.into(),
     };
     let image = render::render(&gpu, &curves, &picture)?;
+    step.set_message(format!("writing {}", o.output.display()));
     hermite::io::png::write_into(file, image.width, image.height, &image.rgba)?;
+    drop(step);
+    if super::progress::quiet() {
+        return Ok(ExitCode::SUCCESS);
+    }
     eprintln!(
         "hermite: {} splines drawn {}x{} on {} in {:.3} s -> {}",
         curves.len(),

@@ -210,7 +210,7 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
             .into_iter()
             .enumerate()
         {
-            progress.set_message(format!("dim {dim}, {what}"));
+            progress.set_message(format!("dim {dim} {what}"));
             let got = gpu.evaluate(&curves, sampling, Derivatives::Second)?;
             let each = hermite::check::compare_each(&curves, &got)?;
             let c = fold(&mut groups, &each, mixed, dim, offset, mode == 0);
@@ -223,7 +223,7 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
             progress.inc(count as u64);
         }
         // The other slope rules (per-end pairs, pchip, akima, makima), per segment.
-        progress.set_message(format!("dim {dim}, slope rules"));
+        progress.set_message(format!("dim {dim} slope rules"));
         let rules = hermite::solve(random::rules(
             dim,
             count,
@@ -241,7 +241,7 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
         progress.inc(count as u64);
         if let (Some(t), Some(p)) = (o.tolerance, &mut polyline) {
             // Splines of magnitude 1, so that one absolute tolerance suits them all.
-            progress.set_message(format!("dim {dim}, tolerance {t:e}"));
+            progress.set_message(format!("dim {dim} tolerance"));
             let seed = o.seed.wrapping_add(20 + dim as u64);
             let curves = hermite::solve(random::mixed_unit(dim, count, seed));
             let started = Instant::now();

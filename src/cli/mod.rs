@@ -308,8 +308,13 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
         ));
     }
     let started = Instant::now();
+    // Progress on standard error, but not over samples written to the same terminal.
+    let watch = args.output.is_some() || !std::io::stdout().is_terminal();
+    let step = progress::spinner(format!("reading {}", args.input), watch);
     let batch = hermite::io::read_input(&args.input, &defaults)?;
+    step.set_message(format!("solving {} splines", batch.len()));
     let curves = hermite::solve(batch);
+    drop(step);
     if format == Format::Svg {
         hermite::io::write_svg(args.output.as_deref(), &curves)?;
         if let Some(path) = args.output.as_ref().filter(|_| !progress::quiet()) {
@@ -323,9 +328,6 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
         }
         return Ok(ExitCode::SUCCESS);
     }
-    // Progress on standard error, chunk by chunk, but not over samples written to the
-    // same terminal.
-    let watch = args.output.is_some() || !std::io::stdout().is_terminal();
     let (backend, written) = if args.precision == Precision::F64 {
         if args.backend == BackendChoice::Gpu {
             return Err(Error::Invalid(

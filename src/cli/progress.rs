@@ -69,7 +69,7 @@ pub fn bar(total: u64, unit: &str, also: bool) -> ProgressBar {
         return ProgressBar::hidden();
     };
     let template = format!(
-        "hermite: {{msg}} [{{bar:30}}] {{human_pos}} / {{human_len}} {unit}, {{rate}}, {{eta}} left"
+        "hermite: {{msg}} [{{bar:20}}] {{human_pos}} / {{human_len}} {unit}, {{rate}}, {{eta}} left"
     );
     let style = ProgressStyle::with_template(&template)
         .expect("the template is valid")
@@ -88,9 +88,10 @@ pub fn bar(total: u64, unit: &str, also: bool) -> ProgressBar {
 }
 
 /// A spinner naming the step under way and the time it has taken, for work the command
-/// cannot count; hidden when no one watches. It clears itself when dropped.
-pub fn spinner(message: String) -> ProgressBar {
-    let Some(target) = target(true) else {
+/// cannot count; hidden when no one watches (`also` as for [`bar`]). It clears itself when
+/// dropped.
+pub fn spinner(message: String, also: bool) -> ProgressBar {
+    let Some(target) = target(also) else {
         return ProgressBar::hidden();
     };
     let style = ProgressStyle::with_template("hermite: {spinner} {msg} ({elapsed})")
@@ -103,13 +104,14 @@ pub fn spinner(message: String) -> ProgressBar {
     bar
 }
 
-/// A rate in thousands, millions or billions.
+/// A rate in thousands, millions or billions, or as it is.
 fn human(rate: f64) -> String {
     match rate {
         r if r >= 1e9 => format!("{:.2} G", r / 1e9),
         r if r >= 1e6 => format!("{:.1} M", r / 1e6),
         r if r >= 1e3 => format!("{:.1} k", r / 1e3),
-        r => format!("{r:.0} "),
+        r if r >= 10.0 => format!("{r:.0}"),
+        r => format!("{r:.2}"),
     }
 }
 

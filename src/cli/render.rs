@@ -105,18 +105,13 @@ pub fn run(o: &Options) -> Result<ExitCode> {
     // The output first: an unwritable path is an error before any work.
     let file = hermite::io::AtomicFile::create(&o.output)?;
     // The draw is one call into the library: the spinner names the step and its time.
-    let step = super::progress::spinner(format!("reading {}", o.input));
+    let step = super::progress::spinner(format!("reading {}", o.input), true);
     let batch = hermite::io::read_input(&o.input, &Default::default())?;
     step.set_message(format!("solving {} splines", batch.len()));
     let curves = hermite::solve(batch);
     step.set_message("opening the GPU");
     let gpu = open_gpu()?;
-    step.set_message(format!(
-        "drawing {} splines ({} segments) on {}",
-        curves.len(),
-        curves.total_segments(),
-        gpu.describe()
-    ));
+    step.set_message(format!("drawing {} splines on the GPU", curves.len()));
     let picture = Picture {
         size: o.size,
         style,

@@ -156,15 +156,10 @@ fn quiet_runs_print_nothing() {
 fn progress_shows_on_a_terminal() {
     let dir = folder();
     let d = dir.path();
-    let command = format!("{HERMITE} eval in.json --backend cpu --samples 32 -o tty.npy");
-    let out = Command::new("script")
-        .current_dir(d)
-        .args(["-q", "-e", "-c", &command, "/dev/null"])
-        .stdin(Stdio::null())
-        .output()
-        .expect("script (util-linux) runs");
-    let terminal = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{terminal}{}", stderr(&out));
+    let terminal = on_a_terminal(
+        d,
+        &format!("{HERMITE} eval in.json --backend cpu --samples 32 -o tty.npy"),
+    );
     for part in BAR {
         assert!(
             terminal.contains(part),
@@ -187,6 +182,31 @@ fn progress_shows_on_a_terminal() {
     assert!(piped.status.success(), "{}", stderr(&piped));
     assert_eq!(bytes(d, "tty.npy"), bytes(d, "pipe.npy"));
     assert_eq!(bytes(d, "tty.offsets.npy"), bytes(d, "pipe.offsets.npy"));
+    // Samples redirected to a file show progress; samples piped to a reader that shares the
+    // terminal (`head`, `less`) show none, and the closed pipe prints nothing either.
+    let eval = format!("{HERMITE} eval in.json --backend cpu --samples 64");
+    let shown = on_a_terminal(d, &format!("{eval} > out.csv"));
+    assert!(shown.contains(" left"), "{shown:?}");
+    let piped = on_a_terminal(d, &format!("{eval} | head -c 100 > head.csv"));
+    assert!(piped.trim().is_empty(), "{piped:?}");
+    assert_eq!(bytes(d, "head.csv"), bytes(d, "out.csv")[..100]);
+}
+
+/// What `command` (a shell command line) writes to the pseudo-terminal it runs on.
+fn on_a_terminal(dir: &Path, command: &str) -> String {
+    let out = Command::new("script")
+        .current_dir(dir)
+        .args(["-q", "-e", "-c", command, "/dev/null"])
+        .stdin(Stdio::null())
+        .output()
+        .expect("script (util-linux) runs");
+    let terminal = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "{command}: {terminal}{}",
+        stderr(&out)
+    );
+    terminal
 }
 
 /// `hermite eval in.json | head -c 100`: the reader closes the pipe after a little; the run

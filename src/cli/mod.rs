@@ -10,7 +10,6 @@ mod render;
 mod report;
 mod skia;
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -308,8 +307,9 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
         ));
     }
     let started = Instant::now();
-    // Progress on standard error, but not over samples written to the same terminal.
-    let watch = args.output.is_some() || !std::io::stdout().is_terminal();
+    // Progress on standard error while the samples go to a file, not while they go to the
+    // terminal or through a pipe to a reader that may share it.
+    let watch = args.output.is_some() || progress::stdout_is_a_file();
     let step = progress::spinner(format!("reading {}", args.input), watch);
     let batch = hermite::io::read_input(&args.input, &defaults)?;
     step.set_message(format!("solving {} splines", batch.len()));

@@ -62,6 +62,25 @@ fn target(also: bool) -> Option<ProgressDrawTarget> {
     }
 }
 
+/// Whether standard output is a regular file (`> out.csv`): not a terminal, and not a pipe,
+/// whose reader (`head`, `less`) most often shares the terminal progress would be drawn on.
+pub fn stdout_is_a_file() -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::fd::AsFd;
+        std::io::stdout()
+            .as_fd()
+            .try_clone_to_owned()
+            .map(std::fs::File::from)
+            .and_then(|f| f.metadata())
+            .is_ok_and(|m| m.is_file())
+    }
+    #[cfg(not(unix))]
+    {
+        !std::io::stdout().is_terminal()
+    }
+}
+
 /// A bar counting `unit`s up to `total`, with the rate and the time left; hidden when no
 /// one watches. It clears itself when dropped.
 pub fn bar(total: u64, unit: &str, also: bool) -> ProgressBar {

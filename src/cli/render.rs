@@ -108,8 +108,12 @@ pub fn run(o: &Options) -> Result<ExitCode> {
     )?;
     // The output first: an unwritable path is an error before any work.
     let file = hermite::io::AtomicFile::create(&o.output)?;
+    // The draw is one call into the library: the spinner names the step and its time.
+    let step = super::progress::spinner(format!("reading {}", o.input), true);
     let batch = hermite::io::read_input(&o.input, &Default::default())?;
+    step.set_message(format!("solving {} splines", batch.len()));
     let curves = hermite::solve(batch);
+    step.set_message("opening the GPU");
     let gpu = open_gpu()?;
     let most = hermite::gpu::stream::CPU_ADAPTER_MAX_SAMPLES;
     if let Some(Sampling::PerSegment(per)) = sampling
@@ -123,6 +127,7 @@ pub fn run(o: &Options) -> Result<ExitCode> {
             gpu.info().name
         )));
     }
+    step.set_message(format!("drawing {} splines on the GPU", curves.len()));
     let picture = Picture {
         size: o.size,
         style,
@@ -130,7 +135,12 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         method: o.raster.into(),
     };
     let image = render::render(&gpu, &curves, &picture)?;
+    step.set_message(format!("writing {}", o.output.display()));
     hermite::io::png::write_into(file, image.width, image.height, &image.rgba)?;
+    drop(step);
+    if super::progress::quiet() {
+        return Ok(ExitCode::SUCCESS);
+    }
     eprintln!(
         "hermite: {} splines drawn {}x{} on {} in {:.3} s -> {}",
         curves.len(),

@@ -1,7 +1,7 @@
 //! `hermite render INPUT -o OUT.png`: the splines drawn on the GPU from samples that stay
 //! on the device, read back once and written as an RGBA8 PNG (DESIGN.md §3, Render).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -92,13 +92,39 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         (None, None) => {}
     }
     let started = Instant::now();
+    hermite::io::refuse_overwriting_inputs(
+        &hermite::io::files_read(Path::new(&o.input)),
+        std::slice::from_ref(&o.output),
+    )?;
     // The output first: an unwritable path is an error before any work.
     let file = hermite::io::AtomicFile::create(&o.output)?;
+    // The draw is one call into the library: the spinner names the step and its time.
+    let step = super::progress::spinner(format!("reading {}", o.input), true);
     let batch = hermite::io::read_input(&o.input, &Default::default())?;
+    step.set_message(format!("solving {} splines", batch.len()));
     let curves = hermite::solve(batch);
+    step.set_message("opening the GPU");
     let gpu = open_gpu()?;
+    let most = hermite::gpu::CPU_ADAPTER_MAX_SAMPLES;
+    if let Some(Sampling::PerSegment(per)) = picture.sampling
+        && per > most
+        && gpu.info().device_type == wgpu::DeviceType::Cpu
+    {
+        // The library's advice is the command's --backend cpu, which render does not take.
+        return Err(Error::Invalid(format!(
+            "--samples {per}: a CPU adapter ({}) draws at most {most} samples per segment; \
+             give --samples {most} or fewer, or --tolerance",
+            gpu.info().name
+        )));
+    }
+    step.set_message(format!("drawing {} splines on the GPU", curves.len()));
     let image = render::render(&gpu, &curves, &picture)?;
+    step.set_message(format!("writing {}", o.output.display()));
     hermite::io::png::write_into(file, image.width, image.height, &image.rgba)?;
+    drop(step);
+    if super::progress::quiet() {
+        return Ok(ExitCode::SUCCESS);
+    }
     eprintln!(
         "hermite: {} splines drawn {}x{} on {} in {:.3} s -> {}",
         curves.len(),

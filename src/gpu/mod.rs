@@ -37,7 +37,7 @@ use std::time::Duration;
 pub use buffers::Transfer;
 pub use device::{AdapterChoice, DEFAULT_WAIT_BOUND, Found, RANKING, is_hardware};
 pub use pipelines::{Kernel, Shape};
-pub use stream::{KernelTime, Resident, Timings};
+pub use stream::{CPU_ADAPTER_MAX_SAMPLES, KernelTime, Resident, Timings};
 
 use crate::curves::Curves;
 use crate::error::{Error, Result};

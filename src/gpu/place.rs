@@ -24,11 +24,9 @@ use super::plan::{Budget, plan};
 use super::scan::{Scan, ScanBuffers};
 use super::stream::Timings;
 use crate::curves::Curves;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, shortest};
 use crate::samples::{ChunkOut, Sink};
-use crate::sampling::tolerance::{
-    Local, MAX_PER_SEGMENT, Placement, checked_against, too_many, validate,
-};
+use crate::sampling::tolerance::{Local, Placement, checked_against, too_many, validate};
 use crate::sampling::{Derivatives, Layout, Parameters, Sampling};
 
 /// Twin of `Params` in `shaders/place.wgsl`.
@@ -260,9 +258,7 @@ impl Placer<'_> {
         })?;
         if refused != 0 {
             let (s, k) = owners[!refused as usize];
-            return Err(Error::Invalid(format!(
-                "spline {s}: segment {k} needs more than {MAX_PER_SEGMENT} samples for tolerance {tolerance}"
-            )));
+            return Err(too_many(s, k, tolerance));
         }
         // Segments whose search is too long for one invocation: placed here, in f64, their
         // counts written where the scan will read them.
@@ -290,7 +286,7 @@ impl Placer<'_> {
         timings.readback += t.elapsed();
         if starts.windows(2).any(|w| w[1] <= w[0]) {
             return Err(Error::TooLarge {
-                what: format!("samples within tolerance {tolerance}"),
+                what: format!("samples within tolerance {}", shortest(tolerance)),
                 bytes: u128::MAX,
             });
         }
@@ -412,7 +408,7 @@ impl Placer<'_> {
         for (g, (_, &(s, k))) in deferred {
             let mut us = Vec::new();
             crate::with_dim!(curves.dim(), D => Local::<D>::of(curves, s, k).place(tolerance, &mut us))
-                .map_err(|n| too_many(s, k, n, tolerance))?;
+                .map_err(|_| too_many(s, k, tolerance))?;
             if k + 1 == curves.segments(s) {
                 us.push(1.0);
             }

@@ -3,7 +3,6 @@
 
 mod bench;
 mod check;
-mod compare;
 mod progress;
 mod render;
 mod report;
@@ -157,10 +156,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Eval(args) => eval(&args),
         Command::Check(options) => check::check(&options),
         Command::Render(options) => render::run(&options),
-        Command::Bench(options) => match &options.compare {
-            Some(baseline) => compare::run(baseline, &options),
-            None => bench::run(&options),
-        },
+        Command::Bench(options) => bench::run(&options),
         Command::Info { json } => report::info(json),
         Command::Demo => demo(),
     };

@@ -11,7 +11,8 @@ use serde_json::Value;
 use hermite::gpu::{Shape, Transfer};
 use hermite::{Error, Result};
 
-use super::bench::{self, Options, Which};
+use super::figures::{measure, print};
+use super::options::{Backends, Options, validate};
 
 /// The ratios compared, each with its spread beside it (`NAME_spread`).
 const RATIOS: [&str; 3] = [
@@ -39,8 +40,8 @@ struct Row {
 }
 
 /// Runs the comparison; exit 1 when a ratio regressed.
-pub fn run(path: &Path, o: &Options) -> Result<ExitCode> {
-    bench::validate(o)?;
+pub(super) fn compare(path: &Path, o: &Options) -> Result<ExitCode> {
+    validate(o)?;
     if !(0.0..1.0).contains(&o.margin) {
         return Err(Error::Invalid(format!(
             "--margin {}: expected a fraction in [0, 1)",
@@ -51,8 +52,8 @@ pub fn run(path: &Path, o: &Options) -> Result<ExitCode> {
     let baseline = read(path)?;
     let options =
         configuration(&baseline, o).map_err(|e| Error::Invalid(format!("{name}: {e}")))?;
-    let figures = bench::measure(&options)?;
-    bench::print(o.json, &figures);
+    let figures = measure(&options)?;
+    print(o.json, &figures);
     let now: Vec<Value> = figures
         .iter()
         .map(|f| serde_json::to_value(f).expect("figures serialise"))
@@ -168,9 +169,9 @@ fn configuration(baseline: &[Value], o: &Options) -> std::result::Result<Options
         samples: u32::try_from(count("samples_per_segment")?).map_err(|e| e.to_string())?,
         dim: count("dim")? as usize,
         backend: match (has("cpu"), has("gpu")) {
-            (true, true) => Which::Both,
-            (false, true) => Which::Gpu,
-            _ => Which::Cpu,
+            (true, true) => Backends::Both,
+            (false, true) => Backends::Gpu,
+            _ => Backends::Cpu,
         },
         runs: first["runs"].as_u64().unwrap_or(5) as usize,
         chunk_mib: first["chunk_mib"].as_u64(),

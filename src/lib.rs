@@ -57,7 +57,9 @@ pub use curves::{Curves, Evaluation};
 pub use error::{Error, F32_LIMIT, Problem, Result};
 pub use knots::{Knots, MIN_RELATIVE_GAP};
 pub use samples::{ChunkOut, Samples, Sink, Value};
-pub use sampling::{Derivatives, Extrapolate, Layout, Parameters, Placement, Sampling, tolerance};
+pub use sampling::{
+    Derivatives, Extrapolate, Layout, Parameters, Placement, Sampling, segment_of, tolerance,
+};
 pub use solve::{solve, solve_reusing};
 
 /// The README's code blocks, compiled and run as doc tests.

@@ -207,10 +207,31 @@ pub(crate) fn reference_in(curves: &Curves, layout: Layout) -> Result<Samples<f6
         derivatives,
         second_derivatives,
     } = &mut out;
+    let d2 = second_derivatives.as_deref_mut();
+    reference_into(curves, layout, points, derivatives.as_deref_mut(), d2)?;
+    Ok(out)
+}
+
+/// The f64 reference into memory the caller owns, laid out by `layout` (made for these
+/// `curves`): `points`, and the derivatives the layout has, hold exactly
+/// `layout.floats()` values each (as for [`evaluate_into`]).
+pub fn reference_into(
+    curves: &Curves,
+    layout: &Layout,
+    points: &mut [f64],
+    derivatives: Option<&mut [f64]>,
+    second_derivatives: Option<&mut [f64]>,
+) -> Result<()> {
+    layout.check_matches(curves)?;
+    layout.check_arrays(
+        points.len(),
+        derivatives.as_ref().map(|d| d.len()),
+        second_derivatives.as_ref().map(|d| d.len()),
+    )?;
     let o = Out {
         points,
-        derivatives: derivatives.as_deref_mut(),
-        second_derivatives: second_derivatives.as_deref_mut(),
+        derivatives,
+        second_derivatives,
     };
     match &layout.sampling {
         Sampling::PerSegment(per) => {
@@ -224,7 +245,7 @@ pub(crate) fn reference_in(curves: &Curves, layout: Layout) -> Result<Samples<f6
             crate::with_dim!(curves.dim(), D => at::<D, f64>(curves, layout, 0, offsets, o, |v| v));
         }
     }
-    Ok(out)
+    Ok(())
 }
 
 /// One segment's control data in f64: end points, end slopes, and knot spacing `h`.

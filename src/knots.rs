@@ -31,6 +31,20 @@ impl Knots {
         }
     }
 
+    /// Explicit knots from one value per point (`IN.knots.npy`, Python's per-point
+    /// `knots`): a closed spline's closing knot, which has no point of its own, follows
+    /// its last knot by the mean gap of the others, `x_{n-1} + (x_{n-1} - x_0) / (n - 1)`
+    /// (1 for a single point, which the batch refuses anyway).
+    pub fn per_point(values: &[f64], closed: bool) -> Self {
+        let mut x = values.to_vec();
+        if closed && let (Some(&first), Some(&last)) = (values.first(), values.last()) {
+            let gaps = values.len().saturating_sub(1).max(1) as f64;
+            let gap = if values.len() > 1 { (last - first) / gaps } else { 1.0 };
+            x.push(last + gap);
+        }
+        Knots::Explicit(x)
+    }
+
     /// Parses `uniform`, `chordal` or `centripetal`.
     pub fn from_name(name: &str) -> Result<Self, Problem> {
         match name {
@@ -161,6 +175,18 @@ mod tests {
                 5f64.sqrt() + 3.0,
                 5f64.sqrt() + 3.0 + close
             ]
+        );
+    }
+
+    #[test]
+    fn per_point_closing_knot_is_the_mean_gap_on() {
+        assert_eq!(
+            Knots::per_point(&[0.0, 1.0, 4.0], true),
+            Knots::Explicit(vec![0.0, 1.0, 4.0, 6.0])
+        );
+        assert_eq!(
+            Knots::per_point(&[0.0, 1.0, 4.0], false),
+            Knots::Explicit(vec![0.0, 1.0, 4.0])
         );
     }
 

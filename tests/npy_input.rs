@@ -189,6 +189,49 @@ fn one_dimensional_points_give_the_json_output() {
     same_as_json(&splines, "<f8", false, "<i8");
 }
 
+/// `IN.knots.npy` gives each point its knot: the output is that of the same splines as
+/// JSON with explicit knots, a periodic spline's closing knot at its last knot plus the
+/// mean of its gaps; a knots file of the wrong length is one line naming it.
+#[test]
+fn per_point_knots_file_gives_the_json_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let points = [0.0, 0.0, 1.0, 2.0, 3.0, 3.0, 6.0, 3.0, 8.0, 0.0, 0.5, -1.0, 2.0, 0.25, 4.0, 4.0];
+    let knots = [0.0, 0.5, 2.0, 2.25, 4.0, 1.0, 3.0, 4.0];
+    std::fs::write(d.join("in.npy"), npy("<f8", &[8, 2], &f8(&points))).unwrap();
+    std::fs::write(d.join("in.offsets.npy"), npy("<u8", &[2], &u8s(&[0, 5]))).unwrap();
+    std::fs::write(d.join("in.knots.npy"), npy("<f8", &[8], &f8(&knots))).unwrap();
+    for (end, closing) in [("natural", None), ("periodic", Some((5.0, 5.5)))] {
+        let list = |k: &[f64], close: Option<f64>| {
+            let mut k: Vec<String> = k.iter().map(|v| format!("{v:?}")).collect();
+            k.extend(close.map(|c| format!("{c:?}")));
+            k.join(",")
+        };
+        let text = format!(
+            r#"{{"splines":[{{"points":[[0,0],[1,2],[3,3],[6,3],[8,0]],"knots":[{}]}},{{"points":[[0.5,-1],[2,0.25],[4,4]],"knots":[{}]}}]}}"#,
+            list(&knots[..5], closing.map(|c| c.0)),
+            list(&knots[5..], closing.map(|c| c.1)),
+        );
+        std::fs::write(d.join("in.json"), text).unwrap();
+        for (input, out) in [("in.npy", "npy.csv"), ("in.json", "json.csv")] {
+            let o = eval(d, input, out, &["--end", end]);
+            assert!(o.status.success(), "{end} {input}: {}", String::from_utf8_lossy(&o.stderr));
+        }
+        let (a, b) = (
+            std::fs::read(d.join("npy.csv")).unwrap(),
+            std::fs::read(d.join("json.csv")).unwrap(),
+        );
+        assert!(a.len() > 100 && a == b, "{end}: NPY with knots and JSON outputs differ");
+    }
+    std::fs::write(d.join("in.knots.npy"), npy("<f8", &[7], &f8(&knots[..7]))).unwrap();
+    let o = eval(d, "in.npy", "bad.csv", &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("in.knots.npy") && err.contains("expected 8 knots"), "{err}");
+    assert!(!d.join("bad.csv").exists());
+}
+
 /// One bad input: what it tests, its files, and what the one-line error must contain.
 struct Case {
     what: &'static str,

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use crate::batch::{Batch, MAX_DIM};
 use crate::error::{Error, Result};
+use crate::knots::Knots;
 
 /// One array as stored: its dtype, shape and raw little-endian bytes (C order).
 #[derive(Debug, Clone, PartialEq)]
@@ -157,7 +158,8 @@ pub fn read_offsets(path: &Path, total: usize) -> Result<Vec<usize>> {
 }
 
 /// Reads a batch from `IN.npy` (see [`read_points`]) and its sibling `IN.offsets.npy` (see
-/// [`read_offsets`]), every spline with the default end condition and knots.
+/// [`read_offsets`]), every spline with the default end condition, and with the default
+/// knots unless a sibling `IN.knots.npy` gives them (see [`read_knots`]).
 pub fn read_batch(path: &Path, defaults: &super::Defaults) -> Result<Batch> {
     let (dim, points) = read_points(path)?;
     let total = points.len() / dim;
@@ -168,15 +170,40 @@ pub fn read_batch(path: &Path, defaults: &super::Defaults) -> Result<Batch> {
         "the index of each spline's first point",
     )?;
     let offsets = read_offsets(&offsets_path, total)?;
+    let knots_path = sibling(path, "knots");
+    let knots = match std::fs::metadata(&knots_path) {
+        Ok(_) => Some(read_knots(&knots_path, total)?),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(Error::io(knots_path, e)),
+    };
     let mut batch = Batch::new(dim)?;
     for pair in offsets.windows(2) {
+        let closed = defaults.end.is_closed();
+        let own = knots
+            .as_ref()
+            .map(|k| Knots::per_point(&k[pair[0]..pair[1]], closed));
         batch.push(
             &points[pair[0] * dim..pair[1] * dim],
             defaults.end.clone(),
-            &defaults.knots,
+            own.as_ref().unwrap_or(&defaults.knots),
         )?;
     }
     Ok(batch)
+}
+
+/// Reads `IN.knots.npy`: float64 (or float32), 1-D, one knot per point of `IN.npy`
+/// (`total` of them), each spline's knots where its points are. A periodic spline's
+/// closing knot follows [`Knots::per_point`]'s rule.
+pub fn read_knots(path: &Path, total: usize) -> Result<Vec<f64>> {
+    let array = read_array(path)?;
+    if array.shape[..] != [total] {
+        return Err(Error::Parse(format!(
+            "{}: expected {total} knots (shape ({total},), one per point), found shape {}",
+            path.display(),
+            shape_text(&array.shape)
+        )));
+    }
+    floats(path, &array)
 }
 
 /// Reads the parameters of `--at PARAMS.npy`: `PARAMS.npy`, float64 (or float32), 1-D, all

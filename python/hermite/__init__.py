@@ -49,7 +49,7 @@ def _floats(a, name):
         raise TypeError(f"{name}: complex values are not supported")
     if a.dtype.kind not in "fiub":
         raise TypeError(f"{name}: expected real numbers, got dtype {a.dtype}")
-    return np.ascontiguousarray(a, dtype=np.float64)
+    return np.asarray(a, dtype=np.float64, order="C")
 
 
 def _dtype(dtype):
@@ -329,8 +329,8 @@ class CubicSpline(_PiecewiseCubic):
     orders); there is no ``derivative``, ``antiderivative``, ``integrate``, ``roots`` or
     ``solve`` (``to_ppoly()`` gives SciPy's ``PPoly`` for those); complex y is refused;
     values beyond about 5e36 (float32's range over 64) and knots closer than 1e-12 of
-    their span are refused with the library's message, as is a NaN in ``t``; errors name
-    the spline (``spline 0: ...``). ``dtype=numpy.float32`` returns float32 from the fast
+    their span are refused with the library's message; errors name the spline
+    (``spline 0: ...``, the batch entry). ``dtype=numpy.float32`` returns float32 from the fast
     path (within ``F32_TOLERANCE`` of the float64 result) and allows ``backend='gpu'``.
     """
 

@@ -4,6 +4,7 @@ as the Python call, byte for byte on the CPU backend."""
 
 import os
 import subprocess
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +36,7 @@ def batch(seed=0, splines=40, dim=2):
 
 
 def run(tmp_path, points, offsets, args, knots=None, params=None):
+    tmp_path = Path(tempfile.mkdtemp(dir=tmp_path))
     np.save(tmp_path / "in.npy", points)
     np.save(tmp_path / "in.offsets.npy", offsets)
     if knots is not None:

@@ -77,7 +77,7 @@ def test_cubic_spline_every_bc_type_and_trailing_shape(bc, rest, n):
         close(ours(t, nu), ref(t, nu))
     close(ours.c, ref.c, rtol=1e-10)
     assert np.array_equal(ours.x, ref.x)
-    pp = si.PPoly(ours.c, ours.x)
+    pp = si.PPoly(ours.c, ours.x, extrapolate=ref.extrapolate)
     close(pp(t), ref(t), rtol=1e-10)
 
 

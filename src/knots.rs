@@ -39,7 +39,11 @@ impl Knots {
         let mut x = values.to_vec();
         if closed && let (Some(&first), Some(&last)) = (values.first(), values.last()) {
             let gaps = values.len().saturating_sub(1).max(1) as f64;
-            let gap = if values.len() > 1 { (last - first) / gaps } else { 1.0 };
+            let gap = if values.len() > 1 {
+                (last - first) / gaps
+            } else {
+                1.0
+            };
             x.push(last + gap);
         }
         Knots::Explicit(x)

@@ -196,7 +196,9 @@ fn one_dimensional_points_give_the_json_output() {
 fn per_point_knots_file_gives_the_json_output() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let points = [0.0, 0.0, 1.0, 2.0, 3.0, 3.0, 6.0, 3.0, 8.0, 0.0, 0.5, -1.0, 2.0, 0.25, 4.0, 4.0];
+    let points = [
+        0.0, 0.0, 1.0, 2.0, 3.0, 3.0, 6.0, 3.0, 8.0, 0.0, 0.5, -1.0, 2.0, 0.25, 4.0, 4.0,
+    ];
     let knots = [0.0, 0.5, 2.0, 2.25, 4.0, 1.0, 3.0, 4.0];
     std::fs::write(d.join("in.npy"), npy("<f8", &[8, 2], &f8(&points))).unwrap();
     std::fs::write(d.join("in.offsets.npy"), npy("<u8", &[2], &u8s(&[0, 5]))).unwrap();
@@ -215,20 +217,30 @@ fn per_point_knots_file_gives_the_json_output() {
         std::fs::write(d.join("in.json"), text).unwrap();
         for (input, out) in [("in.npy", "npy.csv"), ("in.json", "json.csv")] {
             let o = eval(d, input, out, &["--end", end]);
-            assert!(o.status.success(), "{end} {input}: {}", String::from_utf8_lossy(&o.stderr));
+            assert!(
+                o.status.success(),
+                "{end} {input}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
         }
         let (a, b) = (
             std::fs::read(d.join("npy.csv")).unwrap(),
             std::fs::read(d.join("json.csv")).unwrap(),
         );
-        assert!(a.len() > 100 && a == b, "{end}: NPY with knots and JSON outputs differ");
+        assert!(
+            a.len() > 100 && a == b,
+            "{end}: NPY with knots and JSON outputs differ"
+        );
     }
     std::fs::write(d.join("in.knots.npy"), npy("<f8", &[7], &f8(&knots[..7]))).unwrap();
     let o = eval(d, "in.npy", "bad.csv", &[]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.contains("in.knots.npy") && err.contains("expected 8 knots"), "{err}");
+    assert!(
+        err.contains("in.knots.npy") && err.contains("expected 8 knots"),
+        "{err}"
+    );
     assert!(!d.join("bad.csv").exists());
 }
 

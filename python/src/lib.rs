@@ -338,14 +338,7 @@ impl Spline {
                 arrays[nu as usize] = Some(&mut *out);
             }
             let [p, d1, d2] = arrays;
-            T::evaluate(
-                &self.curves,
-                &layout,
-                engine,
-                p.expect("points"),
-                d1,
-                d2,
-            )?;
+            T::evaluate(&self.curves, &layout, engine, p.expect("points"), d1, d2)?;
         }
         if !direct {
             let src = &scratch[nu as usize];
@@ -581,11 +574,8 @@ impl Ragged {
         backend: &str,
         precision: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let derivatives = Derivatives::from_order(derivatives).ok_or_else(|| {
-            invalid(format!(
-                "derivatives={derivatives}: expected 0, 1 or 2"
-            ))
-        })?;
+        let derivatives = Derivatives::from_order(derivatives)
+            .ok_or_else(|| invalid(format!("derivatives={derivatives}: expected 0, 1 or 2")))?;
         let sampling = match how {
             "samples" => {
                 if !(value >= 0.0 && value <= u32::MAX as f64 && value.fract() == 0.0) {
@@ -604,14 +594,21 @@ impl Ragged {
                     ))
                 })?;
                 let offsets = o.as_slice()?.iter().map(|&o| o as usize).collect();
-                Sampling::at(Parameters::new(v.as_slice()?.to_vec(), offsets).map_err(py_err)?, extrapolate)
+                Sampling::at(
+                    Parameters::new(v.as_slice()?.to_vec(), offsets).map_err(py_err)?,
+                    extrapolate,
+                )
             }
             other => return Err(invalid(format!("unknown sampling {other:?}"))),
         };
         let f64_out = match precision {
             "f32" => false,
             "f64" => true,
-            other => return Err(invalid(format!("precision {other:?}: expected 'f32' or 'f64'"))),
+            other => {
+                return Err(invalid(format!(
+                    "precision {other:?}: expected 'f32' or 'f64'"
+                )));
+            }
         };
         let engine = engine(py, backend)?;
         if f64_out && matches!(engine, Engine::Gpu(_)) && backend == "gpu" {
@@ -633,7 +630,9 @@ impl Ragged {
             Some(s) => s.layout.clone(),
             None => py
                 .detach(|| {
-                    curves.check_f32().or_else(|e| if f64_out { Ok(()) } else { Err(e) })?;
+                    curves
+                        .check_f32()
+                        .or_else(|e| if f64_out { Ok(()) } else { Err(e) })?;
                     Layout::new(curves, &sampling, derivatives)
                 })
                 .map_err(py_err)?,
@@ -798,7 +797,10 @@ fn adapters(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
         d.set_item("index", index)?;
         d.set_item("name", &info.name)?;
         d.set_item("backend", info.backend.to_str())?;
-        d.set_item("device_type", format!("{:?}", info.device_type).to_lowercase())?;
+        d.set_item(
+            "device_type",
+            format!("{:?}", info.device_type).to_lowercase(),
+        )?;
         d.set_item("driver", &info.driver)?;
         d.set_item("driver_info", &info.driver_info)?;
         d.set_item("vendor", info.vendor)?;

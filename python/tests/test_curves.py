@@ -21,9 +21,11 @@ def binary():
         assert Path(path).is_file(), f"HERMITE_BIN={path} is not a file"
         return path
     root = Path(__file__).resolve().parents[2]
-    for candidate in (root / "target" / "release" / "hermite", root / "target" / "debug" / "hermite"):
-        if candidate.is_file():
-            return str(candidate)
+    # The newer of the two builds.
+    found = [p for p in (root / "target" / "debug" / "hermite", root / "target" / "release" / "hermite")
+             if p.is_file()]
+    if found:
+        return str(max(found, key=lambda p: p.stat().st_mtime))
     pytest.skip("SKIPPED: no hermite binary (set HERMITE_BIN, or cargo build)")
 
 

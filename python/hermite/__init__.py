@@ -121,6 +121,9 @@ class _PiecewiseCubic:
         self._k = k
         y3 = np.ascontiguousarray(yy).reshape(batch, n, k)
         x2 = x.reshape(-1, n)
+        if x2.shape[0] > 1 and np.array_equal(x2, np.broadcast_to(x2[0], x2.shape)):
+            # One row of knots for all: evaluations then find each parameter's segment once.
+            x2 = x2[:1]
         if rule == "periodic":
             if not np.allclose(y3[:, 0], y3[:, -1], rtol=1e-15, atol=1e-15):
                 raise ValueError(

@@ -146,6 +146,8 @@ struct Spline {
     dim: usize,
     /// Nodes per spline (SciPy's n, a periodic spline's closing point included).
     nodes: usize,
+    /// Whether every spline has the same knots (one row of `x`).
+    shared_knots: bool,
 }
 
 #[pymethods]
@@ -243,6 +245,9 @@ fn check_out(found: &[usize], expected: &[usize]) -> PyResult<()> {
 
 /// A number the evaluators write: f64 (the reference) or f32 (the fast path or the GPU).
 trait Float: Copy + Default + Send + Sync + 'static {
+    /// `v` rounded to this type.
+    fn from_f64(v: f64) -> Self;
+
     /// Evaluates `curves` laid out by `layout` into the three arrays.
     fn evaluate(
         curves: &Curves,
@@ -255,6 +260,9 @@ trait Float: Copy + Default + Send + Sync + 'static {
 }
 
 impl Float for f64 {
+    fn from_f64(v: f64) -> Self {
+        v
+    }
     fn evaluate(
         curves: &Curves,
         layout: &Layout,
@@ -268,6 +276,9 @@ impl Float for f64 {
 }
 
 impl Float for f32 {
+    fn from_f64(v: f64) -> Self {
+        v as f32
+    }
     fn evaluate(
         curves: &Curves,
         layout: &Layout,
@@ -306,6 +317,10 @@ impl Spline {
         engine: Engine,
         out: &mut [T],
     ) -> hermite::Result<()> {
+        if self.shared_knots && rows == 1 && matches!(engine, Engine::Cpu) {
+            self.eval_shared(t, extrapolate, derivatives.order(), out);
+            return Ok(());
+        }
         let splines = self.curves.len();
         let mut values = Vec::with_capacity(splines * m);
         for s in 0..splines {
@@ -355,6 +370,63 @@ impl Spline {
             }
         }
         Ok(())
+    }
+}
+
+impl Spline {
+    /// Every spline on the same knots at the same parameters (SciPy's one `x`, and a `t`
+    /// for all): each parameter's segment and bases are found once, then each output row
+    /// (one parameter of one batch entry, all its columns) is written in place, in f64
+    /// and rounded to `T`, as the library's evaluation at given parameters does.
+    fn eval_shared<T: Float>(&self, t: &[f64], extrapolate: Extrapolate, nu: u32, out: &mut [T]) {
+        use hermite::basis::{bases, bases_d1, bases_d2, combine};
+        use hermite::sampling::segment_of;
+        use rayon::prelude::*;
+        let x = self.curves.knots(0);
+        let closed = self.curves.is_closed(0);
+        // Per parameter: its segment, its bases (None: NaN) and the derivative's scale.
+        let placed: Vec<(usize, Option<[f64; 4]>, f64)> = t
+            .iter()
+            .map(|&t| match extrapolate.place(x, closed, t) {
+                None => (0, None, 1.0),
+                Some(t) => {
+                    let k = segment_of(x, t);
+                    let h = x[k + 1] - x[k];
+                    let u = (t - x[k]) / h;
+                    let (w, scale) = match nu {
+                        0 => (bases(u), 1.0),
+                        1 => (bases_d1(u), h),
+                        _ => (bases_d2(u), h * h),
+                    };
+                    (k, Some(w), scale)
+                }
+            })
+            .collect();
+        let (d, groups, m) = (self.dim, self.groups, t.len());
+        let k_all = d * groups;
+        let curves = &self.curves;
+        out.par_chunks_mut(k_all)
+            .enumerate()
+            .with_min_len(64)
+            .for_each(|(row, values)| {
+                let (b, i) = (row / m, row % m);
+                let (k, w, scale) = placed[i];
+                let h = x[k + 1] - x[k];
+                for g in 0..groups {
+                    let s = b * groups + g;
+                    let (p, slopes) = (curves.points(s), curves.slopes(s));
+                    for c in 0..d {
+                        values[g * d + c] = T::from_f64(match w {
+                            None => f64::NAN,
+                            Some(w) => {
+                                let (p0, p1) = (p[k * d + c], p[(k + 1) * d + c]);
+                                let (m0, m1) = (h * slopes[k * d + c], h * slopes[(k + 1) * d + c]);
+                                combine(w, p0, m0, m1, p1) / scale
+                            }
+                        });
+                    }
+                }
+            });
     }
 }
 
@@ -461,6 +533,7 @@ fn spline(
         groups,
         dim: d,
         nodes: n,
+        shared_knots: x_rows == 1,
     })
 }
 

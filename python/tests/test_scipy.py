@@ -142,19 +142,23 @@ def test_hermite_pchip_akima(rest):
         close(ours.c, ref.c, rtol=1e-10)
 
 
-@pytest.mark.parametrize("rest", [(), (2,), (3, 2)], ids=str)
+@pytest.mark.parametrize("rest", [(), (2,), (3, 2), (8,)], ids=str)
 @pytest.mark.parametrize("own_t", [False, True])
+@pytest.mark.parametrize("same_x", [False, True])
 @pytest.mark.parametrize("cls", ["CubicSpline", "PchipInterpolator", "Akima1DInterpolator"])
-def test_batch_against_a_scipy_loop(rest, own_t, cls):
+def test_batch_against_a_scipy_loop(rest, own_t, same_x, cls):
     rng = np.random.default_rng(5)
     b, n, m = 6, 7, 11
     x = np.stack([knots(n, rng) for _ in range(b)])
+    if same_x:
+        x[:] = x[0]
     y = values((b, n) + rest, rng)
     t = rng.uniform(-1, 8, (b, m) if own_t else (m,))
     ours = getattr(hermite, cls)(x, y, axis=1)
     for nu in (0, 1, 2):
         got = ours(t, nu)
         assert got.shape == (b, m) + rest
+        close(ours(t, nu, dtype=np.float32), got.astype(np.float32), rtol=1e-6)
         for i in range(b):
             ref = getattr(si, cls)(x[i], y[i], axis=0)
             close(got[i], ref(t[i] if own_t else t, nu))

@@ -405,25 +405,30 @@ impl Spline {
         let (d, groups, m) = (self.dim, self.groups, t.len());
         let k_all = d * groups;
         let curves = &self.curves;
-        out.par_chunks_mut(k_all)
+        if out.is_empty() {
+            return;
+        }
+        // One task per batch entry (m rows of all its columns); the spline's nodes are
+        // looked up once per entry and group.
+        out.par_chunks_mut(m * k_all)
             .enumerate()
-            .with_min_len(64)
-            .for_each(|(row, values)| {
-                let (b, i) = (row / m, row % m);
-                let (k, w, scale) = placed[i];
-                let h = x[k + 1] - x[k];
+            .for_each(|(b, rows)| {
                 for g in 0..groups {
                     let s = b * groups + g;
                     let (p, slopes) = (curves.points(s), curves.slopes(s));
-                    for c in 0..d {
-                        values[g * d + c] = T::from_f64(match w {
-                            None => f64::NAN,
-                            Some(w) => {
-                                let (p0, p1) = (p[k * d + c], p[(k + 1) * d + c]);
-                                let (m0, m1) = (h * slopes[k * d + c], h * slopes[(k + 1) * d + c]);
-                                combine(w, p0, m0, m1, p1) / scale
-                            }
-                        });
+                    for (values, &(k, w, scale)) in rows.chunks_exact_mut(k_all).zip(&placed) {
+                        let values = &mut values[g * d..][..d];
+                        let Some(w) = w else {
+                            values.fill(T::from_f64(f64::NAN));
+                            continue;
+                        };
+                        let h = x[k + 1] - x[k];
+                        let (p0, p1) = (&p[k * d..][..d], &p[(k + 1) * d..][..d]);
+                        let (m0, m1) = (&slopes[k * d..][..d], &slopes[(k + 1) * d..][..d]);
+                        for c in 0..d {
+                            values[c] =
+                                T::from_f64(combine(w, p0[c], h * m0[c], h * m1[c], p1[c]) / scale);
+                        }
                     }
                 }
             });

@@ -257,6 +257,10 @@ def test_small_spline_shapes_and_dtypes_match_scipy():
         a, b = ours(t), ref(t)
         assert np.shape(a) == np.shape(b) and a.dtype == b.dtype
         close(np.asarray(a), np.asarray(b))
+    # no parameters at all
+    assert ours(np.zeros(0)).shape == ref(np.zeros(0)).shape == (0,)
+    b = hermite.CubicSpline(np.stack([x, x + 1]), np.stack([y, y]), axis=1)
+    assert b(np.zeros(0)).shape == (2, 0) and b(np.zeros((2, 0)), 1).shape == (2, 0)
     # NaN and infinite parameters give NaN, as SciPy's do
     t = [0.5, np.nan, 1.5]
     close(ours(t), ref(t))

@@ -331,6 +331,7 @@ class CubicSpline(_PiecewiseCubic):
     How it differs from SciPy's: ``nu`` is 0, 1 or 2 (SciPy also takes 3 and negative
     orders); there is no ``derivative``, ``antiderivative``, ``integrate``, ``roots`` or
     ``solve`` (``to_ppoly()`` gives SciPy's ``PPoly`` for those); complex y is refused;
+    ``'periodic'`` needs 2 distinct points (n >= 3; SciPy's n = 2 gives a constant);
     values beyond about 5e36 (float32's range over 64) and knots closer than 1e-12 of
     their span are refused with the library's message; errors name the spline
     (``spline 0: ...``, the batch entry). ``dtype=numpy.float32`` returns float32 from the fast

@@ -90,16 +90,16 @@ enum SideData<'a> {
 }
 
 impl<'a> SideData<'a> {
-    fn new(spec: &'a SideSpec<'_>, k: usize) -> PyResult<Self> {
+    fn new(spec: &'a SideSpec<'_>, k: usize, batch: usize) -> PyResult<Self> {
         let values = || -> PyResult<(&'a [f64], usize)> {
             let v = spec
                 .1
                 .as_ref()
                 .ok_or_else(|| invalid(format!("end condition {:?} needs values", spec.0)))?;
             let rows = v.shape()[0];
-            if v.shape()[1] != k || rows == 0 {
+            if v.shape()[1] != k || (rows != 1 && rows != batch) {
                 return Err(invalid(format!(
-                    "end condition {:?}: values of shape {:?}, expected (rows, {k})",
+                    "end condition {:?}: values of shape {:?}, expected (1, {k}) or ({batch}, {k})",
                     spec.0,
                     v.shape()
                 )));
@@ -477,7 +477,7 @@ fn spline(
         return Err(invalid("tangents: dydx is missing"));
     }
     let sides = match &sides {
-        Some((a, b)) => Some((SideData::new(a, k)?, SideData::new(b, k)?)),
+        Some((a, b)) => Some((SideData::new(a, k, b_count)?, SideData::new(b, k, b_count)?)),
         None if rule == "pair" => return Err(invalid("pair: the two sides are missing")),
         None => None,
     };
@@ -564,6 +564,14 @@ fn curves(
 ) -> PyResult<Ragged> {
     let (total, dim) = (points.shape()[0], points.shape()[1]);
     let offsets: Vec<usize> = offsets.as_slice()?.iter().map(|&o| o as usize).collect();
+    let ordered = offsets.first() == Some(&0)
+        && offsets.last() == Some(&total)
+        && offsets.windows(2).all(|w| w[0] < w[1]);
+    if !ordered && !(offsets == [0] && total == 0) {
+        return Err(invalid(format!(
+            "offsets must rise strictly from 0, each below the {total} points (the total appended)"
+        )));
+    }
     let splines = offsets.len().saturating_sub(1);
     if ends.len() != 1 && ends.len() != splines {
         return Err(invalid(format!(

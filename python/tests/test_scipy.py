@@ -63,13 +63,16 @@ def bc_for(name, rest, rng):
 @pytest.mark.parametrize("n", [2, 3, 4, 9])
 def test_cubic_spline_every_bc_type_and_trailing_shape(bc, rest, n):
     rng = np.random.default_rng(n * 100 + len(rest))
-    if bc == "periodic" and n < 3:
-        pytest.skip("periodic needs 2 distinct points (n >= 3 with the last repeating the first)")
     x = knots(n, rng)
     y = values((n,) + rest, rng)
     if bc == "periodic":
         y[-1] = y[0]
     bc_type = bc_for(bc, rest, rng)
+    if bc == "periodic" and n < 3:
+        # A difference from SciPy (which gives a constant): periodic needs 2 distinct points.
+        with pytest.raises(ValueError, match="periodic needs at least 2 points, got 1"):
+            hermite.CubicSpline(x, y, bc_type=bc_type)
+        return
     ours = hermite.CubicSpline(x, y, bc_type=bc_type)
     ref = si.CubicSpline(x, y, bc_type=bc_type)
     t = t_inside_and_out(x, rng)

@@ -415,8 +415,8 @@ class Samples:
 
     Attributes: ``points`` (samples, dim), float32 (or float64 for ``precision='f64'``);
     ``offsets`` (splines,) uint64, the first sample of each spline (``OUT.offsets.npy``);
-    ``t`` (samples,) float64, each sample's knot parameter (``OUT.t.npy``, which the
-    command writes for ``--tolerance`` and ``--at``); ``derivatives`` and
+    ``t`` (samples,) float64, each sample's knot parameter, where the command writes
+    ``OUT.t.npy`` (``tessellate`` and ``at``; None for ``sample``); ``derivatives`` and
     ``second_derivatives`` (as points, or None when not asked for); ``backend``, what
     evaluated them.
     """

@@ -645,7 +645,7 @@ impl Ragged {
     /// Evaluates the batch: `how` is `samples` (per segment, `value` of them), `tolerance`
     /// (`value` in the points' units) or `at` (`params` with `param_offsets`, the total
     /// appended); `derivatives` 0, 1 or 2; `precision` `f32` or `f64`. Returns a dict of
-    /// NumPy arrays: points, offsets, t, derivatives, second_derivatives.
+    /// NumPy arrays: points, offsets, t (None per segment), derivatives, second_derivatives.
     #[pyo3(signature = (how, value, params, param_offsets, extrapolate, derivatives, backend, precision))]
     #[allow(clippy::too_many_arguments)]
     fn evaluate<'py>(
@@ -729,22 +729,14 @@ impl Ragged {
             .map(|&o| o as u64)
             .collect();
         dict.set_item("offsets", PyArray1::from_vec(py, starts))?;
-        let t = PyArray1::<f64>::zeros(py, len, false);
-        {
-            let mut rw = t.readwrite();
-            let t_out = rw.as_slice_mut()?;
-            let layout = &layout;
-            py.detach(|| {
-                let mut at = 0;
-                for s in 0..curves.len() {
-                    for (_, p) in layout.parameters(curves, s) {
-                        t_out[at] = p;
-                        at += 1;
-                    }
-                }
-            });
+        // Each sample's parameter where the command writes `OUT.t.npy`: given parameters
+        // and sampling within a tolerance (per segment they follow from the knots).
+        match layout.given() {
+            Some((parameters, _)) => {
+                dict.set_item("t", PyArray1::from_slice(py, parameters.values()))?
+            }
+            None => dict.set_item("t", py.None())?,
         }
-        dict.set_item("t", t)?;
         let arrays = derivatives.arrays();
         let names = ["points", "derivatives", "second_derivatives"];
         if f64_out {

@@ -68,6 +68,8 @@ def same(result, files, with_t):
         np.testing.assert_array_equal(got, want, err_msg=name)
     if with_t:
         np.testing.assert_array_equal(result.t, files["t"])
+    else:
+        assert result.t is None and files["t"] is None
 
 
 @pytest.mark.parametrize("end", ["natural", "not-a-knot", "periodic", "catmull-rom", "pchip",

@@ -74,7 +74,7 @@ fn engine(py: Python<'_>, backend: &str) -> PyResult<Engine> {
 
 /// The coordinates per spline for `k` columns: the largest of 4, 3, 2, 1 dividing `k`.
 fn group_dim(k: usize) -> usize {
-    (1..=4).rev().find(|d| k % d == 0).unwrap_or(1)
+    (1..=4).rev().find(|&d| k.is_multiple_of(d)).unwrap_or(1)
 }
 
 /// One end of SciPy's `bc_type` pair: its name and, for `first` and `second`, its values
@@ -211,12 +211,10 @@ impl Spline {
         let engine = engine(py, backend)?;
         if let Ok(mut out) = out.extract::<PyReadwriteArrayDyn<'_, f64>>() {
             check_out(out.shape(), &shape)?;
-            if let Engine::Gpu(_) = engine {
-                if backend == "gpu" {
-                    return Err(invalid(
-                        "backend='gpu' evaluates in float32: use dtype=numpy.float32, or backend='cpu' for float64",
-                    ));
-                }
+            if matches!(engine, Engine::Gpu(_)) && backend == "gpu" {
+                return Err(invalid(
+                    "backend='gpu' evaluates in float32: use dtype=numpy.float32, or backend='cpu' for float64",
+                ));
             }
             let out = out.as_slice_mut()?;
             py.detach(|| self.eval_into(t, rows, m, extrapolate, derivatives, Engine::Cpu, out))
@@ -567,7 +565,7 @@ fn curves(
     let ordered = offsets.first() == Some(&0)
         && offsets.last() == Some(&total)
         && offsets.windows(2).all(|w| w[0] < w[1]);
-    if !ordered && !(offsets == [0] && total == 0) {
+    if !ordered {
         return Err(invalid(format!(
             "offsets must rise strictly from 0, each below the {total} points (the total appended)"
         )));

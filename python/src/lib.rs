@@ -3,7 +3,6 @@
 //! C-contiguous NumPy arrays in place, solve and evaluate with the GIL released, and write
 //! into arrays NumPy allocated.
 
-use std::borrow::Cow;
 use std::sync::OnceLock;
 
 use numpy::{
@@ -14,6 +13,7 @@ use pyo3::exceptions::{PyMemoryError, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+use hermite::basis::combine;
 use hermite::cpu;
 use hermite::gpu::{Gpu, GpuOptions};
 use hermite::sampling::{Extrapolate, Parameters};
@@ -148,6 +148,10 @@ struct Spline {
     nodes: usize,
     /// Whether every spline has the same knots (one row of `x`).
     shared_knots: bool,
+    /// For several splines per batch entry: points and slopes node-major, `(B, n, k)`
+    /// each, made on the first evaluation on shared knots so that its rows read memory
+    /// front to back.
+    node_major: OnceLock<(Vec<f64>, Vec<f64>)>,
 }
 
 #[pymethods]
@@ -371,13 +375,41 @@ impl Spline {
     }
 }
 
+/// One output row of `w` values per node: at parameter `(k, w, scale)` (segment, bases,
+/// the derivative's scale; no bases: NaN), from node-major `points` and `slopes`.
+fn row<T: Float>(
+    points: &[f64],
+    slopes: &[f64],
+    w_len: usize,
+    x: &[f64],
+    values: &mut [T],
+    (k, w, scale): (usize, Option<[f64; 4]>, f64),
+) {
+    let Some(w) = w else {
+        values.fill(T::from_f64(f64::NAN));
+        return;
+    };
+    let h = x[k + 1] - x[k];
+    let (p0, p1) = (
+        &points[k * w_len..][..w_len],
+        &points[(k + 1) * w_len..][..w_len],
+    );
+    let (m0, m1) = (
+        &slopes[k * w_len..][..w_len],
+        &slopes[(k + 1) * w_len..][..w_len],
+    );
+    for c in 0..w_len {
+        values[c] = T::from_f64(combine(w, p0[c], h * m0[c], h * m1[c], p1[c]) / scale);
+    }
+}
+
 impl Spline {
     /// Every spline on the same knots at the same parameters (SciPy's one `x`, and a `t`
     /// for all): each parameter's segment and bases are found once, then each output row
     /// (one parameter of one batch entry, all its columns) is written in place, in f64
     /// and rounded to `T`, as the library's evaluation at given parameters does.
     fn eval_shared<T: Float>(&self, t: &[f64], extrapolate: Extrapolate, nu: u32, out: &mut [T]) {
-        use hermite::basis::{bases, bases_d1, bases_d2, combine};
+        use hermite::basis::{bases, bases_d1, bases_d2};
         use hermite::sampling::segment_of;
         use rayon::prelude::*;
         let x = self.curves.knots(0);
@@ -406,30 +438,56 @@ impl Spline {
         if out.is_empty() {
             return;
         }
-        // One task per batch entry (m rows of all its columns); the spline's nodes are
-        // looked up once per entry and group.
-        out.par_chunks_mut(m * k_all)
-            .enumerate()
-            .for_each(|(b, rows)| {
-                for g in 0..groups {
-                    let s = b * groups + g;
-                    let (p, slopes) = (curves.points(s), curves.slopes(s));
-                    for (values, &(k, w, scale)) in rows.chunks_exact_mut(k_all).zip(&placed) {
-                        let values = &mut values[g * d..][..d];
-                        let Some(w) = w else {
-                            values.fill(T::from_f64(f64::NAN));
-                            continue;
-                        };
-                        let h = x[k + 1] - x[k];
-                        let (p0, p1) = (&p[k * d..][..d], &p[(k + 1) * d..][..d]);
-                        let (m0, m1) = (&slopes[k * d..][..d], &slopes[(k + 1) * d..][..d]);
-                        for c in 0..d {
-                            values[c] =
-                                T::from_f64(combine(w, p0[c], h * m0[c], h * m1[c], p1[c]) / scale);
-                        }
+        let n = self.nodes;
+        if groups == 1 {
+            // One task per batch entry (its m rows); its nodes are the library's own.
+            out.par_chunks_mut(m * k_all)
+                .enumerate()
+                .for_each(|(b, rows)| {
+                    let (p, slopes) = (curves.points(b), curves.slopes(b));
+                    for (values, &placed) in rows.chunks_exact_mut(k_all).zip(&placed) {
+                        row(p, slopes, k_all, x, values, placed);
                     }
-                }
+                });
+        } else {
+            let (p, slopes) = self.node_major.get_or_init(|| {
+                let gather = |slopes: bool| {
+                    let mut out = vec![0.0; self.batch * n * k_all];
+                    out.par_chunks_mut(k_all)
+                        .enumerate()
+                        .for_each(|(r, values)| {
+                            let (b, i) = (r / n, r % n);
+                            for (g, v) in values.chunks_exact_mut(d).enumerate() {
+                                let s = b * groups + g;
+                                let of = if slopes {
+                                    curves.slopes(s)
+                                } else {
+                                    curves.points(s)
+                                };
+                                v.copy_from_slice(&of[i * d..][..d]);
+                            }
+                        });
+                    out
+                };
+                (gather(false), gather(true))
             });
+            // One task per output row, reading two node rows front to back.
+            out.par_chunks_mut(k_all)
+                .enumerate()
+                .with_min_len(4)
+                .for_each(|(r, values)| {
+                    let b = r / m;
+                    let nodes = b * n * k_all..(b + 1) * n * k_all;
+                    row(
+                        &p[nodes.clone()],
+                        &slopes[nodes],
+                        k_all,
+                        x,
+                        values,
+                        placed[r % m],
+                    );
+                });
+        }
     }
 }
 
@@ -495,32 +553,44 @@ fn spline(
     let points_per = if closed { n.saturating_sub(1) } else { n };
     py.detach(|| {
         let mut batch = Batch::new(d)?;
-        let mut buffer = Vec::new();
-        let mut gather = |source: &[f64], b: usize, g: usize, rows: usize| -> Vec<f64> {
-            buffer.clear();
+        // Batch entry b's rows of `source` regrouped spline by spline: group g's `rows`
+        // points at `[g * rows * d..][..rows * d]`, read front to back.
+        let regroup = |source: &[f64], b: usize, rows: usize, into: &mut Vec<f64>| {
+            into.resize(groups * rows * d, 0.0);
             for i in 0..rows {
-                buffer.extend_from_slice(&source[(b * n + i) * k + g * d..][..d]);
+                let row = &source[(b * n + i) * k..][..k];
+                for (g, values) in row.chunks_exact(d).enumerate() {
+                    into[(g * rows + i) * d..][..d].copy_from_slice(values);
+                }
             }
-            buffer.clone()
         };
+        let (mut grouped, mut grouped_tangents) = (Vec::new(), Vec::new());
         for b in 0..b_count {
             let row = if x_rows == 1 { 0 } else { b };
             let knots = Knots::Explicit(x[row * n..][..n].to_vec());
+            if groups > 1 {
+                regroup(y, b, points_per, &mut grouped);
+            }
+            if let Some(t) = tangents {
+                regroup(t, b, n, &mut grouped_tangents);
+            }
             for g in 0..groups {
-                let end = match (rule, &sides, tangents) {
-                    ("tangents", _, Some(t)) => End::Tangents(gather(t, b, g, n)),
-                    ("pair", Some((start, stop)), _) => End::Pair {
+                let end = match (rule, &sides) {
+                    ("tangents", _) => {
+                        End::Tangents(grouped_tangents[g * n * d..][..n * d].to_vec())
+                    }
+                    ("pair", Some((start, stop))) => End::Pair {
                         start: start.side(b, k, g * d..(g + 1) * d),
                         end: stop.side(b, k, g * d..(g + 1) * d),
                     },
                     _ => end.clone(),
                 };
                 let points = if groups == 1 {
-                    Cow::Borrowed(&y[b * n * k..][..points_per * k])
+                    &y[b * n * k..][..points_per * k]
                 } else {
-                    Cow::Owned(gather(y, b, g, points_per))
+                    &grouped[g * points_per * d..][..points_per * d]
                 };
-                batch.push(&points, end, &knots).map_err(|e| match e {
+                batch.push(points, end, &knots).map_err(|e| match e {
                     // Name the batch entry, not the internal spline of its columns.
                     Error::Spline { problem, .. } => Error::spline(b, problem),
                     other => other,
@@ -537,6 +607,7 @@ fn spline(
         dim: d,
         nodes: n,
         shared_knots: x_rows == 1,
+        node_major: OnceLock::new(),
     })
 }
 

@@ -375,31 +375,30 @@ impl Spline {
     }
 }
 
-/// One output row of `w` values per node: at parameter `(k, w, scale)` (segment, bases,
-/// the derivative's scale; no bases: NaN), from node-major `points` and `slopes`.
+/// One output row of `width` values per node: at a parameter's weights on its segment
+/// `k`'s `p_k`, `m_k`, `m_{k+1}`, `p_{k+1}` (None: NaN), from node-major `points` and
+/// `slopes`.
 fn row<T: Float>(
     points: &[f64],
     slopes: &[f64],
-    w_len: usize,
-    x: &[f64],
+    width: usize,
     values: &mut [T],
-    (k, w, scale): (usize, Option<[f64; 4]>, f64),
+    (k, w): (usize, Option<[f64; 4]>),
 ) {
     let Some(w) = w else {
         values.fill(T::from_f64(f64::NAN));
         return;
     };
-    let h = x[k + 1] - x[k];
     let (p0, p1) = (
-        &points[k * w_len..][..w_len],
-        &points[(k + 1) * w_len..][..w_len],
+        &points[k * width..][..width],
+        &points[(k + 1) * width..][..width],
     );
     let (m0, m1) = (
-        &slopes[k * w_len..][..w_len],
-        &slopes[(k + 1) * w_len..][..w_len],
+        &slopes[k * width..][..width],
+        &slopes[(k + 1) * width..][..width],
     );
-    for c in 0..w_len {
-        values[c] = T::from_f64(combine(w, p0[c], h * m0[c], h * m1[c], p1[c]) / scale);
+    for (c, v) in values.iter_mut().enumerate() {
+        *v = T::from_f64(combine(w, p0[c], m0[c], m1[c], p1[c]));
     }
 }
 
@@ -407,18 +406,19 @@ impl Spline {
     /// Every spline on the same knots at the same parameters (SciPy's one `x`, and a `t`
     /// for all): each parameter's segment and bases are found once, then each output row
     /// (one parameter of one batch entry, all its columns) is written in place, in f64
-    /// and rounded to `T`, as the library's evaluation at given parameters does.
+    /// and rounded to `T` (the library's Hermite form, its weights formed per parameter).
     fn eval_shared<T: Float>(&self, t: &[f64], extrapolate: Extrapolate, nu: u32, out: &mut [T]) {
         use hermite::basis::{bases, bases_d1, bases_d2};
         use hermite::sampling::segment_of;
         use rayon::prelude::*;
         let x = self.curves.knots(0);
         let closed = self.curves.is_closed(0);
-        // Per parameter: its segment, its bases (None: NaN) and the derivative's scale.
-        let placed: Vec<(usize, Option<[f64; 4]>, f64)> = t
+        // Per parameter: its segment and the weights of the segment's end points and
+        // slopes (dy/dx): the bases, the slopes' scaled by h, all over h^nu (None: NaN).
+        let placed: Vec<(usize, Option<[f64; 4]>)> = t
             .iter()
             .map(|&t| match extrapolate.place(x, closed, t) {
-                None => (0, None, 1.0),
+                None => (0, None),
                 Some(t) => {
                     let k = segment_of(x, t);
                     let h = x[k + 1] - x[k];
@@ -428,7 +428,13 @@ impl Spline {
                         1 => (bases_d1(u), h),
                         _ => (bases_d2(u), h * h),
                     };
-                    (k, Some(w), scale)
+                    let w = [
+                        w[0] / scale,
+                        w[1] * h / scale,
+                        w[2] * h / scale,
+                        w[3] / scale,
+                    ];
+                    (k, Some(w))
                 }
             })
             .collect();
@@ -446,7 +452,7 @@ impl Spline {
                 .for_each(|(b, rows)| {
                     let (p, slopes) = (curves.points(b), curves.slopes(b));
                     for (values, &placed) in rows.chunks_exact_mut(k_all).zip(&placed) {
-                        row(p, slopes, k_all, x, values, placed);
+                        row(p, slopes, k_all, values, placed);
                     }
                 });
         } else {
@@ -482,7 +488,6 @@ impl Spline {
                         &p[nodes.clone()],
                         &slopes[nodes],
                         k_all,
-                        x,
                         values,
                         placed[r % m],
                     );

@@ -16,7 +16,7 @@ use pyo3::types::{PyDict, PyList};
 use hermite::basis::combine;
 use hermite::cpu;
 use hermite::gpu::{Gpu, GpuOptions};
-use hermite::sampling::{Extrapolate, Parameters};
+use hermite::{Extrapolate, Parameters};
 use hermite::{Batch, Curves, Derivatives, End, Error, Knots, Layout, Samples, Sampling, Side};
 
 /// The library's one-line message as the Python exception that fits it.
@@ -409,7 +409,7 @@ impl Spline {
     /// and rounded to `T` (the library's Hermite form, its weights formed per parameter).
     fn eval_shared<T: Float>(&self, t: &[f64], extrapolate: Extrapolate, nu: u32, out: &mut [T]) {
         use hermite::basis::{bases, bases_d1, bases_d2};
-        use hermite::sampling::segment_of;
+        use hermite::segment_of;
         use rayon::prelude::*;
         let x = self.curves.knots(0);
         let closed = self.curves.is_closed(0);

@@ -5,7 +5,6 @@ mod atomic;
 pub mod csv;
 pub mod json;
 pub mod npy;
-pub mod npy_read;
 pub mod png;
 pub mod svg;
 
@@ -38,7 +37,7 @@ pub fn read_input(path: &str, defaults: &Defaults) -> Result<Batch> {
         None
     } else {
         match Path::new(path).extension().and_then(|e| e.to_str()) {
-            Some("npy") => return npy_read::read_batch(Path::new(path), defaults),
+            Some("npy") => return npy::read_batch(Path::new(path), defaults),
             Some("json") => Some(true),
             Some("csv") => Some(false),
             other => {
@@ -71,12 +70,12 @@ pub fn read_input(path: &str, defaults: &Defaults) -> Result<Batch> {
 
 /// Reads the parameters of `--at PARAMS`: JSON `{"at": [[t, ...], ...]}` (one list per
 /// spline, any order and length) or NPY (`PARAMS.npy` with `PARAMS.offsets.npy`, see
-/// [`npy_read::read_parameters`]). NaN and infinite parameters are refused.
+/// [`npy::read_parameters`]). NaN and infinite parameters are refused.
 pub fn read_parameters(path: &Path) -> Result<Parameters> {
     let name = path.display().to_string();
     match path.extension().and_then(|e| e.to_str()) {
         Some("npy") => {
-            let (values, offsets) = npy_read::read_parameters(path)?;
+            let (values, offsets) = npy::read_parameters(path)?;
             Parameters::new(values, offsets).map_err(|e| prefix_any(&name, e))
         }
         Some("json") => {

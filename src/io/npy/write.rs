@@ -4,32 +4,11 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use super::AtomicFile;
+use super::header;
 use crate::error::{Error, Result};
+use crate::io::AtomicFile;
 use crate::samples::{ChunkOut, Sink, Value};
 use crate::sampling::Layout;
-
-/// Writes the `.npy` header for an array of `descr` (`<f4`, `<u8`) and `shape`.
-pub fn header(
-    out: &mut (impl Write + ?Sized),
-    descr: &str,
-    shape: &[usize],
-) -> std::io::Result<()> {
-    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
-    let shape = if dims.len() == 1 {
-        format!("({},)", dims[0])
-    } else {
-        format!("({})", dims.join(", "))
-    };
-    let mut dict = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
-    // Magic (6) + version (2) + length (2) + dict + newline, padded to a multiple of 64.
-    let total = (10 + dict.len() + 1).div_ceil(64) * 64;
-    dict.extend(std::iter::repeat_n(' ', total - 10 - dict.len() - 1));
-    dict.push('\n');
-    out.write_all(b"\x93NUMPY\x01\x00")?;
-    out.write_all(&(dict.len() as u16).to_le_bytes())?;
-    out.write_all(dict.as_bytes())
-}
 
 /// Writes a float32 array of shape `(values.len() / dim, dim)`.
 pub fn write_f32(
@@ -99,7 +78,7 @@ impl<'a> Writer<'a> {
 
     /// `OUT.suffix.npy` beside `OUT.npy`.
     fn sibling(&self, suffix: &str) -> PathBuf {
-        super::npy_sibling(self.path, suffix)
+        crate::io::npy_sibling(self.path, suffix)
     }
 }
 
@@ -156,7 +135,7 @@ impl<T: Value> Sink<T> for Writer<'_> {
     }
 }
 
-impl<T: Value> super::Writer<T> for Writer<'_> {
+impl<T: Value> crate::io::Writer<T> for Writer<'_> {
     fn finish(self: Box<Self>) -> Result<Vec<AtomicFile>> {
         let files = self.offsets.into_iter().chain(self.parameters);
         let files = files.chain(self.derivatives);

@@ -38,6 +38,7 @@ pub mod error;
 pub mod gpu;
 pub mod io;
 pub mod knots;
+mod length;
 pub mod samples;
 pub mod sampling;
 pub mod solve;

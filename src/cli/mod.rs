@@ -1,9 +1,10 @@
-//! The subcommands: `eval`, `render`, `check`, `bench`, `info`, `demo` (DESIGN.md §3). Everything
+//! The subcommands: `eval`, `lengths`, `render`, `check`, `bench`, `info`, `demo` (DESIGN.md §3). Everything
 //! that prints, reads the environment or parses arguments lives here, in the binary.
 
 mod bench;
 mod check;
 mod compare;
+mod lengths;
 mod progress;
 mod random;
 mod render;
@@ -41,6 +42,8 @@ pub struct Cli {
 enum Command {
     /// Solve and sample the splines of INPUT (.json, .csv or .npy, or - for standard input).
     Eval(EvalArgs),
+    /// Write the arc length of every spline of INPUT, in f64.
+    Lengths(lengths::Options),
     /// Compare the GPU with the f64 CPU reference on a random batch, sampled per segment and
     /// at random parameters inside and outside the knots; exit 1 on mismatch.
     Check(check::Options),
@@ -156,6 +159,7 @@ pub fn run(cli: Cli) -> ExitCode {
     progress::configure(cli.progress, cli.quiet);
     let result = match cli.command {
         Command::Eval(args) => eval(&args),
+        Command::Lengths(options) => lengths::run(&options),
         Command::Check(options) => check::check(&options),
         Command::Render(options) => render::run(&options),
         Command::Bench(options) => bench::run(&options),

@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use hermite::io::{AtomicFile, Defaults, Format};
-use hermite::{End, Error, Knots, Result};
+use hermite::sampling::Parameters;
+use hermite::{Curves, End, Error, Knots, Result};
 
 #[derive(Debug, clap::Args)]
 pub struct Options {
@@ -75,4 +76,64 @@ fn write(out: &mut dyn Write, format: Format, lengths: &[f64]) -> std::io::Resul
             Ok(())
         }
     }
+}
+
+/// Refuses a `--spacing` that is not positive and finite.
+pub fn validate_spacing(spacing: f64) -> Result<()> {
+    if spacing > 0.0 && spacing.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::Invalid(format!(
+            "--spacing must be positive and finite, not {}",
+            hermite::error::shortest(spacing)
+        )))
+    }
+}
+
+/// The knot parameters at arc length 0, D, 2D, ... (short of the spline's length) and the
+/// final knot, for every spline: `--spacing D` evaluates at them as `--at` does. The
+/// samples are counted from the lengths first, and a count whose parameters would not fit
+/// in the memory that is free is refused before any is placed.
+pub fn spacing_parameters(curves: &Curves, spacing: f64) -> Result<Parameters> {
+    use rayon::prelude::*;
+    validate_spacing(spacing)?;
+    let segments: Vec<Vec<f64>> = (0..curves.len())
+        .into_par_iter()
+        .map(|s| curves.segment_lengths(s))
+        .collect();
+    // The start, the steps below the length, the end: ceil(L / D) + 1 (two at least).
+    let count = |length: f64| (length / spacing).ceil().max(1.0) + 1.0;
+    let total: f64 = segments.iter().map(|l| count(l.iter().sum())).sum();
+    let bytes = if total < u128::MAX as f64 {
+        (total * 8.0) as u128
+    } else {
+        u128::MAX
+    };
+    hermite::samples::ensure_fits(
+        &format!(
+            "--spacing {}: {} samples",
+            hermite::error::shortest(spacing),
+            hermite::error::shortest(total)
+        ),
+        bytes,
+    )?;
+    let lists: Vec<Vec<f64>> = segments
+        .par_iter()
+        .enumerate()
+        .map(|(s, lengths)| {
+            let length: f64 = lengths.iter().sum();
+            let x = curves.knots(s);
+            let mut t = Vec::with_capacity(count(length) as usize);
+            t.push(x[0]);
+            let mut j = 1.0;
+            // A step within 1e-9 D of the end is the end (the length's own rounding).
+            while length - j * spacing > 1e-9 * spacing {
+                t.push(curves.parameter_at_length_in(s, j * spacing, lengths));
+                j += 1.0;
+            }
+            t.push(x[x.len() - 1]);
+            t
+        })
+        .collect();
+    Parameters::from_lists(&lists)
 }

@@ -81,6 +81,10 @@ struct EvalArgs {
     /// per spline, or PARAMS.npy (float64) with PARAMS.offsets.npy.
     #[arg(long, value_name = "PARAMS")]
     at: Option<PathBuf>,
+    /// Evaluate at arc length 0, D, 2D, ... along each spline and at its end (the final
+    /// knot), the parameters found on the CPU in f64 and written as for --at.
+    #[arg(long, value_name = "D", allow_negative_numbers = true)]
+    spacing: Option<f64>,
     /// With --at, outside an open spline's knots: extend (the end cubic continues), clamp
     /// (the end value) or nan. Periodic splines wrap.
     #[arg(long, value_enum)]
@@ -275,16 +279,26 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
         args.samples.is_some(),
         args.tolerance.is_some(),
         args.at.is_some(),
+        args.spacing.is_some(),
     ];
     if given.iter().filter(|&&g| g).count() > 1 {
         return Err(Error::Invalid(
-            "--samples, --tolerance and --at exclude each other".into(),
+            "--samples, --tolerance, --at and --spacing exclude each other".into(),
         ));
     }
     if args.extrapolate.is_some() && args.at.is_none() {
         return Err(Error::Invalid("--extrapolate applies to --at only".into()));
     }
-    let sampling = match (&args.at, args.tolerance) {
+    if let Some(d) = args.spacing {
+        lengths::validate_spacing(d)?;
+    }
+    // With --spacing the parameters are found once the curves are solved; until then an
+    // empty list stands in, which writes the same files.
+    let mut sampling = match (&args.at, args.tolerance) {
+        (None, _) if args.spacing.is_some() => Sampling::at(
+            hermite::sampling::Parameters::new(Vec::new(), vec![0])?,
+            Extrapolate::Clamp,
+        ),
         (None, Some(t)) => Sampling::Tolerance(t),
         (None, None) => Sampling::per_segment(args.samples.unwrap_or(16)),
         (Some(params), _) => {
@@ -306,7 +320,7 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
     {
         return Err(Error::Invalid(
             "svg output writes the exact Bézier segments: --samples, --tolerance, --at, \
-             --derivatives and --precision do not apply"
+             --spacing, --derivatives and --precision do not apply"
                 .into(),
         ));
     }
@@ -324,6 +338,10 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
     let batch = hermite::io::read_input(&args.input, &defaults)?;
     step.set_message(format!("solving {} splines", batch.len()));
     let curves = hermite::solve(batch);
+    if let Some(d) = args.spacing.filter(|_| format != Format::Svg) {
+        step.set_message(format!("placing samples {} apart", hermite::error::shortest(d)));
+        sampling = Sampling::at(lengths::spacing_parameters(&curves, d)?, Extrapolate::Clamp);
+    }
     drop(step);
     if format == Format::Svg {
         hermite::io::write_svg(args.output.as_deref(), &curves)?;

@@ -1007,7 +1007,7 @@ fn bad_parameters_fail_with_one_line_and_no_output() {
             "p.json",
             r#"{"at": [[0.5], [1], [2]]}"#,
             &["--samples", "4"],
-            &["--samples, --tolerance and --at exclude each other"],
+            &["--samples, --tolerance, --at and --spacing exclude each other"],
         ),
         (
             "p.json",

@@ -1,0 +1,348 @@
+//! `hermite eval --spacing D` and `hermite lengths` through the binary: samples D apart
+//! along the curve (to 1e-9 D in f64 on the CPU, 1e-5 D in f32 on the CPU and the GPU), the
+//! last gap at most D, every spline from its first knot to its last; lengths in every
+//! format; bad spacings refused in one line before anything is written.
+
+mod common;
+
+use std::path::Path;
+
+use common::{assert_success, hermite, mixed_knots, random, stderr_lines, temp_dir, write_input};
+use hermite::Curves;
+
+/// Arc length of spline `s` between parameters `a < b`, by its own quadrature: 8-point
+/// Gauss–Legendre on each knot span the interval crosses, halved until the halves agree
+/// with the whole to 1e-13 of the span's length (near-cusps need many halvings).
+fn along(curves: &Curves, s: usize, a: f64, b: f64) -> f64 {
+    const X: [f64; 4] = [
+        0.183_434_642_495_649_8,
+        0.525_532_409_916_329,
+        0.796_666_477_413_626_7,
+        0.960_289_856_497_536_3,
+    ];
+    const W: [f64; 4] = [
+        0.362_683_783_378_362,
+        0.313_706_645_877_887_3,
+        0.222_381_034_453_374_5,
+        0.101_228_536_290_376_3,
+    ];
+    let speed = |t: f64| {
+        let d1 = curves.eval(s, t).d1;
+        (0..curves.dim()).map(|c| d1[c] * d1[c]).sum::<f64>().sqrt()
+    };
+    let rule = |a: f64, b: f64| {
+        let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
+        X.iter()
+            .zip(W)
+            .map(|(x, w)| w * h * (speed(m - h * x) + speed(m + h * x)))
+            .sum::<f64>()
+    };
+    fn adapt(
+        rule: &dyn Fn(f64, f64) -> f64,
+        a: f64,
+        b: f64,
+        whole: f64,
+        tol: f64,
+        depth: u32,
+    ) -> f64 {
+        let m = 0.5 * (a + b);
+        let (l, r) = (rule(a, m), rule(m, b));
+        if (l + r - whole).abs() <= tol || depth > 40 {
+            return l + r;
+        }
+        adapt(rule, a, m, l, tol, depth + 1) + adapt(rule, m, b, r, tol, depth + 1)
+    }
+    let mut cuts = vec![a];
+    cuts.extend(curves.knots(s).iter().copied().filter(|&x| x > a && x < b));
+    cuts.push(b);
+    cuts.windows(2)
+        .map(|w| {
+            let whole = rule(w[0], w[1]);
+            adapt(&rule, w[0], w[1], whole, 1e-13 * whole, 0)
+        })
+        .sum()
+}
+
+/// Runs `eval --spacing` into JSON and checks the gaps to `tolerance` of D, and the points
+/// against the f64 curve to `points` relative to each spline's size.
+fn check_spacing(
+    dir: &Path,
+    curves: &Curves,
+    input: &str,
+    args: &[&str],
+    spacing: f64,
+    tolerance: f64,
+    points: f64,
+) {
+    let out = dir.join(format!("out-{}.json", args.join("")));
+    let d = spacing.to_string();
+    let mut all = vec![
+        "eval",
+        input,
+        "--spacing",
+        &d,
+        "-o",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    all.extend(args);
+    let run = hermite(&all, &[]);
+    assert_success(&run, &format!("{args:?}"));
+    let v = common::parse_json_output(&out);
+    let splines = v["splines"].as_array().expect("splines");
+    assert_eq!(splines.len(), curves.len());
+    for (s, spline) in splines.iter().enumerate() {
+        let t: Vec<f64> = spline["t"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let x = curves.knots(s);
+        assert!(t.len() >= 2, "{args:?} spline {s}: {} samples", t.len());
+        assert_eq!(t[0], x[0], "{args:?} spline {s} starts at its first knot");
+        assert_eq!(
+            t[t.len() - 1],
+            x[x.len() - 1],
+            "{args:?} spline {s} ends at its last knot"
+        );
+        let n = t.len() - 1;
+        for i in 0..n {
+            let gap = along(curves, s, t[i], t[i + 1]);
+            if i + 1 < n {
+                assert!(
+                    (gap - spacing).abs() <= tolerance * spacing,
+                    "{args:?} spline {s} gap {i}: {gap} for D = {spacing}"
+                );
+            } else {
+                assert!(
+                    gap > 0.0 || n == 1,
+                    "{args:?} spline {s}: an empty last gap"
+                );
+                assert!(
+                    gap <= spacing * (1.0 + tolerance),
+                    "{args:?} spline {s}: last gap {gap} > D = {spacing}"
+                );
+            }
+        }
+        let size = curves
+            .points(s)
+            .iter()
+            .fold(1e-300_f64, |m, v| m.max(v.abs()));
+        for (i, p) in spline["points"].as_array().unwrap().iter().enumerate() {
+            let want = curves.eval(s, t[i]).value;
+            for (c, v) in p.as_array().unwrap().iter().enumerate() {
+                let got = v.as_f64().unwrap();
+                assert!(
+                    (got - want[c]).abs() <= points * size,
+                    "{args:?} spline {s} sample {i}: {got} vs {}",
+                    want[c]
+                );
+            }
+        }
+    }
+}
+
+/// Unit-sized splines of every end condition and knot spacing, in 2 and 3 dimensions.
+fn batches(dir: &Path) -> Vec<(String, Curves, f64)> {
+    [2, 3]
+        .into_iter()
+        .map(|dim| {
+            let path = dir.join(format!("in{dim}.json"));
+            let curves = write_input(
+                &path,
+                &random::mixed_unit(dim, 24, 40 + dim as u64),
+                mixed_knots,
+            );
+            let shortest = curves.lengths().into_iter().fold(f64::INFINITY, f64::min);
+            // Several samples on the shortest spline, hundreds on the longest.
+            (path.to_str().unwrap().to_owned(), curves, shortest / 3.7)
+        })
+        .collect()
+}
+
+#[test]
+fn spacing_on_the_cpu_in_f64_and_f32() {
+    let dir = temp_dir();
+    for (input, curves, d) in batches(dir.path()) {
+        check_spacing(
+            dir.path(),
+            &curves,
+            &input,
+            &["--backend", "cpu", "--precision", "f64"],
+            d,
+            1e-9,
+            1e-13,
+        );
+        check_spacing(
+            dir.path(),
+            &curves,
+            &input,
+            &["--backend", "cpu"],
+            d,
+            1e-5,
+            1e-5,
+        );
+    }
+}
+
+#[test]
+fn spacing_on_the_gpu() {
+    if common::gpu().is_none() {
+        return; // skipped loudly (a failure under HERMITE_REQUIRE_GPU=1)
+    }
+    let dir = temp_dir();
+    for (input, curves, d) in batches(dir.path()) {
+        check_spacing(
+            dir.path(),
+            &curves,
+            &input,
+            &["--backend", "gpu"],
+            d,
+            1e-5,
+            1e-5,
+        );
+    }
+}
+
+/// `--spacing` gives `t` as `--at` does in every format: NPY OUT.t.npy (float64) beside the
+/// samples, CSV's t column.
+#[test]
+fn spacing_writes_t_in_npy_and_csv() {
+    let dir = temp_dir();
+    let (input, curves, d) = batches(dir.path()).remove(0);
+    let npy = dir.path().join("o.npy");
+    let d = d.to_string();
+    assert_success(
+        &hermite(
+            &[
+                "eval",
+                &input,
+                "--spacing",
+                &d,
+                "--backend",
+                "cpu",
+                "-o",
+                npy.to_str().unwrap(),
+            ],
+            &[],
+        ),
+        "npy",
+    );
+    let (descr, shape, data) = common::read_npy(&dir.path().join("o.t.npy"));
+    assert_eq!(descr, "<f8");
+    let t: Vec<f64> = data
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+        .collect();
+    assert_eq!(shape, [t.len()]);
+    let (_, offsets, _) = common::read_npy(&dir.path().join("o.offsets.npy"));
+    assert_eq!(offsets, [curves.len()]);
+    let csv = hermite(&["eval", &input, "--spacing", &d, "--backend", "cpu"], &[]);
+    assert_success(&csv, "csv");
+    let text = String::from_utf8(csv.stdout).unwrap();
+    let column: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(column, t);
+}
+
+#[test]
+fn bad_spacings_fail_in_one_line_and_write_nothing() {
+    let dir = temp_dir();
+    let (input, _, _) = batches(dir.path()).remove(0);
+    let out = dir.path().join("bad.json");
+    let o = out.to_str().unwrap();
+    let cases: [(&[&str], &str); 8] = [
+        (
+            &["--spacing", "0"],
+            "--spacing must be positive and finite, not 0",
+        ),
+        (
+            &["--spacing", "-1"],
+            "--spacing must be positive and finite, not -1",
+        ),
+        (
+            &["--spacing", "nan"],
+            "--spacing must be positive and finite, not NaN",
+        ),
+        (
+            &["--spacing", "inf"],
+            "--spacing must be positive and finite, not inf",
+        ),
+        (
+            &["--spacing", "1e-300"],
+            "output too large: --spacing 1e-300",
+        ),
+        (&["--spacing", "1", "--samples", "4"], "exclude each other"),
+        (
+            &["--spacing", "1", "--extrapolate", "clamp"],
+            "--extrapolate applies to --at only",
+        ),
+        (&["--spacing", "1", "--format", "svg"], "--spacing"),
+    ];
+    for (args, message) in cases {
+        let mut all = vec!["eval", &input, "-o", o, "--backend", "cpu"];
+        all.extend(args);
+        let run = hermite(&all, &[]);
+        assert_eq!(run.status.code(), Some(2), "{args:?}");
+        let lines = stderr_lines(&run);
+        assert_eq!(lines.len(), 1, "{args:?}: {lines:?}");
+        assert!(lines[0].contains(message), "{args:?}: {lines:?}");
+        assert!(!out.exists(), "{args:?} wrote {o}");
+    }
+}
+
+#[test]
+fn lengths_in_every_format() {
+    let dir = temp_dir();
+    let (input, curves, _) = batches(dir.path()).remove(0);
+    let want = curves.lengths();
+    let json = dir.path().join("l.json");
+    assert_success(
+        &hermite(&["lengths", &input, "-o", json.to_str().unwrap()], &[]),
+        "json",
+    );
+    let v = common::parse_json_output(&json);
+    let got: Vec<f64> = v["lengths"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(got, want);
+    let npy = dir.path().join("l.npy");
+    assert_success(
+        &hermite(&["lengths", &input, "-o", npy.to_str().unwrap()], &[]),
+        "npy",
+    );
+    let (descr, shape, data) = common::read_npy(&npy);
+    assert_eq!((descr.as_str(), shape), ("<f8", vec![want.len()]));
+    let got: Vec<f64> = data
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+        .collect();
+    assert_eq!(got, want);
+    let csv = hermite(&["lengths", &input], &[]);
+    assert_success(&csv, "csv");
+    let text = String::from_utf8(csv.stdout).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("spline,length"));
+    let got: Vec<f64> = lines
+        .enumerate()
+        .map(|(s, l)| {
+            let (a, b) = l.split_once(',').unwrap();
+            assert_eq!(a.parse::<usize>().unwrap(), s);
+            b.parse().unwrap()
+        })
+        .collect();
+    assert_eq!(got, want);
+    // An output that is the input is refused, and the input kept.
+    let before = std::fs::read(&input).unwrap();
+    let run = hermite(&["lengths", &input, "-o", &input], &[]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(stderr_lines(&run)[0].contains("this output is the input"));
+    assert_eq!(std::fs::read(&input).unwrap(), before);
+}

@@ -339,7 +339,10 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
     step.set_message(format!("solving {} splines", batch.len()));
     let curves = hermite::solve(batch);
     if let Some(d) = args.spacing.filter(|_| format != Format::Svg) {
-        step.set_message(format!("placing samples {} apart", hermite::error::shortest(d)));
+        step.set_message(format!(
+            "placing samples {} apart",
+            hermite::error::shortest(d)
+        ));
         sampling = Sampling::at(lengths::spacing_parameters(&curves, d)?, Extrapolate::Clamp);
     }
     drop(step);

@@ -1,11 +1,12 @@
 //! Arc length: `∫ |p'(x)| dx` over each spline's knots (a periodic spline's closed loop),
-//! in f64, by Gauss–Legendre quadrature on every segment, halved where the halves disagree
+//! in f64, by Gauss–Legendre quadrature on every segment (split where a coordinate of p'
+//! changes sign), halved where the halves disagree
 //! with the whole by more than 1e-12 relative; and its inverse, the knot parameter at a
 //! given length.
 
 use rayon::prelude::*;
 
-use crate::basis::{bases_d1, combine};
+use crate::batch::MAX_DIM;
 use crate::curves::Curves;
 
 /// Relative accuracy each segment's length is refined to.
@@ -28,39 +29,44 @@ const GL_W: [f64; 4] = [
 ];
 
 /// One segment in its own parameter `u` in [0, 1]: `p(u) = H0 p0 + H1 d0 + H2 d1 + H3 p1`
-/// per coordinate, slopes scaled by the knot gap, so that `|dp/du| du = |p'(x)| dx`.
-struct Segment<'a> {
-    p: &'a [f64],
-    m: &'a [f64],
+/// per coordinate, slopes scaled by the knot gap, so that `|dp/du| du = |p'(x)| dx`; kept
+/// as the coefficients of `dp/du = a u² + b u + e` (the Hermite bases' derivatives
+/// gathered), one `[a, b, e]` per coordinate.
+struct Segment {
+    q: [[f64; 3]; MAX_DIM],
     h: f64,
-    k: usize,
     d: usize,
 }
 
-impl Segment<'_> {
-    fn new(curves: &Curves, s: usize, k: usize) -> Segment<'_> {
-        let x = curves.knots(s);
-        Segment {
-            p: curves.points(s),
-            m: curves.slopes(s),
-            h: x[k + 1] - x[k],
-            k,
-            d: curves.dim(),
+impl Segment {
+    fn new(curves: &Curves, s: usize, k: usize) -> Segment {
+        let (x, p, m, d) = (
+            curves.knots(s),
+            curves.points(s),
+            curves.slopes(s),
+            curves.dim(),
+        );
+        let h = x[k + 1] - x[k];
+        let mut q = [[0.0; 3]; MAX_DIM];
+        for (c, q) in q.iter_mut().enumerate().take(d) {
+            let (p0, p1) = (p[k * d + c], p[(k + 1) * d + c]);
+            let (d0, d1) = (h * m[k * d + c], h * m[(k + 1) * d + c]);
+            // H0' = 6u² - 6u, H1' = 3u² - 4u + 1, H2' = 3u² - 2u, H3' = 6u - 6u².
+            *q = [
+                6.0 * (p0 - p1) + 3.0 * (d0 + d1),
+                6.0 * (p1 - p0) - 4.0 * d0 - 2.0 * d1,
+                d0,
+            ];
         }
+        Segment { q, h, d }
     }
 
     /// `|dp/du|` at `u`.
+    #[inline]
     fn speed(&self, u: f64) -> f64 {
-        let (w, k, d, h) = (bases_d1(u), self.k, self.d, self.h);
         let mut sum = 0.0;
-        for c in 0..d {
-            let v = combine(
-                w,
-                self.p[k * d + c],
-                h * self.m[k * d + c],
-                h * self.m[(k + 1) * d + c],
-                self.p[(k + 1) * d + c],
-            );
+        for &[a, b, e] in &self.q[..self.d] {
+            let v = (a * u + b) * u + e;
             sum += v * v;
         }
         sum.sqrt()
@@ -89,18 +95,12 @@ impl Segment<'_> {
     }
 
     /// The zeros inside (0, 1) of each coordinate of `dp/du` (a quadratic), in order:
-    /// where `|dp/du|` can have a kink (in one dimension) or a cusp (every coordinate at once).
-    fn turns(&self) -> ([f64; 2 * crate::batch::MAX_DIM], usize) {
-        let (k, d, h) = (self.k, self.d, self.h);
-        let mut roots = [0.0; 2 * crate::batch::MAX_DIM];
+    /// where `|dp/du|` can have a kink (in one dimension) or a cusp (every coordinate at
+    /// once); cutting there keeps the refinement from stopping early near either.
+    fn turns(&self) -> ([f64; 2 * MAX_DIM], usize) {
+        let mut roots = [0.0; 2 * MAX_DIM];
         let mut n = 0;
-        for c in 0..d {
-            let (p0, p1) = (self.p[k * d + c], self.p[(k + 1) * d + c]);
-            let (d0, d1) = (h * self.m[k * d + c], h * self.m[(k + 1) * d + c]);
-            // dp/du = a u² + b u + e.
-            let a = 6.0 * (p0 - p1) + 3.0 * (d0 + d1);
-            let b = 6.0 * (p1 - p0) - 4.0 * d0 - 2.0 * d1;
-            let e = d0;
+        for &[a, b, e] in &self.q[..self.d] {
             let mut push = |u: f64| {
                 if u > 0.0 && u < 1.0 {
                     roots[n] = u;
@@ -140,7 +140,12 @@ impl Segment<'_> {
         let mut sum = 0.0;
         for &b in turns[..n].iter().filter(|&&t| t < u).chain([&u]) {
             if b > a {
-                sum += self.refine(a, b, self.rule(a, b), whole.abs(), 0);
+                let rough = if a == 0.0 && b == u {
+                    whole
+                } else {
+                    self.rule(a, b)
+                };
+                sum += self.refine(a, b, rough, whole.abs(), 0);
                 a = b;
             }
         }

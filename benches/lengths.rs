@@ -1,0 +1,63 @@
+//! Criterion benchmark: the arc length of every spline of the benchmark batch (100 000
+//! natural 2-D splines × 16 points, solved once beforehand), `Curves::lengths` against
+//! kurbo's `arclen` at accuracy 1e-9 on the same Béziers (`Curves::bezier_xy`), both with
+//! rayon over splines. Before timing, the two are compared (largest relative difference).
+//! `cargo bench --bench lengths`.
+
+#![expect(
+    missing_docs,
+    reason = "criterion_main! generates an undocumented main"
+)]
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use hermite::Curves;
+use kurbo::{CubicBez, ParamCurveArclen, Point};
+use rayon::prelude::*;
+use std::hint::black_box;
+
+/// The command's reproducible random batches.
+#[path = "../src/cli/random.rs"]
+#[allow(dead_code, reason = "the benchmark uses part of it")]
+mod random;
+
+const SPLINES: usize = 100_000;
+const POINTS: usize = 16;
+const ACCURACY: f64 = 1e-9;
+
+fn kurbo_lengths(curves: &Curves) -> Vec<f64> {
+    (0..curves.len())
+        .into_par_iter()
+        .with_min_len(64)
+        .map(|s| {
+            (0..curves.segments(s))
+                .map(|k| {
+                    let b = curves.bezier_xy(s, k).map(|p| Point::new(p[0], p[1]));
+                    CubicBez::new(b[0], b[1], b[2], b[3]).arclen(ACCURACY)
+                })
+                .sum()
+        })
+        .collect()
+}
+
+fn lengths(c: &mut Criterion) {
+    let curves = hermite::solve(random::uniform(2, SPLINES, POINTS, 1));
+    let (ours, theirs) = (curves.lengths(), kurbo_lengths(&curves));
+    let worst = ours
+        .iter()
+        .zip(&theirs)
+        .map(|(a, b)| ((a - b) / a).abs())
+        .fold(0.0, f64::max);
+    eprintln!("largest relative difference, hermite vs kurbo arclen({ACCURACY:e}): {worst:.2e}");
+    let mut g = c.benchmark_group("lengths");
+    g.sample_size(10);
+    g.bench_function("hermite Curves::lengths, 100k x 16 natural 2d", |b| {
+        b.iter(|| black_box(curves.lengths()));
+    });
+    g.bench_function("kurbo arclen(1e-9), 100k x 16 natural 2d", |b| {
+        b.iter(|| black_box(kurbo_lengths(&curves)));
+    });
+    g.finish();
+}
+
+criterion_group!(benches, lengths);
+criterion_main!(benches);

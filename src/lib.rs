@@ -42,6 +42,7 @@ mod error;
 pub mod gpu;
 pub mod io;
 mod knots;
+mod length;
 mod samples;
 mod sampling;
 mod solve;

@@ -317,7 +317,7 @@ fn baseline(path: &Path) -> Vec<Value> {
 /// Through the binary: the baseline's configuration is run again and every ratio compared.
 /// Whether a ratio holds within 35 % from one invocation to the next depends on the load of
 /// the machine running the tests, so the verdicts on a baseline twice as fast, and on
-/// itself, are tested on fixed figures in `src/cli/compare.rs`; here a margin of 99 % must
+/// itself, are tested on fixed figures in `src/cli/bench/compare.rs`; here a margin of 99 % must
 /// pass and a baseline a hundred times as fast must fail.
 #[test]
 fn compare_runs_the_baselines_configuration_and_judges_each_ratio() {

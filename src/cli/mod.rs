@@ -1,8 +1,9 @@
-//! The subcommands: `eval`, `render`, `check`, `bench`, `info`, `demo` (DESIGN.md §3). Everything
+//! The subcommands: `eval`, `lengths`, `render`, `check`, `bench`, `info`, `demo` (DESIGN.md §3). Everything
 //! that prints, reads the environment or parses arguments lives here, in the binary.
 
 mod bench;
 mod check;
+mod lengths;
 mod progress;
 mod render;
 mod report;
@@ -39,6 +40,8 @@ pub struct Cli {
 enum Command {
     /// Solve and sample the splines of INPUT (.json, .csv or .npy, or - for standard input).
     Eval(EvalArgs),
+    /// Write the arc length of every spline of INPUT, in f64.
+    Lengths(lengths::Options),
     /// Compare the GPU with the f64 CPU reference on a random batch, sampled per segment and
     /// at random parameters inside and outside the knots; exit 1 on mismatch.
     Check(check::Options),
@@ -76,6 +79,10 @@ struct EvalArgs {
     /// per spline, or PARAMS.npy (float64) with PARAMS.offsets.npy.
     #[arg(long, value_name = "PARAMS")]
     at: Option<PathBuf>,
+    /// Evaluate at arc length 0, D, 2D, ... along each spline and at its end (the final
+    /// knot), the parameters found on the CPU in f64 and written as for --at.
+    #[arg(long, value_name = "D", allow_negative_numbers = true)]
+    spacing: Option<f64>,
     /// With --at, outside an open spline's knots: extend (the end cubic continues), clamp
     /// (the end value) or nan. Periodic splines wrap.
     #[arg(long, value_enum)]
@@ -154,6 +161,7 @@ pub fn run(cli: Cli) -> ExitCode {
     progress::configure(cli.progress, cli.quiet);
     let result = match cli.command {
         Command::Eval(args) => eval(&args),
+        Command::Lengths(options) => lengths::run(&options),
         Command::Check(options) => check::check(&options),
         Command::Render(options) => render::run(&options),
         Command::Bench(options) => bench::run(&options),
@@ -269,16 +277,26 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
         args.samples.is_some(),
         args.tolerance.is_some(),
         args.at.is_some(),
+        args.spacing.is_some(),
     ];
     if given.iter().filter(|&&g| g).count() > 1 {
         return Err(Error::Invalid(
-            "--samples, --tolerance and --at exclude each other".into(),
+            "--samples, --tolerance, --at and --spacing exclude each other".into(),
         ));
     }
     if args.extrapolate.is_some() && args.at.is_none() {
         return Err(Error::Invalid("--extrapolate applies to --at only".into()));
     }
-    let sampling = match (&args.at, args.tolerance) {
+    if let Some(d) = args.spacing {
+        lengths::validate_spacing(d)?;
+    }
+    // With --spacing the parameters are found once the curves are solved; until then an
+    // empty list stands in, which writes the same files.
+    let mut sampling = match (&args.at, args.tolerance) {
+        (None, _) if args.spacing.is_some() => Sampling::at(
+            hermite::Parameters::new(Vec::new(), vec![0])?,
+            Extrapolate::Clamp,
+        ),
         (None, Some(t)) => Sampling::Tolerance(t),
         (None, None) => Sampling::per_segment(args.samples.unwrap_or(16)),
         (Some(params), _) => {
@@ -300,7 +318,7 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
     {
         return Err(Error::Invalid(
             "svg output writes the exact Bézier segments: --samples, --tolerance, --at, \
-             --derivatives and --precision do not apply"
+             --spacing, --derivatives and --precision do not apply"
                 .into(),
         ));
     }
@@ -318,6 +336,13 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
     let batch = hermite::io::read_input(&args.input, &defaults)?;
     step.set_message(format!("solving {} splines", batch.len()));
     let curves = hermite::solve(batch);
+    if let Some(d) = args.spacing.filter(|_| format != Format::Svg) {
+        step.set_message(format!(
+            "placing samples {} apart",
+            hermite::testing::shortest(d)
+        ));
+        sampling = Sampling::at(lengths::spacing_parameters(&curves, d)?, Extrapolate::Clamp);
+    }
     drop(step);
     if format == Format::Svg {
         hermite::io::write_svg(args.output.as_deref(), &curves)?;

@@ -1,13 +1,14 @@
 //! What the command, the tests and the benchmarks share besides the library: reproducible
 //! random batches ([`random`]); with the `cli` feature, the independent CPU picture drawn
 //! by tiny-skia ([`skia`]); the GPU internals the kernel benchmarks drive ([`gpu`]); and
-//! the copy and size check the command's benchmark shares with the evaluators. Hidden from
-//! the documentation: not part of the API.
+//! the copy, the size check and the shortest number format the command shares with the
+//! library. Hidden from the documentation: not part of the API.
 
 pub mod random;
 #[cfg(feature = "cli")]
 pub mod skia;
 
+pub use crate::error::shortest;
 pub use crate::samples::{ensure_fits, parallel_copy};
 
 /// The GPU path's internals that the kernel benchmarks drive directly: the eval kernel's

@@ -80,7 +80,7 @@ fn is_direct(path: &Path) -> bool {
 /// there is replaced, not followed, and a hard link's other names keep the old bytes; a
 /// regular file replaced keeps its permission bits.
 ///
-/// A destination that is not a regular file (see [`is_direct`]) is opened and written
+/// A destination that is not a regular file (see `is_direct`) is opened and written
 /// directly instead, appending (so that a regular file behind `/dev/stdout` opened for
 /// appending by a shell is not cut short), with no temporary file and no rename.
 pub struct AtomicFile {

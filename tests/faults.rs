@@ -330,3 +330,32 @@ fn demo_without_an_adapter_says_why_there_is_no_picture() {
     );
     assert!(!stdout.contains("3. The picture"), "{stdout}");
 }
+
+/// Drawing a picture past a 1 ns wait bound is a one-line error, not a hang: every wait of
+/// `render`, its picture's readback included, goes through the device's bounded read.
+#[test]
+fn render_past_its_wait_bound_is_an_error_not_a_hang() {
+    let Some(mut gpu) = common::gpu() else { return };
+    gpu.set_wait_bound(Duration::from_nanos(1));
+    let curves = solve(uniform(2, 4_000, 16, 5));
+    let (tx, rx) = mpsc::channel();
+    let worker = std::thread::spawn(move || {
+        let picture = hermite::gpu::render::Picture::DEFAULT;
+        let _ = tx.send(hermite::gpu::render::render(&gpu, &curves, &picture).map(|i| i.width));
+    });
+    let result = rx
+        .recv_timeout(Duration::from_secs(120))
+        .expect("render with a 1 ns wait bound hung for 2 minutes");
+    worker.join().expect("no panic");
+    match result {
+        Err(e @ Error::Gpu { .. }) => {
+            let m = e.to_string();
+            assert!(
+                m.contains("did not finish within 1ns") || m.contains("never completed"),
+                "{m}"
+            );
+            assert!(!m.contains('\n'), "{m:?}");
+        }
+        other => panic!("expected Err(Error::Gpu(..)) past a 1 ns bound, got {other:?}"),
+    }
+}

@@ -359,3 +359,45 @@ fn render_past_its_wait_bound_is_an_error_not_a_hang() {
         other => panic!("expected Err(Error::Gpu(..)) past a 1 ns bound, got {other:?}"),
     }
 }
+
+/// The draw's own readbacks are bounded too: with the samples evaluated under the default
+/// bound, each rasteriser's draw and picture readback past a 1 ns bound is a one-line
+/// error, not a hang (the tile rasteriser reads its counts back between passes).
+#[test]
+fn a_draw_past_its_wait_bound_is_an_error_not_a_hang() {
+    use hermite::gpu::render::{Canvas, FORMAT, Method, Renderer, Style, view_of};
+    let Some(mut gpu) = common::gpu() else { return };
+    let curves = solve(uniform(2, 4_000, 16, 5));
+    let size = [256, 256];
+    let view = view_of(&curves, size);
+    let resident = gpu
+        .evaluate_resident(&curves, &Sampling::PerSegment(16), Derivatives::None)
+        .expect("evaluated under the default bound");
+    let canvas = Canvas::new(&gpu, &curves, &resident.layout, size).expect("a canvas");
+    gpu.set_wait_bound(Duration::from_nanos(1));
+    for method in [Method::Triangles, Method::Tiles] {
+        let mut renderer = Renderer::new(gpu.device(), FORMAT).expect("a renderer");
+        renderer.set_method(method);
+        let (tx, rx) = mpsc::channel();
+        std::thread::scope(|scope| {
+            scope.spawn(|| {
+                let r = canvas.draw(&gpu, &renderer, &resident.points, &view, &Style::DEFAULT);
+                let _ = tx.send(r.map(|i| i.width));
+            });
+            let result = rx
+                .recv_timeout(Duration::from_secs(120))
+                .unwrap_or_else(|_| panic!("{method:?}: a draw past a 1 ns bound hung"));
+            match result {
+                Err(e @ Error::Gpu { .. }) => {
+                    let m = e.to_string();
+                    assert!(
+                        m.contains("did not finish within 1ns") || m.contains("never completed"),
+                        "{method:?}: {m}"
+                    );
+                    assert!(!m.contains('\n'), "{m:?}");
+                }
+                other => panic!("{method:?}: expected Err(Error::Gpu(..)), got {other:?}"),
+            }
+        });
+    }
+}

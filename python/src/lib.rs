@@ -16,8 +16,8 @@ use pyo3::types::{PyDict, PyList};
 use hermite::basis::combine;
 use hermite::cpu;
 use hermite::gpu::{Gpu, GpuOptions};
-use hermite::{Extrapolate, Parameters};
 use hermite::{Batch, Curves, Derivatives, End, Error, Knots, Layout, Samples, Sampling, Side};
+use hermite::{Extrapolate, Parameters};
 
 /// The library's one-line message as the Python exception that fits it.
 fn py_err(e: Error) -> PyErr {
@@ -812,40 +812,17 @@ impl Ragged {
             None => dict.set_item("t", py.None())?,
         }
         let arrays = derivatives.arrays();
-        let names = ["points", "derivatives", "second_derivatives"];
         if f64_out {
-            let outs: Vec<_> = (0..arrays)
-                .map(|_| PyArray2::<f64>::zeros(py, [len, dim], false))
-                .collect();
-            {
-                let mut rws: Vec<_> = outs.iter().map(|a| a.readwrite()).collect();
-                let mut slices = rws
-                    .iter_mut()
-                    .map(|r| r.as_slice_mut())
-                    .collect::<Result<Vec<_>, _>>()?
-                    .into_iter();
-                let p = slices.next().expect("points");
-                let (d1, d2) = (slices.next(), slices.next());
-                py.detach(|| cpu::reference_into(curves, &layout, p, d1, d2))
-                    .map_err(py_err)?;
-            }
-            for (name, a) in names.iter().zip(&outs) {
-                dict.set_item(*name, a)?;
-            }
+            fill_arrays::<f64>(py, &dict, arrays, [len, dim], |p, d1, d2| {
+                cpu::reference_into(curves, &layout, p, d1, d2)
+            })?;
         } else {
-            let outs: Vec<_> = (0..arrays)
-                .map(|_| PyArray2::<f32>::zeros(py, [len, dim], false))
-                .collect();
-            {
-                let mut rws: Vec<_> = outs.iter().map(|a| a.readwrite()).collect();
-                let mut slices = rws
-                    .iter_mut()
-                    .map(|r| r.as_slice_mut())
-                    .collect::<Result<Vec<_>, _>>()?
-                    .into_iter();
-                let p = slices.next().expect("points");
-                let (d1, d2) = (slices.next(), slices.next());
-                py.detach(|| match &gpu_samples {
+            fill_arrays::<f32>(
+                py,
+                &dict,
+                arrays,
+                [len, dim],
+                |p, d1, d2| match &gpu_samples {
                     Some(s) => {
                         p.copy_from_slice(&s.points);
                         if let (Some(o), Some(v)) = (d1, &s.derivatives) {
@@ -857,12 +834,8 @@ impl Ragged {
                         Ok(())
                     }
                     None => cpu::evaluate_into(curves, &layout, p, d1, d2),
-                })
-                .map_err(py_err)?;
-            }
-            for (name, a) in names.iter().zip(&outs) {
-                dict.set_item(*name, a)?;
-            }
+                },
+            )?;
         }
         dict.set_item(
             "backend",
@@ -973,5 +946,37 @@ fn _hermite(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(curves, m)?)?;
     m.add_function(wrap_pyfunction!(adapters, m)?)?;
     m.add("F32_TOLERANCE", hermite::check::F32_TOLERANCE)?;
+    Ok(())
+}
+
+/// Makes `arrays` fresh `(len, dim)` NumPy arrays of `T` (points, then the derivatives),
+/// lets `fill` write them once with the GIL released, and sets each in `dict` under its name.
+fn fill_arrays<T: numpy::Element + Send>(
+    py: Python<'_>,
+    dict: &Bound<'_, PyDict>,
+    arrays: usize,
+    [len, dim]: [usize; 2],
+    fill: impl Send + FnOnce(&mut [T], Option<&mut [T]>, Option<&mut [T]>) -> hermite::Result<()>,
+) -> PyResult<()> {
+    let outs: Vec<_> = (0..arrays)
+        .map(|_| PyArray2::<T>::zeros(py, [len, dim], false))
+        .collect();
+    {
+        let mut rws: Vec<_> = outs.iter().map(|a| a.readwrite()).collect();
+        let mut slices = rws
+            .iter_mut()
+            .map(|r| r.as_slice_mut())
+            .collect::<Result<Vec<_>, _>>()?
+            .into_iter();
+        let p = slices.next().expect("points");
+        let (d1, d2) = (slices.next(), slices.next());
+        py.detach(|| fill(p, d1, d2)).map_err(py_err)?;
+    }
+    for (name, a) in ["points", "derivatives", "second_derivatives"]
+        .iter()
+        .zip(&outs)
+    {
+        dict.set_item(*name, a)?;
+    }
     Ok(())
 }

@@ -43,26 +43,9 @@ pub fn place_shader(dim: usize) -> String {
     prelude(dim) + &format!("fn vdot(a: Vec, b: Vec) -> f32 {{ return {dot}; }}\n\n") + PLACE
 }
 
-/// Sample `i`'s value and the derivatives asked for (`DERIVATIVES`), `ELEMENTS` stores an
-/// array: what every kernel writes, into the `points`, `derivatives` and
-/// `second_derivatives` bindings each declares.
-const STORE: &str = "fn store(i: u32, value: Vec, derivative: Vec, second: Vec) {
-    for (var c = 0u; c < ELEMENTS; c++) {
-        points[i * ELEMENTS + c] = element(value, c);
-    }
-    if DERIVATIVES >= 1u {
-        for (var c = 0u; c < ELEMENTS; c++) {
-            derivatives[i * ELEMENTS + c] = element(derivative, c);
-        }
-    }
-    if DERIVATIVES >= 2u {
-        for (var c = 0u; c < ELEMENTS; c++) {
-            second_derivatives[i * ELEMENTS + c] = element(second, c);
-        }
-    }
-}
-
-";
+/// `store`, what every kernel writes a sample with (`shaders/shared/store.wgsl`), the
+/// prelude's last piece.
+const STORE: &str = include_str!("../../shaders/shared/store.wgsl");
 
 fn prelude(dim: usize) -> String {
     let (vec, element, elements, pick) = match dim {

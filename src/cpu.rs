@@ -17,16 +17,10 @@ pub const CHUNK_SAMPLES: usize = 1 << 22;
 /// Samples every spline of `curves` with the fast f32 path.
 pub fn evaluate(curves: &Curves, sampling: &Sampling, derivatives: Derivatives) -> Result<Samples> {
     curves.check_f32()?;
-    let mut out = Samples::zeroed(Layout::new(curves, sampling, derivatives)?)?;
-    let Samples {
-        layout,
-        points,
-        derivatives,
-        second_derivatives,
-    } = &mut out;
-    let d2 = second_derivatives.as_deref_mut();
-    evaluate_into(curves, layout, points, derivatives.as_deref_mut(), d2)?;
-    Ok(out)
+    filled(
+        Layout::new(curves, sampling, derivatives)?,
+        |layout, out| evaluate_window(curves, layout, 0, &layout.offsets, out),
+    )
 }
 
 /// The fast f32 path into memory the caller owns, laid out by `layout` (made for these
@@ -42,17 +36,7 @@ pub fn evaluate_into(
     second_derivatives: Option<&mut [f32]>,
 ) -> Result<()> {
     curves.check_f32()?;
-    layout.check_matches(curves)?;
-    layout.check_arrays(
-        points.len(),
-        derivatives.as_ref().map(|d| d.len()),
-        second_derivatives.as_ref().map(|d| d.len()),
-    )?;
-    let out = Out {
-        points,
-        derivatives,
-        second_derivatives,
-    };
+    let out = Out::checked(curves, layout, points, derivatives, second_derivatives)?;
     evaluate_window(curves, layout, 0, &layout.offsets, out);
     Ok(())
 }
@@ -62,6 +46,52 @@ struct Out<'a, T> {
     points: &'a mut [T],
     derivatives: Option<&'a mut [T]>,
     second_derivatives: Option<&'a mut [T]>,
+}
+
+impl<'a, T> Out<'a, T> {
+    /// The caller's arrays for the samples of `layout`, refused unless the layout is made
+    /// for `curves` and each array holds exactly `layout.floats()` values.
+    fn checked(
+        curves: &Curves,
+        layout: &Layout,
+        points: &'a mut [T],
+        derivatives: Option<&'a mut [T]>,
+        second_derivatives: Option<&'a mut [T]>,
+    ) -> Result<Self> {
+        layout.check_matches(curves)?;
+        layout.check_arrays(
+            points.len(),
+            derivatives.as_deref().map(<[T]>::len),
+            second_derivatives.as_deref().map(<[T]>::len),
+        )?;
+        Ok(Out {
+            points,
+            derivatives,
+            second_derivatives,
+        })
+    }
+}
+
+/// Zeroed samples for `layout` (made for the curves `fill` samples), filled by `fill`:
+/// what [`evaluate`] and the reference share.
+fn filled<T: Copy + Default>(
+    layout: Layout,
+    fill: impl FnOnce(&Layout, Out<'_, T>),
+) -> Result<Samples<T>> {
+    let mut samples = Samples::<T>::zeroed(layout)?;
+    let Samples {
+        layout,
+        points,
+        derivatives,
+        second_derivatives,
+    } = &mut samples;
+    let out = Out {
+        points,
+        derivatives: derivatives.as_deref_mut(),
+        second_derivatives: second_derivatives.as_deref_mut(),
+    };
+    fill(layout, out);
+    Ok(samples)
 }
 
 /// The fast f32 path over splines `first..first + offsets.len() - 1`, laid out by
@@ -200,16 +230,7 @@ pub fn reference(
 /// The f64 reference laid out by `layout`, a layout already made for `curves` (so that a
 /// tolerance placement is not made again).
 pub(crate) fn reference_in(curves: &Curves, layout: Layout) -> Result<Samples<f64>> {
-    let mut out = Samples::<f64>::zeroed(layout)?;
-    let Samples {
-        layout,
-        points,
-        derivatives,
-        second_derivatives,
-    } = &mut out;
-    let d2 = second_derivatives.as_deref_mut();
-    reference_into(curves, layout, points, derivatives.as_deref_mut(), d2)?;
-    Ok(out)
+    filled(layout, |layout, out| fill_reference(curves, layout, out))
 }
 
 /// The f64 reference into memory the caller owns, laid out by `layout` (made for these
@@ -222,17 +243,13 @@ pub fn reference_into(
     derivatives: Option<&mut [f64]>,
     second_derivatives: Option<&mut [f64]>,
 ) -> Result<()> {
-    layout.check_matches(curves)?;
-    layout.check_arrays(
-        points.len(),
-        derivatives.as_ref().map(|d| d.len()),
-        second_derivatives.as_ref().map(|d| d.len()),
-    )?;
-    let o = Out {
-        points,
-        derivatives,
-        second_derivatives,
-    };
+    let out = Out::checked(curves, layout, points, derivatives, second_derivatives)?;
+    fill_reference(curves, layout, out);
+    Ok(())
+}
+
+/// The f64 reference of every spline of `curves` into `o`, laid out by `layout`.
+fn fill_reference(curves: &Curves, layout: &Layout, o: Out<'_, f64>) {
     match &layout.sampling {
         Sampling::PerSegment(per) => {
             let per = *per as usize;
@@ -245,7 +262,6 @@ pub fn reference_into(
             crate::with_dim!(curves.dim(), D => at::<D, f64>(curves, layout, 0, offsets, o, |v| v));
         }
     }
-    Ok(())
 }
 
 /// One segment's control data in f64: end points, end slopes, and knot spacing `h`.

@@ -4,7 +4,7 @@
 //! `cargo run --release --example render [OUT.png]` (default `render-example.png`).
 
 use hermite::gpu::Gpu;
-use hermite::gpu::render::{Draw, Renderer, Spans, Style, View, sampling_for};
+use hermite::gpu::render::{Draw, Renderer, RendererOptions, Spans, Style, View, sampling_for};
 use hermite::{Batch, Derivatives, End, Error, Knots};
 
 fn main() -> Result<(), Error> {
@@ -56,7 +56,7 @@ fn main() -> Result<(), Error> {
         usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
         view_formats: &[],
     });
-    let renderer = Renderer::new(device, format)?;
+    let renderer = Renderer::new(device, format, &RendererOptions::DEFAULT)?;
     let spans = Spans::new(device, &curves, &resident.layout)?;
     let mut encoder = device.create_command_encoder(&Default::default());
     let target = texture.create_view(&Default::default());

@@ -66,8 +66,8 @@ fn eight_threads_share_one_gpu() {
 /// race between one thread's wait and another's map callbacks shows here).
 #[test]
 fn eight_threads_share_one_gpu_with_many_chunks_each() {
-    let Some(mut gpu) = common::gpu() else { return };
-    gpu.set_max_chunk_bytes(Some(3001));
+    let Some(gpu) = common::gpu() else { return };
+    let gpu = common::capped(&gpu, Some(3001));
     eight_threads(&gpu, 24, "3 KB chunks");
 }
 

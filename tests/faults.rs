@@ -67,8 +67,8 @@ fn validation_error_is_an_error_and_the_gpu_stays_usable() {
 /// the 1 ns wait may then succeed. Up to three tries allow for a device that is quick.
 #[test]
 fn wait_past_its_bound_is_an_error_not_a_hang() {
-    let Some(mut gpu) = common::gpu() else { return };
-    gpu.set_wait_bound(Duration::from_nanos(1));
+    let Some(gpu) = common::gpu() else { return };
+    let mut gpu = common::bounded(&gpu, Duration::from_nanos(1));
     let curves = std::sync::Arc::new(solve(uniform(1, 34_000, 16, 5)));
     let mut outcomes = Vec::new();
     for attempt in 0..3 {
@@ -110,8 +110,8 @@ fn wait_past_its_bound_is_an_error_not_a_hang() {
     // A fresh device evaluates fine.
     let fresh = Gpu::new().expect("a fresh Gpu after the timeout");
     evaluates_correctly(&fresh, "a fresh Gpu after a timed-out wait");
-    // The timed-out one, given its default bound back, evaluates fine too.
-    gpu.set_wait_bound(hermite::gpu::DEFAULT_WAIT_BOUND);
+    // The timed-out one's device, given the default bound back, evaluates fine too.
+    let gpu = common::bounded(&gpu, hermite::gpu::DEFAULT_WAIT_BOUND);
     evaluates_correctly(&gpu, "the timed-out Gpu with its default bound back");
 }
 
@@ -271,7 +271,7 @@ fn interrupted_run_leaves_no_file() {
 #[test]
 fn backend_auto_takes_a_hardware_gpu_or_the_cpu() {
     let options = hermite::gpu::GpuOptions::from_env().unwrap();
-    let (adapters, _) = options.adapter.list();
+    let (adapters, _) = options.adapter().list();
     let hardware = adapters.iter().find(|a| hermite::gpu::is_hardware(a));
     if std::env::var("HERMITE_REQUIRE_GPU").is_ok_and(|v| v == "1") {
         assert!(
@@ -335,8 +335,8 @@ fn demo_without_an_adapter_says_why_there_is_no_picture() {
 /// `render`, its picture's readback included, goes through the device's bounded read.
 #[test]
 fn render_past_its_wait_bound_is_an_error_not_a_hang() {
-    let Some(mut gpu) = common::gpu() else { return };
-    gpu.set_wait_bound(Duration::from_nanos(1));
+    let Some(gpu) = common::gpu() else { return };
+    let gpu = common::bounded(&gpu, Duration::from_nanos(1));
     let curves = solve(uniform(2, 4_000, 16, 5));
     let (tx, rx) = mpsc::channel();
     let worker = std::thread::spawn(move || {
@@ -365,8 +365,8 @@ fn render_past_its_wait_bound_is_an_error_not_a_hang() {
 /// error, not a hang (the tile rasteriser reads its counts back between passes).
 #[test]
 fn a_draw_past_its_wait_bound_is_an_error_not_a_hang() {
-    use hermite::gpu::render::{Canvas, FORMAT, Method, Renderer, Style, view_of};
-    let Some(mut gpu) = common::gpu() else { return };
+    use hermite::gpu::render::{Canvas, FORMAT, Method, Renderer, RendererOptions, Style, view_of};
+    let Some(gpu) = common::gpu() else { return };
     let curves = solve(uniform(2, 4_000, 16, 5));
     let size = [256, 256];
     let view = view_of(&curves, size);
@@ -374,10 +374,10 @@ fn a_draw_past_its_wait_bound_is_an_error_not_a_hang() {
         .evaluate_resident(&curves, &Sampling::PerSegment(16), Derivatives::None)
         .expect("evaluated under the default bound");
     let canvas = Canvas::new(&gpu, &curves, &resident.layout, size).expect("a canvas");
-    gpu.set_wait_bound(Duration::from_nanos(1));
+    let gpu = common::bounded(&gpu, Duration::from_nanos(1));
     for method in [Method::Triangles, Method::Tiles] {
-        let mut renderer = Renderer::new(gpu.device(), FORMAT).expect("a renderer");
-        renderer.set_method(method);
+        let options = RendererOptions::DEFAULT.with_method(method);
+        let renderer = Renderer::new(gpu.device(), FORMAT, &options).expect("a renderer");
         let (tx, rx) = mpsc::channel();
         std::thread::scope(|scope| {
             scope.spawn(|| {

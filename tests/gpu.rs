@@ -9,7 +9,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use common::random::{Rng, mixed, uniform};
 use hermite::check::F32_TOLERANCE;
-use hermite::gpu::{Gpu, Shape, Transfer};
+use hermite::gpu::{Gpu, GpuOptions, Shape, Transfer};
 use hermite::{
     Batch, ChunkOut, Curves, Derivatives, End, Error, Knots, Samples, Sampling, cpu, solve,
 };
@@ -23,13 +23,7 @@ const SAMPLE_COUNTS: [u32; 4] = [1, 2, 7, 64];
 /// Evaluates on the GPU in every configuration (both kernel shapes, each over both memory
 /// paths) and checks each result against the reference and the CPU path; returns the
 /// result of the adapter's own configuration.
-fn check(
-    gpu: &mut Gpu,
-    curves: &Curves,
-    per: u32,
-    derivatives: Derivatives,
-    what: &str,
-) -> Samples {
+fn check(gpu: &Gpu, curves: &Curves, per: u32, derivatives: Derivatives, what: &str) -> Samples {
     let sampling = Sampling::PerSegment(per);
     let fast = cpu::evaluate(curves, &sampling, derivatives).unwrap();
     let own = (gpu.shape(), gpu.transfer());
@@ -71,7 +65,7 @@ fn adapter_is_named() {
 /// The five-point example (DESIGN.md §1): p(0.5) = (0.433036, 1.09375).
 #[test]
 fn five_point_example_known_answer() {
-    let Some(mut gpu) = common::gpu() else { return };
+    let Some(gpu) = common::gpu() else { return };
     let mut batch = Batch::new(2).unwrap();
     batch
         .push(
@@ -81,13 +75,7 @@ fn five_point_example_known_answer() {
         )
         .unwrap();
     let curves = solve(batch);
-    let samples = check(
-        &mut gpu,
-        &curves,
-        2,
-        Derivatives::Second,
-        "five-point example",
-    );
+    let samples = check(&gpu, &curves, 2, Derivatives::Second, "five-point example");
     assert_eq!(samples.layout.offsets, [0, 9]);
     let p = &samples.points[2..4];
     assert!((f64::from(p[0]) - 0.433036).abs() < 1e-5, "p(0.5) = {p:?}");
@@ -129,7 +117,7 @@ fn read_back(gpu: &Gpu, buffer: &wgpu::Buffer, floats: usize) -> Vec<f32> {
 /// serve as storage and as vertex input.
 #[test]
 fn resident_samples_are_the_read_back_ones() {
-    let Some(mut gpu) = common::gpu() else { return };
+    let Some(gpu) = common::gpu() else { return };
     let curves = solve(mixed(2, 40, 900));
     let mut rng = Rng::new(3);
     let lists: Vec<Vec<f64>> = (0..curves.len())
@@ -146,8 +134,8 @@ fn resident_samples_are_the_read_back_ones() {
         (at, Derivatives::First),
     ] {
         for chunk in [None, Some(4099)] {
-            gpu.set_max_chunk_bytes(chunk);
-            common::for_each_configuration(&mut gpu, |gpu, config| {
+            let gpu = common::capped(&gpu, chunk);
+            common::for_each_configuration(&gpu, |gpu, config| {
                 let what = format!("{config}, chunks {chunk:?}, {:?}", sampling);
                 let want = gpu.evaluate(&curves, &sampling, derivatives).unwrap();
                 let got = gpu
@@ -176,7 +164,6 @@ fn resident_samples_are_the_read_back_ones() {
             });
         }
     }
-    gpu.set_max_chunk_bytes(None);
 }
 
 /// `evaluate_resident_into` evaluates moved curves into the buffers made for the first
@@ -216,7 +203,7 @@ fn resident_buffers_are_evaluated_again() {
 /// and on the CPU path, under a check whose derivative scale does not include the points.
 #[test]
 fn close_points_far_from_zero_keep_their_derivatives() {
-    let Some(mut gpu) = common::gpu() else { return };
+    let Some(gpu) = common::gpu() else { return };
     let mut rng = Rng::new(0);
     let mut x: Vec<f64> = (0..100).map(|_| rng.uniform(0.0, 1.0)).collect();
     x.sort_by(f64::total_cmp);
@@ -254,7 +241,7 @@ fn close_points_far_from_zero_keep_their_derivatives() {
         let fast = cpu::evaluate(&curves, &sampling, Derivatives::First).unwrap();
         worst(&fast, "cpu");
         assert_matches_reference(&curves, &fast, "cpu, small dx");
-        common::for_each_configuration(&mut gpu, |gpu, config| {
+        common::for_each_configuration(&gpu, |gpu, config| {
             let samples = gpu
                 .evaluate(&curves, &sampling, Derivatives::First)
                 .unwrap();
@@ -268,7 +255,7 @@ fn close_points_far_from_zero_keep_their_derivatives() {
 /// GPU against the reference, every dimension, both kernel shapes and memory paths.
 #[test]
 fn every_slope_rule_on_the_gpu() {
-    let Some(mut gpu) = common::gpu() else { return };
+    let Some(gpu) = common::gpu() else { return };
     for dim in 1..=4 {
         let batch = common::random::rules(dim, 64, 300 + dim as u64);
         let names: std::collections::HashSet<&str> =
@@ -277,7 +264,7 @@ fn every_slope_rule_on_the_gpu() {
         let curves = solve(batch);
         for per in [1, 7, 32] {
             check(
-                &mut gpu,
+                &gpu,
                 &curves,
                 per,
                 Derivatives::Second,
@@ -291,7 +278,7 @@ fn every_slope_rule_on_the_gpu() {
 /// hold every one of the 24 combinations twice, in every dimension.
 #[test]
 fn every_end_condition_knot_spacing_and_dimension() {
-    let Some(mut gpu) = common::gpu() else { return };
+    let Some(gpu) = common::gpu() else { return };
     for dim in 1..=4 {
         let batch = mixed(dim, 48, 100 + dim as u64);
         let mut seen = std::collections::HashSet::new();
@@ -302,7 +289,7 @@ fn every_end_condition_knot_spacing_and_dimension() {
         let curves = solve(batch);
         for per in SAMPLE_COUNTS {
             check(
-                &mut gpu,
+                &gpu,
                 &curves,
                 per,
                 Derivatives::Second,
@@ -310,7 +297,7 @@ fn every_end_condition_knot_spacing_and_dimension() {
             );
         }
         check(
-            &mut gpu,
+            &gpu,
             &curves,
             5,
             Derivatives::None,
@@ -368,7 +355,7 @@ fn with_segments(dim: usize, total: usize, shape: usize, seed: u64) -> Curves {
 /// The kernel tiles 64 segments per workgroup: 1, 63, 64, 65, 127, 128, 129 segments.
 #[test]
 fn sizes_around_the_workgroup_tile() {
-    let Some(mut gpu) = common::gpu() else { return };
+    let Some(gpu) = common::gpu() else { return };
     let mut case = 0;
     for total in [1, 63, 64, 65, 127, 128, 129] {
         for shape in 0..3 {
@@ -376,11 +363,11 @@ fn sizes_around_the_workgroup_tile() {
             let curves = with_segments(dim, total, shape, 1000 + case as u64);
             for per in SAMPLE_COUNTS {
                 let what = format!("{total} segments, shape {shape}, dim {dim}, S = {per}");
-                let samples = check(&mut gpu, &curves, per, Derivatives::Second, &what);
+                let samples = check(&gpu, &curves, per, Derivatives::Second, &what);
                 assert_eq!(samples.len(), total * per as usize + curves.len(), "{what}");
             }
             check(
-                &mut gpu,
+                &gpu,
                 &curves,
                 3,
                 Derivatives::None,
@@ -407,7 +394,7 @@ fn smallest_chunk(dim: usize, per: u32) -> u64 {
 /// out exactly as the CPU path's and within tolerance of the reference.
 #[test]
 fn chunk_boundaries_inside_splines() {
-    let Some(mut gpu) = common::gpu() else { return };
+    let Some(gpu) = common::gpu() else { return };
     for dim in 1..=4 {
         let curves = solve(mixed(dim, 14, 200 + dim as u64));
         for per in SAMPLE_COUNTS {
@@ -421,8 +408,8 @@ fn chunk_boundaries_inside_splines() {
                 65_537,
             ] {
                 let what = format!("dim {dim}, S = {per}, chunks of at most {bytes} bytes");
-                gpu.set_max_chunk_bytes(Some(bytes));
-                let samples = check(&mut gpu, &curves, per, Derivatives::Second, &what);
+                let gpu = common::capped(&gpu, Some(bytes));
+                let samples = check(&gpu, &curves, per, Derivatives::Second, &what);
                 // The chunks as evaluate_chunks hands them over: contiguous, in order,
                 // within the limit, and (for small limits) starting inside splines.
                 let (mut next, mut inside) = (0, 0);
@@ -464,22 +451,29 @@ fn chunk_boundaries_inside_splines() {
             }
         }
     }
-    gpu.set_max_chunk_bytes(None);
 }
 
 /// Chunk limits below one segment's needs are refused with an error, never a panic, and
 /// limits at or above them give correct results.
 #[test]
 fn tiny_chunk_limits_are_refused_or_work_never_panic() {
-    let Some(mut gpu) = common::gpu() else { return };
+    let Some(gpu) = common::gpu() else { return };
     let mut panics = Vec::new();
     let mut refused_above_output = Vec::new();
     for dim in 1..=4 {
         let curves = solve(uniform(dim, 2, 5, 300 + dim as u64));
         for per in [1, 2, 7] {
             for bytes in (0..=8).chain((12..=100).step_by(4)).chain([69, 71, 73]) {
-                gpu.set_max_chunk_bytes(Some(bytes));
                 let what = format!("dim {dim}, S = {per}, chunks of at most {bytes} bytes");
+                let options = match gpu.options().with_max_chunk_bytes(bytes) {
+                    Ok(options) => options,
+                    Err(Error::Invalid(m)) if bytes == 0 => {
+                        assert!(!m.is_empty() && !m.contains('\n'), "{what}: {m:?}");
+                        continue;
+                    }
+                    Err(e) => panic!("{what}: refused when built: {e:?}"),
+                };
+                let gpu = gpu.share(&options).unwrap();
                 match catch_unwind(AssertUnwindSafe(|| {
                     gpu.evaluate(&curves, &Sampling::PerSegment(per), Derivatives::First)
                 })) {
@@ -507,7 +501,6 @@ fn tiny_chunk_limits_are_refused_or_work_never_panic() {
             }
         }
     }
-    gpu.set_max_chunk_bytes(None);
     if !refused_above_output.is_empty() {
         eprintln!(
             "note: {} limits that hold one segment's output and nodes were refused (the basis \
@@ -529,13 +522,13 @@ fn tiny_chunk_limits_are_refused_or_work_never_panic() {
 /// On an adapter with larger bindings the chunk limit is set to lavapipe's.
 #[test]
 fn batch_larger_than_three_storage_bindings() {
-    let Some(mut gpu) = common::gpu() else { return };
+    let Some(gpu) = common::gpu() else { return };
     const LAVAPIPE_BINDING: u64 = 128 << 20;
     let binding = gpu
         .limits()
         .max_storage_buffer_binding_size
         .min(gpu.limits().max_buffer_size);
-    gpu.set_max_chunk_bytes(Some(LAVAPIPE_BINDING.min(binding)));
+    let gpu = common::capped(&gpu, Some(LAVAPIPE_BINDING.min(binding)));
     let t = std::time::Instant::now();
     let curves = solve(uniform(2, 115_000, 16, 42));
     let per = 32;
@@ -574,13 +567,17 @@ fn batch_larger_than_three_storage_bindings() {
     );
     // The other kernel shape over the staging path (what discrete GPUs take), through
     // `evaluate`, agrees with the CPU path as well.
-    let (own, own_transfer) = (gpu.shape(), gpu.transfer());
-    gpu.set_shape(if own == Shape::Lanes {
+    let own = gpu.shape();
+    let other = if own == Shape::Lanes {
         Shape::Tiles
     } else {
         Shape::Lanes
-    });
-    gpu.set_transfer(Transfer::Staging).unwrap();
+    };
+    let options = gpu
+        .options()
+        .with_shape(other)
+        .with_transfer(Transfer::Staging);
+    let gpu = gpu.share(&options).unwrap();
     drop(samples);
     let other = gpu
         .evaluate(&curves, &sampling, Derivatives::First)
@@ -595,7 +592,6 @@ fn batch_larger_than_three_storage_bindings() {
             gpu.shape()
         ),
     );
-    gpu.set_transfer(own_transfer).unwrap();
     eprintln!(
         "{} samples in {} chunks ({own:?} kernel): solve + GPU {:.2} s, total {:.2} s",
         other.len(),
@@ -725,7 +721,7 @@ fn a_callers_device_evaluates_over_staging() {
         .expect("the adapter the tests use");
     let (device, queue) =
         pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).unwrap();
-    let gpu = Gpu::from_device(device.clone(), queue.clone()).unwrap();
+    let gpu = Gpu::from_device(device.clone(), queue.clone(), &GpuOptions::DEFAULT).unwrap();
     assert_eq!(gpu.transfer(), Transfer::Staging, "{}", gpu.describe());
     let curves = solve(mixed(3, 30, 77));
     let samples = gpu
@@ -775,7 +771,7 @@ fn parameters_for(curves: &Curves, seed: u64) -> Parameters {
 /// one chunk and in many (a limit of 4 KiB per binding).
 #[test]
 fn at_given_parameters_every_mode_and_configuration() {
-    let Some(mut gpu) = common::gpu() else { return };
+    let Some(gpu) = common::gpu() else { return };
     for dim in 1..=4 {
         let curves = solve(mixed(dim, 48, 700 + dim as u64));
         let parameters = parameters_for(&curves, dim as u64);
@@ -785,8 +781,8 @@ fn at_given_parameters_every_mode_and_configuration() {
             let fast = cpu::evaluate(&curves, &sampling, Derivatives::Second).unwrap();
             assert_matches_reference(&curves, &fast, &format!("{what}, cpu"));
             for cap in [None, Some(4096)] {
-                gpu.set_max_chunk_bytes(cap);
-                common::for_each_configuration(&mut gpu, |gpu, config| {
+                let gpu = common::capped(&gpu, cap);
+                common::for_each_configuration(&gpu, |gpu, config| {
                     let what = format!("{what}, {config}, chunk limit {cap:?}");
                     let mut chunks = 0;
                     let mut count = |_: &ChunkOut<'_>| {
@@ -805,7 +801,6 @@ fn at_given_parameters_every_mode_and_configuration() {
                     assert_agree(&curves, &got, &fast, F32_TOLERANCE, &what);
                 });
             }
-            gpu.set_max_chunk_bytes(None);
         }
     }
 }
@@ -859,14 +854,13 @@ fn count_gaps(device: &hermite::Layout, host: &hermite::Layout) -> [usize; 3] {
 /// output into many windows.
 #[test]
 fn tolerance_placed_on_the_device() {
-    let Some(mut gpu) = common::gpu() else { return };
+    let Some(gpu) = common::gpu() else { return };
     let mut gaps = [0; 3];
     for (what, batch, tolerances) in common::tolerance_cases() {
         let curves = solve(batch);
         for t in tolerances {
             let what = format!("{what}, T = {t:e}");
             let sampling = Sampling::Tolerance(t);
-            gpu.set_max_chunk_bytes(None);
             let got = gpu
                 .evaluate(&curves, &sampling, Derivatives::Second)
                 .unwrap();
@@ -884,7 +878,7 @@ fn tolerance_placed_on_the_device() {
                 "{what}: counts apart from the CPU's: {g:?}"
             );
             (0..3).for_each(|i| gaps[i] += g[i]);
-            gpu.set_max_chunk_bytes(Some(4096));
+            let gpu = common::capped(&gpu, Some(4096));
             let cut = gpu
                 .evaluate(&curves, &sampling, Derivatives::Second)
                 .unwrap();
@@ -897,7 +891,6 @@ fn tolerance_placed_on_the_device() {
             );
         }
     }
-    gpu.set_max_chunk_bytes(None);
     eprintln!(
         "device counts against the CPU's: {} equal, {} one apart, {} further",
         gaps[0], gaps[1], gaps[2]
@@ -976,13 +969,13 @@ fn tolerance_too_fine_for_the_device() {
 /// lanes gave way to tiles past 16 384 samples a segment.
 #[test]
 fn long_invocations_are_not_cut_short() {
-    let Some(mut gpu) = common::gpu() else { return };
+    let Some(gpu) = common::gpu() else { return };
     let curves = solve(uniform(2, 1, 5, 12));
     let ts: Vec<f64> = (0..200_000)
         .map(|i| 4.0 * f64::from(i) / 200_000.0)
         .collect();
     let sampling = Sampling::at(Parameters::from_lists(&[ts]).unwrap(), Extrapolate::Extend);
-    common::for_each_configuration(&mut gpu, |gpu, config| {
+    common::for_each_configuration(&gpu, |gpu, config| {
         let got = gpu.evaluate(&curves, &sampling, Derivatives::None).unwrap();
         assert_matches_reference(&curves, &got, &format!("200 000 parameters, {config}"));
         let got = gpu
@@ -1096,7 +1089,7 @@ fn tolerance_on_the_device_through_the_command_line() {
 /// within 1e-5 of the size of the terms of the cubic in u (their sum cancels).
 #[test]
 fn at_far_outside_the_knots_every_dimension() {
-    let Some(mut gpu) = common::gpu() else { return };
+    let Some(gpu) = common::gpu() else { return };
     let far = [1e2, 1e5, 1e8, 1e10, 1e11, 1e12, 3e12, 5e12, 1e13];
     for dim in 1..=4 {
         let curves = solve(mixed(dim, 24, 900 + dim as u64));
@@ -1131,7 +1124,7 @@ fn at_far_outside_the_knots_every_dimension() {
             }
         }
         let mut finite = 0;
-        common::for_each_configuration(&mut gpu, |gpu, config| {
+        common::for_each_configuration(&gpu, |gpu, config| {
             let got = gpu
                 .evaluate(&curves, &sampling, Derivatives::Second)
                 .unwrap();

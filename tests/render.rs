@@ -59,8 +59,8 @@ fn compare(gpu: &Gpu, curves: &Curves, picture: &Picture, what: &str) {
 
 fn compare_one(gpu: &Gpu, curves: &Curves, picture: &Picture, what: &str) {
     let image = render::render(gpu, curves, picture).unwrap_or_else(|e| panic!("{what}: {e}"));
-    let view = render::view_of(curves, picture.size);
-    let reference = skia::draw(curves, &view, &picture.style, 1);
+    let view = render::view_of(curves, picture.size());
+    let reference = skia::draw(curves, &view, picture.style(), 1);
     let (bad, stroked) = difference(&image, &reference);
     let ink = |d: &[u8]| d.iter().map(|&v| 255.0 - f64::from(v)).sum::<f64>();
     let ratio = ink(&image.rgba) / ink(reference.data());
@@ -215,7 +215,7 @@ fn graphs_of_one_dimensional_splines_match_tiny_skia() {
 /// tiny-skia's.
 #[test]
 fn tiles_in_chunks_bands_and_slices_match_one_pass_and_tiny_skia() {
-    let Some(mut gpu) = common::gpu() else { return };
+    let Some(gpu) = common::gpu() else { return };
     let curves = hermite::solve(common::random::uniform(2, 800, 16, 7));
     let picture = Picture::DEFAULT
         .with_size([400, 400])
@@ -223,9 +223,7 @@ fn tiles_in_chunks_bands_and_slices_match_one_pass_and_tiny_skia() {
         .unwrap()
         .with_method(Method::Tiles);
     let whole = render::render(&gpu, &curves, &picture).unwrap();
-    gpu.set_max_chunk_bytes(Some(1 << 20));
-    let parts = render::render(&gpu, &curves, &picture).unwrap();
-    gpu.set_max_chunk_bytes(None);
+    let parts = render::render(&common::capped(&gpu, Some(1 << 20)), &curves, &picture).unwrap();
     let differ = whole
         .rgba
         .chunks_exact(4)
@@ -237,10 +235,13 @@ fn tiles_in_chunks_bands_and_slices_match_one_pass_and_tiny_skia() {
         differ * 1000 < whole.rgba.len() / 4,
         "{differ} pixels differ"
     );
-    let mut skia = picture.clone();
-    skia.sampling = None;
+    // The same picture sampled within a quarter pixel, as tiny-skia's is drawn.
+    let skia = Picture::DEFAULT
+        .with_size([400, 400])
+        .unwrap()
+        .with_method(Method::Tiles);
     compare_one(&gpu, &curves, &skia, "800 splines");
-    gpu.set_max_chunk_bytes(Some(1 << 20));
+    let gpu = common::capped(&gpu, Some(1 << 20));
     compare_one(&gpu, &curves, &skia, "800 splines, 1 MiB bindings");
 }
 
@@ -251,7 +252,7 @@ fn tiles_in_chunks_bands_and_slices_match_one_pass_and_tiny_skia() {
 /// that the polyline is the curve, drawn 24 px wide.
 #[test]
 fn long_pieces_are_binned_again_and_match_tiny_skia() {
-    let Some(mut gpu) = common::gpu() else { return };
+    let Some(gpu) = common::gpu() else { return };
     let mut rng = Rng::new(11);
     let mut batch = Batch::new(2).unwrap();
     for _ in 0..6000 {
@@ -265,7 +266,7 @@ fn long_pieces_are_binned_again_and_match_tiny_skia() {
     let curves = hermite::solve(batch);
     compare(&gpu, &curves, &picture, "6 000 long lines");
     // Bindings of 512 KiB: 32 bands of rows.
-    gpu.set_max_chunk_bytes(Some(512 << 10));
+    let gpu = common::capped(&gpu, Some(512 << 10));
     let tiles = picture.with_method(Method::Tiles);
     compare_one(&gpu, &curves, &tiles, "6 000 long lines, 512 KiB bindings");
     // Lines 64 px wide in 1 MiB bindings: a chunk's lists overflow one binding and the
@@ -280,7 +281,7 @@ fn long_pieces_are_binned_again_and_match_tiny_skia() {
         let points = [a[0], a[1], 0.0, 0.5 * (a[1] + b[1]), b[0], b[1]];
         batch.push(&points, End::Natural, &Knots::Uniform).unwrap();
     }
-    gpu.set_max_chunk_bytes(Some(1 << 20));
+    let gpu = common::capped(&gpu, Some(1 << 20));
     let wide = tiles
         .with_size([256, 256])
         .unwrap()

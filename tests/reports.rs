@@ -40,7 +40,7 @@ fn number(v: &Value, key: &str) -> f64 {
 
 /// The adapters the library finds under this environment, best first.
 fn adapters() -> Vec<wgpu::AdapterInfo> {
-    GpuOptions::from_env().unwrap().adapter.list().0
+    GpuOptions::from_env().unwrap().adapter().list().0
 }
 
 fn assert_host(h: &Value) {

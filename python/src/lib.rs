@@ -48,8 +48,9 @@ static ANY_GPU: OnceLock<Result<Gpu, String>> = OnceLock::new();
 static HARDWARE_GPU: OnceLock<Result<Gpu, String>> = OnceLock::new();
 
 fn open_gpu(hardware_only: bool) -> Result<Gpu, String> {
-    let mut options = GpuOptions::from_env().map_err(|e| e.to_string())?;
-    options.adapter.hardware_only = hardware_only;
+    let options = GpuOptions::from_env().map_err(|e| e.to_string())?;
+    let adapter = options.adapter().clone().with_hardware_only(hardware_only);
+    let options = options.with_adapter(adapter);
     Gpu::with_options(&options).map_err(|e| e.to_string())
 }
 

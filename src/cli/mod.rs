@@ -198,8 +198,9 @@ impl Backend {
             BackendChoice::Cpu => Ok(Backend::Cpu),
             BackendChoice::Gpu => Ok(Backend::Gpu(Box::new(open_gpu()?))),
             BackendChoice::Auto => {
-                let mut options = GpuOptions::from_env()?;
-                options.adapter.hardware_only = true;
+                let options = GpuOptions::from_env()?;
+                let adapter = options.adapter().clone().with_hardware_only(true);
+                let options = options.with_adapter(adapter);
                 match Gpu::with_options(&options) {
                     Ok(gpu) => Ok(Backend::Gpu(Box::new(gpu))),
                     Err(Error::NoAdapter(_)) => {
@@ -207,8 +208,9 @@ impl Backend {
                             "hermite: no hardware GPU{}; evaluating on the CPU (--backend gpu \
                              takes software adapters too)",
                             options
-                                .adapter
+                                .adapter()
                                 .name
+                                .as_ref()
                                 .map(|n| format!(" matching WGPU_ADAPTER_NAME={n:?}"))
                                 .unwrap_or_default()
                         );

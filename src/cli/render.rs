@@ -106,7 +106,7 @@ pub fn run(o: &Options) -> Result<ExitCode> {
     step.set_message("opening the GPU");
     let gpu = open_gpu()?;
     let most = hermite::gpu::CPU_ADAPTER_MAX_SAMPLES;
-    if let Some(Sampling::PerSegment(per)) = picture.sampling
+    if let Some(&Sampling::PerSegment(per)) = picture.sampling()
         && per > most
         && gpu.info().device_type == wgpu::DeviceType::Cpu
     {

@@ -147,7 +147,7 @@ struct Info {
 }
 
 fn survey(options: &GpuOptions) -> Info {
-    let choice = &options.adapter;
+    let choice = options.adapter();
     let auto_choice = choice.clone().with_hardware_only(true);
     let found: Vec<Found> = choice.survey();
     let chosen = found.iter().position(|f| choice.accepts(&f.info));

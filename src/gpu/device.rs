@@ -11,7 +11,7 @@ pub const DEFAULT_WAIT_BOUND: Duration = Duration::from_secs(120);
 
 /// Which adapter a [`super::Gpu`] opens: [`AdapterChoice::DEFAULT`], changed by the
 /// `with_*` methods.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct AdapterChoice {
     /// The backends to look on.
@@ -166,7 +166,9 @@ fn rank(info: &wgpu::AdapterInfo) -> u8 {
     }
 }
 
-/// A wgpu device and queue with what is known about them, and the faults reported so far.
+/// A wgpu device and queue with what is known about them, and the faults reported so far
+/// (a clone shares them).
+#[derive(Clone)]
 pub struct Device {
     pub(crate) device: wgpu::Device,
     pub(crate) queue: wgpu::Queue,

@@ -2,8 +2,9 @@
 //!
 //! 1. `device.rs`: adapter choice, the device, faults, the bounded waits and the one
 //!    bounded readback; no kernels.
-//! 2. `pipelines.rs`: the per-dim prelude before `shaders/eval.wgsl`, `at.wgsl` and
-//!    `place.wgsl`, the pipeline cache, the bind-group-layout entry builder.
+//! 2. `pipelines.rs`: the per-dim prelude and `shaders/shared/store.wgsl` before
+//!    `shaders/eval.wgsl`, `at.wgsl` and `place.wgsl`, the pipeline cache, the
+//!    bind-group-layout entry builder.
 //! 3. `buffers.rs`: growable buffers, the slot pool, the two [`Transfer`] paths.
 //! 4. `scan.rs`: the prefix sum (`shaders/shared/scan.wgsl`), for the placement within a
 //!    tolerance and the tile rasteriser alike.
@@ -12,7 +13,8 @@
 //! 6. `place.rs`: sampling within a tolerance on the device (count, scan, place, in
 //!    windows).
 //! 7. this file: [`Gpu`], [`GpuOptions`]; [`Gpu`] chooses between the stream of step 5 and
-//!    the placement of step 6.
+//!    the placement of step 6. A `Gpu` is made with its options and keeps them;
+//!    [`Gpu::share`] gives the same device with others.
 //! 8. [`render`]: strokes drawn from samples on the device.
 //!
 //! Beside the chain, with no GPU: `layout.rs` holds the Pod twins of the kernels' data and
@@ -31,7 +33,7 @@ mod stream;
 #[cfg(test)]
 mod twin;
 
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 use std::time::Duration;
 
 pub use buffers::Transfer;
@@ -51,31 +53,35 @@ use scan::Scan;
 use stream::{Context, Settings};
 
 /// How [`Gpu::with_options`] opens and uses a device: [`GpuOptions::DEFAULT`], changed by
-/// the `with_*` methods. The library reads no environment variable;
-/// [`GpuOptions::from_env`] is the one documented place that does, for the `hermite`
-/// command.
-#[derive(Debug, Clone, Default)]
+/// the `with_*` methods, which refuse what cannot work on any device (the memory path is
+/// checked against the device when the [`Gpu`] is made). The library reads no environment
+/// variable; [`GpuOptions::from_env`] is the one documented place that does, for the
+/// `hermite` command.
+#[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct GpuOptions {
-    /// Which adapter to open.
-    pub adapter: AdapterChoice,
-    /// The kernel shape (default: [`Shape::for_adapter`]).
-    pub shape: Option<Shape>,
-    /// The memory path (default: [`Transfer::Mapped`] where the device allows it).
-    pub transfer: Option<Transfer>,
-    /// A cap on the bytes of one output binding, below the device's (see
-    /// [`Gpu::set_max_chunk_bytes`]).
-    pub max_chunk_bytes: Option<u64>,
+    adapter: AdapterChoice,
+    shape: Option<Shape>,
+    transfer: Option<Transfer>,
+    max_chunk_bytes: Option<u64>,
+    wait_bound: Duration,
+}
+
+impl Default for GpuOptions {
+    fn default() -> Self {
+        GpuOptions::DEFAULT
+    }
 }
 
 impl GpuOptions {
     /// The best adapter ([`AdapterChoice::DEFAULT`]), the shape and memory path it suits,
-    /// chunks as large as its limits allow.
+    /// chunks as large as its limits allow, waits bounded by [`DEFAULT_WAIT_BOUND`].
     pub const DEFAULT: GpuOptions = GpuOptions {
         adapter: AdapterChoice::DEFAULT,
         shape: None,
         transfer: None,
         max_chunk_bytes: None,
+        wait_bound: DEFAULT_WAIT_BOUND,
     };
 
     /// These options opening the adapter `adapter` chooses.
@@ -83,7 +89,7 @@ impl GpuOptions {
         GpuOptions { adapter, ..self }
     }
 
-    /// These options with the kernel shape `shape`.
+    /// These options with the kernel shape `shape` (default: [`Shape::for_adapter`]).
     pub fn with_shape(self, shape: Shape) -> Self {
         GpuOptions {
             shape: Some(shape),
@@ -91,8 +97,10 @@ impl GpuOptions {
         }
     }
 
-    /// These options with the memory path `transfer` (refused when the device is opened
-    /// if it cannot map storage buffers and `transfer` is [`Transfer::Mapped`]).
+    /// These options with the memory path `transfer`: [`Transfer::Staging`] works on every
+    /// device (and is what discrete GPUs use); [`Transfer::Mapped`] (the default where the
+    /// device allows it) needs a device that maps storage buffers, and making the [`Gpu`]
+    /// fails on one that does not.
     pub fn with_transfer(self, transfer: Transfer) -> Self {
         GpuOptions {
             transfer: Some(transfer),
@@ -100,12 +108,38 @@ impl GpuOptions {
         }
     }
 
-    /// These options with one output binding capped at `bytes`.
-    pub fn with_max_chunk_bytes(self, bytes: u64) -> Self {
-        GpuOptions {
+    /// These options with one output binding (and so the chunk size) capped at `bytes`
+    /// below the device's limit, to exercise chunking with small batches or to measure
+    /// other chunk sizes (`hermite bench --chunk-mib`); refuses 0.
+    pub fn with_max_chunk_bytes(self, bytes: u64) -> Result<Self> {
+        if bytes == 0 {
+            return Err(Error::Invalid(
+                "a GPU chunk of 0 bytes: expected at least one byte".into(),
+            ));
+        }
+        Ok(GpuOptions {
             max_chunk_bytes: Some(bytes),
             ..self
+        })
+    }
+
+    /// These options with each wait on the device bounded by `bound`, past which the wait
+    /// becomes [`Error::Gpu`]; refuses a bound of zero.
+    pub fn with_wait_bound(self, bound: Duration) -> Result<Self> {
+        if bound.is_zero() {
+            return Err(Error::Invalid(
+                "a GPU wait bound of zero: expected a positive duration".into(),
+            ));
         }
+        Ok(GpuOptions {
+            wait_bound: bound,
+            ..self
+        })
+    }
+
+    /// The adapter these options open.
+    pub fn adapter(&self) -> &AdapterChoice {
+        &self.adapter
     }
 
     /// The options the environment asks for: `WGPU_BACKEND` (e.g. `vulkan`),
@@ -138,7 +172,7 @@ impl GpuOptions {
             },
             shape,
             transfer,
-            max_chunk_bytes: None,
+            ..GpuOptions::DEFAULT
         })
     }
 }
@@ -148,7 +182,10 @@ impl GpuOptions {
 /// are made on first use and kept; a `Gpu` may be shared between threads.
 pub struct Gpu {
     device: Device,
-    pipelines: Pipelines,
+    /// The adapter choice it was opened by ([`AdapterChoice::DEFAULT`] for a caller's
+    /// device), for [`Gpu::options`].
+    adapter: AdapterChoice,
+    pipelines: Arc<Pipelines>,
     pool: SlotPool,
     /// The prefix sum of the placement within a tolerance, made on first use.
     scan: OnceLock<Scan>,
@@ -161,9 +198,9 @@ impl Gpu {
         Gpu::with_options(&GpuOptions::DEFAULT)
     }
 
-    /// Opens the adapter `options` choose.
+    /// Opens the adapter `options` choose, used as they say.
     pub fn with_options(options: &GpuOptions) -> Result<Self> {
-        Gpu::build(Device::open(&options.adapter)?, options)
+        Gpu::build(Device::open(&options.adapter)?, options, None)
     }
 
     /// Opens every adapter `options` accept, best first: each with its `Gpu`, or why it
@@ -171,37 +208,77 @@ impl Gpu {
     pub fn open_each(options: &GpuOptions) -> Vec<(wgpu::AdapterInfo, Result<Self>)> {
         Device::open_each(&options.adapter)
             .into_iter()
-            .map(|(info, device)| (info, device.and_then(|d| Gpu::build(d, options))))
+            .map(|(info, device)| (info, device.and_then(|d| Gpu::build(d, options, None))))
             .collect()
     }
 
-    /// Evaluates on a device and queue the caller already owns (a renderer's, say). Its
-    /// limits and features are used as they are; its error handlers are left alone.
-    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue) -> Result<Self> {
-        Gpu::build(Device::from_wgpu(device, queue), &GpuOptions::DEFAULT)
+    /// Evaluates on a device and queue the caller already owns (a renderer's, say), used
+    /// as `options` say (their adapter choice aside). Its limits and features are used as
+    /// they are; its error handlers are left alone.
+    pub fn from_device(
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        options: &GpuOptions,
+    ) -> Result<Self> {
+        Gpu::build(Device::from_wgpu(device, queue), options, None)
     }
 
-    fn build(device: Device, options: &GpuOptions) -> Result<Self> {
-        let pipelines = Pipelines::new(&device)?;
-        let mut gpu = Gpu {
+    /// Another `Gpu` on this one's device, used as `options` say (their adapter choice
+    /// aside), sharing its pipelines: [`Gpu::options`] changed by a `with_*` method gives
+    /// this device with another kernel shape, memory path, chunk cap or wait bound.
+    pub fn share(&self, options: &GpuOptions) -> Result<Self> {
+        let gpu = Gpu::build(self.device.clone(), options, Some(&self.pipelines))?;
+        Ok(Gpu {
+            adapter: self.adapter.clone(),
+            ..gpu
+        })
+    }
+
+    /// The options this `Gpu` was made with, its kernel shape and memory path as chosen.
+    pub fn options(&self) -> GpuOptions {
+        GpuOptions {
+            adapter: self.adapter.clone(),
+            shape: Some(self.settings.shape),
+            transfer: Some(self.settings.transfer),
+            max_chunk_bytes: self.settings.max_chunk_bytes,
+            wait_bound: self.device.wait_bound,
+        }
+    }
+
+    fn build(
+        mut device: Device,
+        options: &GpuOptions,
+        pipelines: Option<&Arc<Pipelines>>,
+    ) -> Result<Self> {
+        let transfer = match options.transfer {
+            Some(Transfer::Mapped) if !device.mappable_storage => {
+                return Err(Error::Invalid(format!(
+                    "{} cannot map storage buffers (MAPPABLE_PRIMARY_BUFFERS on a device \
+                     sharing host memory); use the staging transfer",
+                    device.info.name
+                )));
+            }
+            Some(t) => t,
+            None if device.mappable_storage => Transfer::Mapped,
+            None => Transfer::Staging,
+        };
+        let pipelines = match pipelines {
+            Some(p) => Arc::clone(p),
+            None => Arc::new(Pipelines::new(&device)?),
+        };
+        device.wait_bound = options.wait_bound;
+        Ok(Gpu {
             settings: Settings {
                 shape: options.shape.unwrap_or(Shape::for_adapter(&device.info)),
-                transfer: if device.mappable_storage {
-                    Transfer::Mapped
-                } else {
-                    Transfer::Staging
-                },
+                transfer,
                 max_chunk_bytes: options.max_chunk_bytes,
             },
             device,
+            adapter: options.adapter.clone(),
             pipelines,
             pool: SlotPool::default(),
             scan: OnceLock::new(),
-        };
-        if let Some(t) = options.transfer {
-            gpu.set_transfer(t)?;
-        }
-        Ok(gpu)
+        })
     }
 
     fn context(&self) -> Context<'_> {
@@ -339,40 +416,9 @@ impl Gpu {
         self.settings.shape
     }
 
-    /// Chooses the kernel shape.
-    pub fn set_shape(&mut self, shape: Shape) {
-        self.settings.shape = shape;
-    }
-
     /// The memory path in use.
     pub fn transfer(&self) -> Transfer {
         self.settings.transfer
-    }
-
-    /// Chooses the memory path: [`Transfer::Staging`] works on every device (and is what
-    /// discrete GPUs use); [`Transfer::Mapped`] needs a device that maps storage buffers.
-    pub fn set_transfer(&mut self, transfer: Transfer) -> Result<()> {
-        if transfer == Transfer::Mapped && !self.device.mappable_storage {
-            return Err(Error::Invalid(format!(
-                "{} cannot map storage buffers (MAPPABLE_PRIMARY_BUFFERS on a device sharing \
-                 host memory); use the staging transfer",
-                self.device.info.name
-            )));
-        }
-        self.settings.transfer = transfer;
-        Ok(())
-    }
-
-    /// Caps the bytes of one output binding (and so the chunk size) below the device's
-    /// limit, to exercise chunking with small batches or to measure other chunk sizes
-    /// (`hermite bench --chunk-mib`). `None` restores the device's limit.
-    pub fn set_max_chunk_bytes(&mut self, bytes: Option<u64>) {
-        self.settings.max_chunk_bytes = bytes;
-    }
-
-    /// Sets how long one wait on the device may take before it becomes [`Error::Gpu`].
-    pub fn set_wait_bound(&mut self, bound: Duration) {
-        self.device.wait_bound = bound;
     }
 
     /// Test seam: submits a command that wgpu's validation rejects (a copy past the end of

@@ -35,7 +35,7 @@ fn stroke(
     style: &Style,
 ) {
     let stroke = tiny_skia::Stroke {
-        width: style.line_width,
+        width: style.line_width(),
         line_cap: tiny_skia::LineCap::Round,
         line_join: tiny_skia::LineJoin::Round,
         ..Default::default()
@@ -45,7 +45,7 @@ fn stroke(
         ..Default::default()
     };
     for s in splines {
-        let [r, g, b, a] = style.palette.colour(s);
+        let [r, g, b, a] = style.palette().colour(s);
         paint.set_color(tiny_skia::Color::from_rgba(r, g, b, a).expect("colours in 0..1"));
         if let Some(p) = path(curves, s, view) {
             pixmap.stroke_path(&p, &paint, &stroke, tiny_skia::Transform::identity(), None);

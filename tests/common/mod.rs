@@ -52,16 +52,37 @@ pub fn configurations(gpu: &Gpu) -> Vec<(Shape, Transfer)> {
         .collect()
 }
 
-/// Runs `f` with `gpu` set to each of [`configurations`], then restores its own.
-pub fn for_each_configuration(gpu: &mut Gpu, mut f: impl FnMut(&Gpu, String)) {
-    let own = (gpu.shape(), gpu.transfer());
+/// Runs `f` with `gpu`'s device in each of [`configurations`] (its other options kept).
+pub fn for_each_configuration(gpu: &Gpu, mut f: impl FnMut(&Gpu, String)) {
     for (shape, transfer) in configurations(gpu) {
-        gpu.set_shape(shape);
-        gpu.set_transfer(transfer).expect("a listed configuration");
-        f(gpu, format!("{shape:?} kernel, {transfer:?} transfer"));
+        let options = gpu.options().with_shape(shape).with_transfer(transfer);
+        let configured = gpu.share(&options).expect("a listed configuration");
+        f(
+            &configured,
+            format!("{shape:?} kernel, {transfer:?} transfer"),
+        );
     }
-    gpu.set_shape(own.0);
-    gpu.set_transfer(own.1).expect("its own configuration");
+}
+
+/// `gpu`'s device with its options, one output binding capped at `bytes` where given.
+pub fn capped(gpu: &Gpu, bytes: Option<u64>) -> Gpu {
+    let options = match bytes {
+        Some(b) => gpu
+            .options()
+            .with_max_chunk_bytes(b)
+            .expect("a positive cap"),
+        None => gpu.options(),
+    };
+    gpu.share(&options).expect("the same device")
+}
+
+/// `gpu`'s device with its options, each wait bounded by `bound`.
+pub fn bounded(gpu: &Gpu, bound: std::time::Duration) -> Gpu {
+    let options = gpu
+        .options()
+        .with_wait_bound(bound)
+        .expect("a positive bound");
+    gpu.share(&options).expect("the same device")
 }
 
 /// Asserts that `samples` match the f64 reference of `curves` within [`F32_TOLERANCE`].

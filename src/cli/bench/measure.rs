@@ -6,23 +6,23 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 
 use hermite::Result;
-use hermite::gpu::Gpu;
+use hermite::gpu::{Gpu, GpuOptions};
 
 use super::options::Options;
 
 /// The GPU, with the chunk size asked for.
 pub(super) fn gpu(o: &Options) -> Result<Gpu> {
-    let mut gpu = crate::cli::open_gpu()?;
+    let mut options = GpuOptions::from_env()?;
     if let Some(mib) = o.chunk_mib {
-        gpu.set_max_chunk_bytes(Some(mib.max(1).saturating_mul(1 << 20)));
+        options = options.with_max_chunk_bytes(mib.max(1).saturating_mul(1 << 20))?;
     }
     if let Some(shape) = o.shape {
-        gpu.set_shape(shape);
+        options = options.with_shape(shape);
     }
     if let Some(transfer) = o.transfer {
-        gpu.set_transfer(transfer)?;
+        options = options.with_transfer(transfer);
     }
-    Ok(gpu)
+    Gpu::with_options(&options)
 }
 
 /// The median of `runs` timings of `f`.

@@ -18,7 +18,9 @@ use super::options::Options;
 /// crate (evaluate on the CPU, upload a vertex buffer, draw, read back), (3) tiny-skia
 /// stroking the exact Béziers on the CPU with rayon (one pixmap per thread, composited).
 pub(super) fn render(o: &Options) -> Result<ExitCode> {
-    use hermite::gpu::render::{self as draw, Canvas, FORMAT, Method, Picture, Renderer, Style};
+    use hermite::gpu::render::{
+        self as draw, Canvas, FORMAT, Method, Picture, Renderer, RendererOptions, Style,
+    };
     if o.dim < 2 {
         return Err(Error::Invalid(
             "bench --render draws x and y: --dim 2 to 4".into(),
@@ -33,7 +35,7 @@ pub(super) fn render(o: &Options) -> Result<ExitCode> {
     let view = draw::view_of(&curves, o.size);
     let placed = Layout::new(&curves, &draw::sampling_for(&view), Derivatives::None)?;
     let style = Style::default();
-    let renderer = Renderer::new(gpu.device(), FORMAT)?;
+    let renderer = Renderer::new(gpu.device(), FORMAT, &RendererOptions::DEFAULT)?;
     let canvas = Canvas::new(&gpu, &curves, &layout, o.size)?;
     // The rasteriser `Method::Auto` picks for the frames, and the other one, timed on the
     // resident frame as well.
@@ -43,8 +45,11 @@ pub(super) fn render(o: &Options) -> Result<ExitCode> {
     } else {
         (Method::Triangles, Method::Tiles)
     };
-    let mut other_renderer = Renderer::new(gpu.device(), FORMAT)?;
-    other_renderer.set_method(other);
+    let other_renderer = Renderer::new(
+        gpu.device(),
+        FORMAT,
+        &RendererOptions::DEFAULT.with_method(other),
+    )?;
     let threads = rayon::current_num_threads();
     let picture = Picture::DEFAULT.with_size(o.size)?;
     // The upload path's vertex buffer, made once as a renderer would.
@@ -137,7 +142,7 @@ pub(super) fn render(o: &Options) -> Result<ExitCode> {
         "splines": o.splines, "points": o.points, "dim": o.dim,
         "samples_per_segment": o.samples, "samples": layout.len(),
         "render_samples": placed.len(),
-        "width": o.size[0], "height": o.size[1], "line_width": style.line_width,
+        "width": o.size[0], "height": o.size[1], "line_width": style.line_width(),
         "runs": o.runs.max(1), "tiny_skia_threads": threads,
         "render_end_to_end_s": ms(command),
         "resident_frame_s": ms(resident),
@@ -172,7 +177,7 @@ pub(super) fn render(o: &Options) -> Result<ExitCode> {
         o.dim,
         o.size[0],
         o.size[1],
-        style.line_width,
+        style.line_width(),
         o.runs.max(1)
     );
     println!(

@@ -31,9 +31,8 @@ pub struct Draw<'a> {
 }
 
 impl Draw<'_> {
-    /// Refuses a style that cannot be drawn and a points buffer too small for the spans.
+    /// Refuses a points buffer too small for the spans.
     pub(super) fn check(&self) -> Result<()> {
-        self.style.validate()?;
         let spans = self.spans;
         let (n, bytes) = (spans.samples as u64, (spans.samples * spans.dim * 4) as u64);
         if n > 0 && self.points.size() < bytes {

@@ -62,41 +62,75 @@ pub enum Method {
 /// with tiles (measured on lavapipe with `hermite bench --render`).
 pub const DENSE: f64 = 40.0;
 
+/// How a [`Renderer`] draws: [`RendererOptions::DEFAULT`], changed by the `with_*`
+/// methods; [`Renderer::new`] refuses what its device cannot draw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct RendererOptions {
+    method: Method,
+    max_binding: Option<u64>,
+}
+
+impl Default for RendererOptions {
+    fn default() -> Self {
+        RendererOptions::DEFAULT
+    }
+}
+
+impl RendererOptions {
+    /// [`Method::Auto`], bindings as large as the device allows.
+    pub const DEFAULT: RendererOptions = RendererOptions {
+        method: Method::Auto,
+        max_binding: None,
+    };
+
+    /// These options drawing by `method`.
+    pub fn with_method(self, method: Method) -> Self {
+        RendererOptions { method, ..self }
+    }
+
+    /// These options capping every storage binding the tile rasteriser makes at `bytes`
+    /// (below the device's own limit), so that small batches take several chunks, bands
+    /// and slices: for tests. [`Renderer::new`] refuses a cap below a kilobyte past the
+    /// device's storage offset alignment.
+    pub fn with_max_binding(self, bytes: u64) -> Self {
+        RendererOptions {
+            max_binding: Some(bytes),
+            ..self
+        }
+    }
+}
+
 /// Draws polylines of samples that are on the device as anti-aliased strokes into a
 /// texture view of the format it was made for, by triangles or by tiles ([`Method`]).
 #[derive(Debug)]
 pub struct Renderer {
     triangles: Triangles,
     tiles: Tiles,
-    method: Method,
-    max_binding: Option<u64>,
+    options: RendererOptions,
 }
 
 impl Renderer {
-    /// The pipelines for targets of `format` on `device` (a `Gpu`'s, or the caller's own).
-    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Result<Self> {
+    /// The pipelines for targets of `format` on `device` (a `Gpu`'s, or the caller's own),
+    /// drawing as `options` say.
+    pub fn new(
+        device: &wgpu::Device,
+        format: wgpu::TextureFormat,
+        options: &RendererOptions,
+    ) -> Result<Self> {
+        if let Some(bytes) = options.max_binding {
+            tiles::check_binding(device, bytes)?;
+        }
         let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let renderer = Renderer {
             triangles: Triangles::new(device, format),
             tiles: Tiles::new(device, format),
-            method: Method::Auto,
-            max_binding: None,
+            options: *options,
         };
         match pollster::block_on(validation.pop()) {
             Some(e) => Err(Error::gpu_from("creating the render pipelines", e)),
             None => Ok(renderer),
         }
-    }
-
-    /// Chooses the rasteriser ([`Method::Auto`] unless set).
-    pub fn set_method(&mut self, method: Method) {
-        self.method = method;
-    }
-
-    /// Caps every storage binding the tile rasteriser makes at `bytes` (below the device's
-    /// own limit), so that small batches take several chunks, bands and slices: for tests.
-    pub fn set_max_binding(&mut self, bytes: Option<u64>) {
-        self.max_binding = bytes;
     }
 
     /// Draws the polylines of `draw.points` into `draw.target` (see [`Draw`]). The pass
@@ -105,13 +139,13 @@ impl Renderer {
     /// call, with a small readback per chunk of the batch to size its lists.
     pub fn draw(&self, encoder: &mut wgpu::CommandEncoder, draw: &Draw<'_>) -> Result<()> {
         draw.check()?;
-        let tiles = match self.method {
+        let tiles = match self.options.method {
             Method::Auto => draw.spans.cover(draw.view, draw.style) >= DENSE,
             Method::Triangles => false,
             Method::Tiles => true,
         };
         if tiles {
-            self.tiles.draw(encoder, draw, self.max_binding)
+            self.tiles.draw(encoder, draw, self.options.max_binding)
         } else {
             self.triangles.draw(encoder, draw)
         }
@@ -123,14 +157,11 @@ impl Renderer {
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct Picture {
-    /// Width and height in pixels.
-    pub size: [u32; 2],
-    /// The strokes.
-    pub style: Style,
-    /// The sampling; `None` samples within [`TOLERANCE_PX`] of the curve, in pixels.
-    pub sampling: Option<Sampling>,
-    /// The rasteriser.
-    pub method: Method,
+    size: [u32; 2],
+    style: Style,
+    /// `None` samples within [`TOLERANCE_PX`] of the curve, in pixels.
+    sampling: Option<Sampling>,
+    method: Method,
 }
 
 impl Default for Picture {
@@ -180,6 +211,21 @@ impl Picture {
     pub fn with_method(self, method: Method) -> Self {
         Picture { method, ..self }
     }
+
+    /// Width and height in pixels.
+    pub fn size(&self) -> [u32; 2] {
+        self.size
+    }
+
+    /// How the strokes look.
+    pub fn style(&self) -> &Style {
+        &self.style
+    }
+
+    /// The sampling asked for; `None` samples within [`TOLERANCE_PX`] of the curve.
+    pub fn sampling(&self) -> Option<&Sampling> {
+        self.sampling.as_ref()
+    }
 }
 
 /// The view [`render`] uses for `curves` at `size`: their exact bounding box
@@ -198,7 +244,6 @@ pub fn sampling_for(view: &View) -> Sampling {
 /// Draws `curves` as [`Picture`] says, on a white background: evaluated on the device
 /// into a [`Resident`](super::Resident), drawn from there in one draw call, read back once.
 pub fn render(gpu: &Gpu, curves: &Curves, picture: &Picture) -> Result<Image> {
-    picture.style.validate()?;
     check_size(picture.size, gpu.limits())?;
     let view = view_of(curves, picture.size);
     let sampling = picture
@@ -207,9 +252,11 @@ pub fn render(gpu: &Gpu, curves: &Curves, picture: &Picture) -> Result<Image> {
         .unwrap_or_else(|| sampling_for(&view));
     sampling.validate()?;
     let resident = gpu.evaluate_resident(curves, &sampling, Derivatives::None)?;
-    let mut renderer = Renderer::new(gpu.device(), FORMAT)?;
-    renderer.set_max_binding(gpu.settings.max_chunk_bytes);
-    renderer.set_method(picture.method);
+    let mut options = RendererOptions::DEFAULT.with_method(picture.method);
+    if let Some(bytes) = gpu.settings.max_chunk_bytes {
+        options = options.with_max_binding(bytes);
+    }
+    let renderer = Renderer::new(gpu.device(), FORMAT, &options)?;
     let canvas = Canvas::new(gpu, curves, &resident.layout, picture.size)?;
     canvas.draw(gpu, &renderer, &resident.points, &view, &picture.style)
 }

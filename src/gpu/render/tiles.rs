@@ -114,6 +114,22 @@ pub(super) struct Tiles {
     resolve_layout: wgpu::BindGroupLayout,
 }
 
+/// The least a binding holds past the device's storage offset alignment: 64 composited
+/// pixels of 16 bytes.
+const MIN_BINDING: u64 = 64 * 16;
+
+/// Refuses a cap on the tile rasteriser's bindings (`RendererOptions::with_max_binding`)
+/// below [`MIN_BINDING`] past `device`'s storage offset alignment.
+pub(super) fn check_binding(device: &wgpu::Device, bytes: u64) -> Result<()> {
+    let least = u64::from(device.limits().min_storage_buffer_offset_alignment) + MIN_BINDING;
+    if bytes / 16 * 16 < least {
+        return Err(Error::Invalid(format!(
+            "a tile binding cap of {bytes} bytes: this device needs at least {least}"
+        )));
+    }
+    Ok(())
+}
+
 impl Tiles {
     pub(super) fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
         use wgpu::BufferBindingType as B;
@@ -253,7 +269,7 @@ impl Tiles {
         if band_rows > TILE_PX {
             band_rows -= band_rows % TILE_PX;
         }
-        if band_rows == 0 || binding < align + 64 * 16 {
+        if band_rows == 0 || binding < align + MIN_BINDING {
             return Err(Error::Invalid(format!(
                 "a picture {width} pixels wide does not fit this device's {binding}-byte bindings"
             )));

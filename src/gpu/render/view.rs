@@ -94,10 +94,9 @@ impl Palette {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub struct Style {
-    /// The stroke width in pixels (positive and finite).
-    pub line_width: f32,
-    /// The colours.
-    pub palette: Palette,
+    /// Positive and finite.
+    pub(super) line_width: f32,
+    pub(super) palette: Palette,
 }
 
 impl Default for Style {
@@ -116,12 +115,15 @@ impl Style {
     /// This style with strokes `pixels` wide, refusing a width that is not positive and
     /// finite.
     pub fn with_line_width(self, pixels: f32) -> Result<Self> {
-        let style = Style {
+        if !(pixels > 0.0 && pixels.is_finite()) {
+            return Err(Error::Invalid(format!(
+                "line width {pixels}: expected a positive, finite number of pixels"
+            )));
+        }
+        Ok(Style {
             line_width: pixels,
             ..self
-        };
-        style.validate()?;
-        Ok(style)
+        })
     }
 
     /// This style with `palette`'s colours.
@@ -129,17 +131,14 @@ impl Style {
         Style { palette, ..self }
     }
 
-    /// Refuses a width that is not positive and finite (the fields are public: a draw
-    /// checks again).
-    pub fn validate(&self) -> Result<()> {
-        if self.line_width > 0.0 && self.line_width.is_finite() {
-            Ok(())
-        } else {
-            Err(Error::Invalid(format!(
-                "line width {}: expected a positive, finite number of pixels",
-                self.line_width
-            )))
-        }
+    /// The stroke width in pixels.
+    pub fn line_width(&self) -> f32 {
+        self.line_width
+    }
+
+    /// The colours.
+    pub fn palette(&self) -> &Palette {
+        &self.palette
     }
 }
 

@@ -705,8 +705,8 @@ fn command_line_gpu_matches_cpu_in_every_format() {
 }
 
 /// A caller's own device (a renderer's, say), opened without `MAPPABLE_PRIMARY_BUFFERS`:
-/// `Gpu::from_device` evaluates on it over the staging path, matches the reference, and
-/// leaves the device usable by its owner.
+/// `Gpu::from_device` evaluates on it over the staging path (and refuses the mapped one),
+/// matches the reference, and leaves the device usable by its owner.
 #[test]
 fn a_callers_device_evaluates_over_staging() {
     let Some(ours) = common::gpu() else { return };
@@ -723,6 +723,15 @@ fn a_callers_device_evaluates_over_staging() {
         pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).unwrap();
     let gpu = Gpu::from_device(device.clone(), queue.clone(), &GpuOptions::DEFAULT).unwrap();
     assert_eq!(gpu.transfer(), Transfer::Staging, "{}", gpu.describe());
+    // Asked to map its storage buffers, it refuses when the `Gpu` is made.
+    let mapped = GpuOptions::DEFAULT.with_transfer(Transfer::Mapped);
+    match Gpu::from_device(device.clone(), queue.clone(), &mapped) {
+        Err(Error::Invalid(m)) => assert!(m.contains("cannot map storage buffers"), "{m}"),
+        other => panic!(
+            "expected the mapped transfer refused, got {:?}",
+            other.map(|g| g.describe())
+        ),
+    }
     let curves = solve(mixed(3, 30, 77));
     let samples = gpu
         .evaluate(&curves, &Sampling::PerSegment(9), Derivatives::First)

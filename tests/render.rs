@@ -472,3 +472,48 @@ fn bad_uses_are_one_line_errors_that_write_nothing() {
     left.sort();
     assert_eq!(left, ["in.json", "old.png"], "nothing else written");
 }
+
+/// Options that cannot work are refused when they are built, each with a one-line error:
+/// a picture side of 0, a line width that is not positive and finite, a sampling with no
+/// samples, a GPU chunk of 0 bytes or a wait bound of zero, and a tile binding cap the
+/// device cannot draw with (at `Renderer::new`, not at the draw).
+#[test]
+fn options_are_refused_when_built() {
+    use hermite::gpu::render::{FORMAT, Renderer, RendererOptions};
+    use hermite::gpu::{GpuOptions, Transfer};
+    let one_line = |r: hermite::Result<()>, what: &str| match r {
+        Err(hermite::Error::Invalid(m)) => assert!(!m.contains('\n'), "{what}: {m:?}"),
+        other => panic!("{what}: expected Error::Invalid, got {other:?}"),
+    };
+    one_line(Picture::DEFAULT.with_size([0, 8]).map(drop), "size 0x8");
+    for width in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+        one_line(
+            Style::DEFAULT.with_line_width(width).map(drop),
+            "line width",
+        );
+    }
+    let none = Sampling::per_segment(0);
+    one_line(Picture::DEFAULT.with_sampling(none).map(drop), "0 samples");
+    one_line(
+        GpuOptions::DEFAULT.with_max_chunk_bytes(0).map(drop),
+        "0 bytes",
+    );
+    let zero = std::time::Duration::ZERO;
+    one_line(
+        GpuOptions::DEFAULT.with_wait_bound(zero).map(drop),
+        "no wait",
+    );
+    let Some(gpu) = common::gpu() else { return };
+    // The same device with one option changed keeps the others.
+    let staging = gpu.options().with_transfer(Transfer::Staging);
+    let staged = gpu.share(&staging).unwrap();
+    assert_eq!(staged.transfer(), Transfer::Staging);
+    assert_eq!(staged.options(), staging);
+    let small = RendererOptions::DEFAULT.with_max_binding(64);
+    one_line(
+        Renderer::new(gpu.device(), FORMAT, &small).map(drop),
+        "a 64-byte binding",
+    );
+    let enough = RendererOptions::DEFAULT.with_max_binding(1 << 20);
+    assert!(Renderer::new(gpu.device(), FORMAT, &enough).is_ok());
+}

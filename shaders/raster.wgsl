@@ -29,16 +29,7 @@ const NONE: u32 = 0xffffffffu;
 const OPAQUE: f32 = 0.9990234;
 
 struct Params {
-    // The colour of every spline where `palette` is 1.
-    solid: vec4<f32>,
-    // Data coordinates to pixels (y down): (p - centre) * scale + half.
-    centre: vec2<f32>,
-    scale: vec2<f32>,
-    half: vec2<f32>,
-    // Half the line width, in pixels.
-    radius: f32,
-    // 0: a colour per spline (hues a golden angle apart); 1: `solid` for all.
-    palette: u32,
+    look: ViewStyle,
     dim: u32,
     // Where the `points` and `spans` bindings start, in their own elements.
     points_base: u32,
@@ -101,7 +92,7 @@ fn sample_px(i: u32) -> vec2<f32> {
         let o = i * params.dim - params.points_base;
         p = vec2<f32>(points[o], points[o + 1u]);
     }
-    return (p - params.centre) * params.scale + params.half - vec2<f32>(0.0, f32(params.band));
+    return (p - params.look.centre) * params.look.scale + params.look.half - vec2<f32>(0.0, f32(params.band));
 }
 
 fn span_of(i: u32) -> u32 {
@@ -126,7 +117,7 @@ const INDEX: u32 = 0x7fffffu;
 const PER: i32 = i32(TILE / 16u);
 
 fn blocks_met(q: vec4<f32>, c: i32, r: i32) -> u32 {
-    let reach = params.radius + 0.515;
+    let reach = params.look.radius + 0.515;
     let lo = (min(q.xy, q.zw) - reach) / 16.0 - vec2<f32>(f32(c * PER), f32(r * PER));
     let hi = (max(q.xy, q.zw) + reach) / 16.0 - vec2<f32>(f32(c * PER), f32(r * PER));
     if any(hi < vec2<f32>(0.0)) || any(vec2<f32>(f32(PER)) <= lo) {
@@ -151,7 +142,7 @@ fn blocks_met(q: vec4<f32>, c: i32, r: i32) -> u32 {
 fn walk(g: u32, scatter: bool) {
     let lo = g * params.block;
     let hi = min(lo + params.block, params.pieces);
-    let reach = params.radius + 0.515;
+    let reach = params.look.radius + 0.515;
     // One loop, each iteration one step: a piece begun, a row of tiles begun, or a tile.
     // (llvmpipe counts a vector of invocations' iterations; nested loops would count the
     // most rows of any lane times the most tiles of any, one flat loop only the most
@@ -337,12 +328,12 @@ fn composite(acc: Quad, spline: u32, d2: vec4<f32>) -> Quad {
     // The band [-radius, radius] across, filtered by a one-pixel box: the overlap of
     // [d - 1/2, d + 1/2] with it.
     let d = sqrt(d2);
-    let r = params.radius;
+    let r = params.look.radius;
     let cover = clamp(min(vec4<f32>(r), d + 0.5) - max(vec4<f32>(-r), d - 0.5), vec4<f32>(0.0), vec4<f32>(1.0));
     if all(cover <= vec4<f32>(0.0)) {
         return acc;
     }
-    let colour = palette_colour(spline, params.palette, params.solid);
+    let colour = palette_colour(spline, params.look.palette, params.look.solid);
     let a = select(colour.a * cover * (1.0 - acc.a), vec4<f32>(0.0), acc.a >= vec4<f32>(OPAQUE));
     return Quad(acc.r + colour.r * a, acc.g + colour.g * a, acc.b + colour.b * a, acc.a + a);
 }

@@ -10,17 +10,9 @@
 // leaving a spline's last sample would join two splines and is dropped.
 
 struct Frame {
-    // Data coordinates to pixels (y down): (p - centre) * scale + half.
-    centre: vec2<f32>,
-    scale: vec2<f32>,
-    half: vec2<f32>,
+    look: ViewStyle,
     // The target's size in pixels.
     size: vec2<f32>,
-    // Half the line width, in pixels.
-    radius: f32,
-    // 0: a colour per spline (hues a golden angle apart); 1: `solid` for all.
-    palette: u32,
-    solid: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -46,7 +38,7 @@ struct Stroke {
 }
 
 fn pixel(p: vec2<f32>) -> vec2<f32> {
-    return (p - frame.centre) * frame.scale + frame.half;
+    return (p - frame.look.centre) * frame.look.scale + frame.look.half;
 }
 
 // Samples i - 1, i, i + 1 and i + 2 (the first and last are read only where the span
@@ -70,14 +62,14 @@ fn expand(z: vec2<f32>, a: vec2<f32>, b: vec2<f32>, c: vec2<f32>, span: u32, spa
     let pc = pixel(c) - pa;
     // Half the width and the filter's half pixel (no coverage beyond), with a little slack:
     // every fragment outside the stroke costs, on a software rasteriser most of all.
-    let r = frame.radius + 0.51;
+    let r = frame.look.radius + 0.51;
     let along = select(-r, len + r, (corner & 1u) != 0u);
     let across = select(-r, r, (corner & 2u) != 0u);
     let p = pa + u * along + n * across;
     out.position = vec4<f32>(p.x / frame.size.x * 2.0 - 1.0, 1.0 - p.y / frame.size.y * 2.0, 0.0, 1.0);
     out.local = vec2<f32>(along, across);
     out.len = len;
-    out.colour = palette_colour(span & ~(LAST | FIRST), frame.palette, frame.solid);
+    out.colour = palette_colour(span & ~(LAST | FIRST), frame.look.palette, frame.look.solid);
     out.prev = vec2<f32>(dot(pz, u), dot(pz, n));
     out.next = vec2<f32>(dot(pc, u), dot(pc, n));
     out.flags = select(HAS_PREV, 0u, (span & FIRST) != 0u) | select(HAS_NEXT, 0u, (span_b & LAST) != 0u);
@@ -141,7 +133,7 @@ fn fs_stroke(in: Stroke) -> @location(0) vec4<f32> {
     }
     // The band [-radius, radius] across, filtered by a one-pixel box: the overlap of
     // [dist - 1/2, dist + 1/2] with it.
-    let cover = clamp(min(frame.radius, dist + 0.5) - max(-frame.radius, dist - 0.5), 0.0, 1.0);
+    let cover = clamp(min(frame.look.radius, dist + 0.5) - max(-frame.look.radius, dist - 0.5), 0.0, 1.0);
     if cover <= 0.0 {
         discard;
     }

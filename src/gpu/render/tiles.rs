@@ -44,12 +44,7 @@ const BLOCK: u64 = 4096;
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
 struct RasterParams {
-    solid: [f32; 4],
-    centre: [f32; 2],
-    scale: [f32; 2],
-    half: [f32; 2],
-    radius: f32,
-    palette: u32,
+    look: ViewStyle,
     dim: u32,
     points_base: u32,
     spans_base: u32,
@@ -274,7 +269,6 @@ impl Tiles {
                 "a picture {width} pixels wide does not fit this device's {binding}-byte bindings"
             )));
         }
-        let look = ViewStyle::of(view, style);
         let setup = Setup {
             device,
             queue,
@@ -285,12 +279,7 @@ impl Tiles {
             floats,
             words,
             base: RasterParams {
-                solid: look.solid,
-                centre: look.centre,
-                scale: look.scale,
-                half: look.half,
-                radius: look.radius,
-                palette: look.palette,
+                look: ViewStyle::of(view, style),
                 dim: spans.dim as u32,
                 width,
                 ..RasterParams::default()
@@ -347,7 +336,7 @@ impl Tiles {
         let entries = f.binding / 4;
         // A piece's iterations in `walk` at most: itself, its rows of tiles, and the tiles,
         // at most a band of the stroke's width along the rows and columns it crosses.
-        let wide = (2.0 * (f.base.radius + 0.515) / TILE_PX as f32).ceil() as u64 + 3;
+        let wide = (2.0 * (f.base.look.radius + 0.515) / TILE_PX as f32).ceil() as u64 + 3;
         let worst = (1 + u64::from(tiles_y) + u64::from(tiles_x + tiles_y) * wide)
             .min(1 + u64::from(tiles_y) + tiles);
         let budget = u64::from(BIN_WORK).saturating_sub(worst);

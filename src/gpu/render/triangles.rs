@@ -16,14 +16,9 @@ const SHADER: &str = include_str!("../../../shaders/render.wgsl");
 #[repr(C)]
 #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct Frame {
-    centre: [f32; 2],
-    scale: [f32; 2],
-    half: [f32; 2],
+    look: ViewStyle,
     size: [f32; 2],
-    radius: f32,
-    palette: u32,
     pad: [u32; 2],
-    solid: [f32; 4],
 }
 
 const _: () = assert!(size_of::<Frame>() == 64);
@@ -136,16 +131,10 @@ impl Triangles {
             style,
             ..
         } = draw;
-        let look = ViewStyle::of(view, style);
         let frame = Frame {
-            centre: look.centre,
-            scale: look.scale,
-            half: look.half,
+            look: ViewStyle::of(view, style),
             size: view.size.map(|s| s as f32),
-            radius: look.radius,
-            palette: look.palette,
             pad: [0; 2],
-            solid: look.solid,
         };
         let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("frame"),

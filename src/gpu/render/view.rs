@@ -142,17 +142,21 @@ impl Style {
     }
 }
 
-/// What both rasterisers' shaders take from a view and a style: data to pixels
-/// (`(p - centre) * scale + half`, y down), half the line width, and the palette (1 and
-/// `solid` for one colour, 0 for the hues).
+/// Twin of `ViewStyle` in `shaders/shared/palette.wgsl`, what both rasterisers' shaders
+/// take from a view and a style: the palette (1 and `solid` for one colour, 0 for the
+/// hues), data to pixels (`(p - centre) * scale + half`, y down), half the line width.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
 pub(super) struct ViewStyle {
-    pub(super) centre: [f32; 2],
-    pub(super) scale: [f32; 2],
-    pub(super) half: [f32; 2],
+    solid: [f32; 4],
+    centre: [f32; 2],
+    scale: [f32; 2],
+    half: [f32; 2],
     pub(super) radius: f32,
-    pub(super) palette: u32,
-    pub(super) solid: [f32; 4],
+    palette: u32,
 }
+
+const _: () = assert!(size_of::<ViewStyle>() == 48);
 
 impl ViewStyle {
     pub(super) fn of(view: &View, style: &Style) -> Self {

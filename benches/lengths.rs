@@ -1,7 +1,9 @@
 //! Criterion benchmark: the arc length of every spline of the benchmark batch (100 000
 //! natural 2-D splines × 16 points, solved once beforehand), `Curves::lengths` against
 //! kurbo's `arclen` at accuracy 1e-9 on the same Béziers (`Curves::bezier_xy`), both with
-//! rayon over splines. Before timing, the two are compared (largest relative difference).
+//! rayon over splines. Before timing, the two are compared (largest relative difference),
+//! and timed in turn seven times each, interleaved (medians and their ratio: the figure
+//! that a busy machine's load shifts least), then by criterion.
 //! `cargo bench --bench lengths`.
 
 #![expect(
@@ -14,6 +16,7 @@ use hermite::Curves;
 use kurbo::{CubicBez, ParamCurveArclen, Point};
 use rayon::prelude::*;
 use std::hint::black_box;
+use std::time::Instant;
 
 use hermite::testing::random;
 
@@ -45,6 +48,27 @@ fn lengths(c: &mut Criterion) {
         .map(|(a, b)| ((a - b) / a).abs())
         .fold(0.0, f64::max);
     eprintln!("largest relative difference, hermite vs kurbo arclen({ACCURACY:e}): {worst:.2e}");
+    let (mut ours, mut theirs, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..7 {
+        let t = Instant::now();
+        black_box(curves.lengths());
+        let a = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        black_box(kurbo_lengths(&curves));
+        let b = t.elapsed().as_secs_f64();
+        (ours.push(a), theirs.push(b), ratios.push(b / a));
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    eprintln!(
+        "interleaved, {} threads: hermite {:.3} s, kurbo {:.3} s (medians of 7), kurbo / hermite {:.2}",
+        rayon::current_num_threads(),
+        median(&mut ours),
+        median(&mut theirs),
+        median(&mut ratios)
+    );
     let mut g = c.benchmark_group("lengths");
     g.sample_size(10);
     g.bench_function("hermite Curves::lengths, 100k x 16 natural 2d", |b| {

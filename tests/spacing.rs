@@ -346,3 +346,147 @@ fn lengths_in_every_format() {
     assert!(stderr_lines(&run)[0].contains("this output is the input"));
     assert_eq!(std::fs::read(&input).unwrap(), before);
 }
+
+/// `check --spacing D` through the binary: every dim's batch placed on the CPU and
+/// evaluated on the device, its gaps within 1e-9 D (f64) and 1e-5 D (the device's samples),
+/// the last at most D, in the JSON report and in the prose; a bad D refused in one line.
+#[test]
+fn check_spacing_reports_the_gaps() {
+    if common::gpu().is_none() {
+        return; // skipped loudly (a failure under HERMITE_REQUIRE_GPU=1)
+    }
+    let run = hermite(
+        &["check", "--json", "--splines", "120", "--spacing", "0.5"],
+        &[],
+    );
+    assert_success(&run, "check --spacing --json");
+    let text = String::from_utf8(run.stdout).unwrap();
+    let report: serde_json::Value = serde_json::from_str(text.trim()).expect("one JSON object");
+    let s = &report["spacing"];
+    let number = |key: &str| {
+        s[key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{key} missing in {s}"))
+    };
+    assert_eq!(number("spacing"), 0.5);
+    assert!(number("samples") > 240.0, "{s}");
+    assert!(number("cpu_gap_error") <= 1e-9, "{s}");
+    assert!(number("device_gap_error") <= 1e-5, "{s}");
+    let last = number("largest_last_gap");
+    assert!(last > 0.0 && last <= 1.0 + 1e-9, "{s}");
+    assert_eq!(s["within"], true, "{s}");
+    assert_eq!(report["passed"], true, "{report}");
+    let spaced = report["sampling"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["sampling"] == "spacing")
+        .unwrap_or_else(|| panic!("no spacing in {}", report["sampling"]));
+    assert_eq!(spaced["samples"], s["samples"]);
+    assert_eq!(spaced["outside"], 0);
+
+    let run = hermite(&["check", "--splines", "40", "--spacing", "0.5"], &[]);
+    assert_success(&run, "check --spacing");
+    let text = String::from_utf8(run.stdout).unwrap();
+    for dim in 1..=4 {
+        assert!(
+            text.lines()
+                .any(|l| l.starts_with(&format!("dim {dim}, spacing 5e-1: "))
+                    && l.contains(" D on the device")),
+            "{text}"
+        );
+    }
+    assert!(text.contains("check passed"), "{text}");
+
+    let run = hermite(&["check", "--spacing", "0"], &[]);
+    assert_eq!(run.status.code(), Some(2));
+    let lines = stderr_lines(&run);
+    assert_eq!(lines.len(), 1, "{lines:?}");
+    assert!(
+        lines[0].contains("--spacing must be positive and finite, not 0"),
+        "{lines:?}"
+    );
+}
+
+/// `bench --spacing D` on a small batch: per backend one JSON object with the samples
+/// `eval --spacing D` would write (counted here from the lengths), where they were placed,
+/// and the rate against the same backend at `--samples` in the same runs. (Speed itself is
+/// never asserted.)
+#[test]
+fn bench_spacing_reports_against_the_uniform_path() {
+    let gpu = common::gpu().is_some();
+    let mut args = vec![
+        "bench",
+        "--json",
+        "--runs",
+        "1",
+        "--spacing",
+        "0.25",
+        "--splines",
+        "200",
+        "--points",
+        "7",
+        "--samples",
+        "6",
+    ];
+    if !gpu {
+        args.extend_from_slice(&["--backend", "cpu"]);
+    }
+    let run = hermite(&args, &[]);
+    assert_success(&run, "bench --spacing");
+    let figures: Vec<serde_json::Value> = String::from_utf8(run.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect();
+    assert_eq!(figures.len(), if gpu { 2 } else { 1 }, "{figures:?}");
+    // The bench's batch, and the samples --spacing places on it: the start, each step
+    // short of the length (by more than 1e-9 D), the end.
+    let d = 0.25;
+    let curves = hermite::solve(random::uniform(2, 200, 7, 1));
+    let want: f64 = curves
+        .lengths()
+        .iter()
+        .map(|&l| 2.0 + (1..).take_while(|&j| l - j as f64 * d > 1e-9 * d).count() as f64)
+        .sum();
+    let number = |f: &serde_json::Value, key: &str| {
+        f[key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{key} missing or not a number in {f}"))
+    };
+    for f in &figures {
+        assert_eq!(number(f, "samples"), want, "{f}");
+        assert_eq!(number(f, "spacing"), d, "{f}");
+        assert_eq!(number(f, "samples_per_spline"), want / 200.0, "{f}");
+        assert_eq!(number(f, "uniform_samples_per_segment"), 6.0, "{f}");
+        for key in [
+            "place_s",
+            "end_to_end_s",
+            "end_to_end_samples_per_s",
+            "cpu_store_ceiling_samples_per_s",
+            "uniform_end_to_end_samples_per_s",
+            "fraction_of_uniform",
+        ] {
+            let v = number(f, key);
+            assert!(v.is_finite() && v > 0.0, "{key} = {v} in {f}");
+        }
+        let ratio =
+            number(f, "end_to_end_samples_per_s") / number(f, "uniform_end_to_end_samples_per_s");
+        assert!(
+            (ratio / number(f, "fraction_of_uniform") - 1.0).abs() < 1e-9,
+            "{f}"
+        );
+        assert!(
+            ["cpu", "gpu"].contains(&f["backend"].as_str().unwrap()),
+            "{f}"
+        );
+    }
+    let run = hermite(&["bench", "--spacing", "-1", "--backend", "cpu"], &[]);
+    assert_eq!(run.status.code(), Some(2));
+    let lines = stderr_lines(&run);
+    assert_eq!(lines.len(), 1, "{lines:?}");
+    assert!(
+        lines[0].contains("--spacing must be positive and finite"),
+        "{lines:?}"
+    );
+}

@@ -31,6 +31,11 @@ pub struct Options {
     /// every polyline stays within it of its curve.
     #[arg(long, value_name = "T", allow_negative_numbers = true)]
     pub tolerance: Option<f64>,
+    /// Also sample every batch D apart along its curves (as `eval --spacing D`) and verify
+    /// the gaps: D to 1e-9 D at the parameters the CPU finds (f64), to 1e-5 D between the
+    /// device's samples, the last at most D.
+    #[arg(long, value_name = "D", allow_negative_numbers = true)]
+    pub spacing: Option<f64>,
     /// One JSON object per adapter on standard output instead of prose.
     #[arg(long)]
     pub json: bool,
@@ -79,7 +84,7 @@ struct Group {
 #[derive(Debug, Serialize)]
 struct BySampling {
     /// `per_segment`, `at_parameters`, `slope_rules` (per-end pairs, pchip, akima, makima;
-    /// per segment) or `tolerance`.
+    /// per segment), `tolerance` or `spacing`.
     sampling: &'static str,
     #[serde(flatten)]
     errors: Errors,
@@ -95,6 +100,27 @@ struct Polyline {
     points_per_segment: f64,
     within: bool,
 }
+
+/// The samples of `--spacing D` against their curves: the largest departure of a gap
+/// from D (the last gap: beyond D), relative to D.
+#[derive(Debug, Serialize)]
+struct Spacing {
+    spacing: f64,
+    samples: usize,
+    /// At the parameters found on the CPU, along the f64 curve.
+    cpu_gap_error: f64,
+    cpu_worst_spline: usize,
+    /// Between the device's samples, each where it lies along the curve.
+    device_gap_error: f64,
+    device_worst_spline: usize,
+    /// The largest last gap of a spline, relative to D (at most 1).
+    largest_last_gap: f64,
+    within: bool,
+}
+
+/// Accepted departure of a gap from D, relative to D: on the CPU in f64, on the device.
+const SPACING_F64: f64 = 1e-9;
+const SPACING_F32: f64 = 1e-5;
 
 /// `hermite check --json`: one adapter's check.
 #[derive(Debug, Serialize)]
@@ -112,6 +138,8 @@ struct Report {
     #[serde(flatten)]
     errors: Errors,
     polyline: Option<Polyline>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    spacing: Option<Spacing>,
     passed: bool,
     /// Why the check could not run on this adapter, if it could not.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -134,6 +162,7 @@ impl Report {
             tolerance: F32_TOLERANCE,
             errors: Errors::default(),
             polyline: None,
+            spacing: None,
             passed: false,
             error: None,
             seconds: 0.0,
@@ -176,8 +205,9 @@ fn fold(
 /// Runs the check on `gpu`, printing prose as it goes unless `quiet`.
 fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()> {
     // Each dim's splines go through three passes (per segment, at parameters, the slope
-    // rules), four with a tolerance: the bar counts splines through passes.
-    let passes = if o.tolerance.is_some() { 4 } else { 3 };
+    // rules), one more with a tolerance and one with a spacing: the bar counts splines
+    // through passes.
+    let passes = 3 + usize::from(o.tolerance.is_some()) + usize::from(o.spacing.is_some());
     let progress = super::progress::bar((o.splines * passes) as u64, "spline checks", true);
     let say = |line: String| {
         if !quiet {
@@ -188,7 +218,7 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
     say(format!("adapter: {}", gpu.describe()));
     let sampling = Sampling::per_segment(o.samples);
     let mut groups = Groups::new();
-    let mut modes: [Comparison; 4] = Default::default();
+    let mut modes: [Comparison; 5] = Default::default();
     let mut total = Comparison::default();
     let mut within = true;
     let mut polyline = o.tolerance.map(|t| Polyline {
@@ -197,6 +227,16 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
         worst_spline: 0,
         samples: 0,
         points_per_segment: 0.0,
+        within: true,
+    });
+    let mut spacing = o.spacing.map(|d| Spacing {
+        spacing: d,
+        samples: 0,
+        cpu_gap_error: 0.0,
+        cpu_worst_spline: 0,
+        device_gap_error: 0.0,
+        device_worst_spline: 0,
+        largest_last_gap: 0.0,
         within: true,
     });
     let mut segments = 0;
@@ -270,6 +310,50 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
             total.merge(&c, 0);
             progress.inc(count as u64);
         }
+        if let Some(sp) = &mut spacing {
+            // Splines of magnitude 1, so that one absolute spacing suits them all.
+            let d = sp.spacing;
+            progress.set_message(format!("dim {dim} spacing"));
+            let seed = o.seed.wrapping_add(40 + dim as u64);
+            let curves = hermite::solve(random::mixed_unit(dim, count, seed));
+            let started = Instant::now();
+            let sampling = Sampling::at(
+                super::lengths::spacing_parameters(&curves, d)?,
+                Extrapolate::Clamp,
+            );
+            let got = gpu.evaluate(&curves, &sampling, Derivatives::None)?;
+            let each = hermite::check::compare_each(&curves, &got)?;
+            let c = fold(&mut groups, &each, mixed, dim, offset, false);
+            let gaps = spacing_gaps(&curves, &got, d)?;
+            say(format!(
+                "dim {dim}, spacing {d:e}: {} samples, gaps from D within {:.2e} D on the CPU (f64, spline {}), {:.2e} D on the device (spline {}), last gap at most {:.3} D, max relative error {:.3e}, {} outside tolerance, {:.2} s",
+                c.samples,
+                gaps.cpu.0,
+                gaps.cpu.1 + offset,
+                gaps.device.0,
+                gaps.device.1 + offset,
+                gaps.last,
+                c.max_rel,
+                c.failures,
+                started.elapsed().as_secs_f64()
+            ));
+            if gaps.cpu.0 > sp.cpu_gap_error || sp.samples == 0 {
+                (sp.cpu_gap_error, sp.cpu_worst_spline) = (gaps.cpu.0, gaps.cpu.1 + offset);
+            }
+            if gaps.device.0 > sp.device_gap_error || sp.samples == 0 {
+                (sp.device_gap_error, sp.device_worst_spline) =
+                    (gaps.device.0, gaps.device.1 + offset);
+            }
+            sp.largest_last_gap = sp.largest_last_gap.max(gaps.last);
+            sp.samples += c.samples;
+            sp.within &= gaps.cpu.0 <= SPACING_F64
+                && gaps.device.0 <= SPACING_F32
+                && gaps.last <= 1.0 + SPACING_F64
+                && gaps.empty == 0;
+            modes[4].merge(&c, 0);
+            total.merge(&c, 0);
+            progress.inc(count as u64);
+        }
         offset += count;
     }
     progress.finish_and_clear();
@@ -279,16 +363,25 @@ fn run_on(gpu: &Gpu, o: &Options, report: &mut Report, quiet: bool) -> Result<()
     }
     report.errors = Errors::from(&total);
     report.polyline = polyline;
-    report.passed = total.passed() && within;
-    report.sampling = ["per_segment", "at_parameters", "slope_rules", "tolerance"]
-        .into_iter()
-        .zip(&modes)
-        .take(if o.tolerance.is_some() { 4 } else { 3 })
-        .map(|(sampling, c)| BySampling {
-            sampling,
-            errors: Errors::from(c),
-        })
-        .collect();
+    report.passed = total.passed() && within && spacing.as_ref().is_none_or(|s| s.within);
+    report.spacing = spacing;
+    let taken = [true, true, true, o.tolerance.is_some(), o.spacing.is_some()];
+    report.sampling = [
+        "per_segment",
+        "at_parameters",
+        "slope_rules",
+        "tolerance",
+        "spacing",
+    ]
+    .into_iter()
+    .zip(&modes)
+    .zip(taken)
+    .filter(|&(_, taken)| taken)
+    .map(|((sampling, c), _)| BySampling {
+        sampling,
+        errors: Errors::from(c),
+    })
+    .collect();
     report.breakdown = groups
         .iter()
         .map(|(&(end, knots, dim), (splines, c))| Group {
@@ -331,6 +424,9 @@ pub fn check(o: &Options) -> Result<ExitCode> {
     if let Some(t) = o.tolerance {
         hermite::tolerance::validate(t)?;
     }
+    if let Some(d) = o.spacing {
+        super::lengths::validate_spacing(d)?;
+    }
     let options = GpuOptions::from_env()?;
     let gpus = if o.all_adapters {
         let each = Gpu::open_each(&options);
@@ -372,12 +468,17 @@ pub fn check(o: &Options) -> Result<ExitCode> {
                 println!("check passed");
             } else {
                 println!(
-                    "check FAILED: {} samples outside tolerance{}",
+                    "check FAILED: {} samples outside tolerance{}{}",
                     report.errors.outside,
                     if report.polyline.as_ref().is_none_or(|p| p.within) {
                         ""
                     } else {
                         ", a polyline farther from its curve than the tolerance"
+                    },
+                    if report.spacing.as_ref().is_none_or(|s| s.within) {
+                        ""
+                    } else {
+                        ", samples not D apart along their curve"
                     }
                 );
             }
@@ -410,4 +511,166 @@ fn random_parameters(curves: &Curves, seed: u64) -> Result<Sampling> {
         Parameters::from_lists(&lists)?,
         Extrapolate::Extend,
     ))
+}
+
+/// How far the gaps of `--spacing D` samples are from D, relative to D: the largest and
+/// its spline at the parameters (f64) and between the device's samples, the largest last
+/// gap, and how many splines of positive length have an empty last gap.
+struct Gaps {
+    cpu: (f64, usize),
+    device: (f64, usize),
+    last: f64,
+    empty: usize,
+}
+
+/// The gaps of `samples`, taken at `--spacing D` parameters, measured along the f64 curve
+/// by a quadrature of its own ([`arc`]). A device sample lies along the curve where its
+/// displacement from the f64 point, projected on the tangent, moves it.
+fn spacing_gaps(curves: &Curves, samples: &hermite::Samples, d: f64) -> Result<Gaps> {
+    use rayon::prelude::*;
+    let layout = &samples.layout;
+    let Sampling::At { parameters, .. } = &layout.sampling else {
+        return Err(Error::Invalid(
+            "spacing_gaps takes --spacing samples".into(),
+        ));
+    };
+    let reference = hermite::cpu::reference(curves, &layout.sampling, Derivatives::First)?;
+    let (dim, derivs) = (
+        curves.dim(),
+        reference.derivatives.as_deref().expect("first derivatives"),
+    );
+    let each: Vec<(f64, f64, f64, bool)> = (0..curves.len())
+        .into_par_iter()
+        .map(|s| {
+            let t = parameters.spline(s);
+            let base = layout.offsets[s];
+            // Where sample i lies along the curve, past where it was placed.
+            let shift = |i: usize| {
+                let j = (base + i) * dim;
+                let (mut along, mut speed) = (0.0, 0.0);
+                for c in 0..dim {
+                    let v = derivs[j + c];
+                    along += (f64::from(samples.points[j + c]) - reference.points[j + c]) * v;
+                    speed += v * v;
+                }
+                if speed > 0.0 {
+                    along / speed.sqrt()
+                } else {
+                    0.0
+                }
+            };
+            let (mut cpu, mut device, mut last) = (0.0_f64, 0.0_f64, 0.0);
+            let n = t.len() - 1;
+            for i in 0..n {
+                let gap = arc(curves, s, t[i], t[i + 1]);
+                let moved = gap + shift(i + 1) - shift(i);
+                if i + 1 < n {
+                    cpu = cpu.max((gap - d).abs() / d);
+                    device = device.max((moved - d).abs() / d);
+                } else {
+                    last = gap / d;
+                    cpu = cpu.max(last - 1.0);
+                    device = device.max(moved / d - 1.0);
+                }
+            }
+            (cpu, device, last, n > 1 && last <= 0.0)
+        })
+        .collect();
+    let worst = |pick: fn(&(f64, f64, f64, bool)) -> f64| {
+        each.iter().enumerate().fold(
+            (0.0, 0),
+            |(m, w), (s, e)| if pick(e) > m { (pick(e), s) } else { (m, w) },
+        )
+    };
+    Ok(Gaps {
+        cpu: worst(|e| e.0),
+        device: worst(|e| e.1),
+        last: each.iter().fold(0.0, |m, e| m.max(e.2)),
+        empty: each.iter().filter(|e| e.3).count(),
+    })
+}
+
+/// Arc length of spline `s` from parameter `a` to `b`, by a quadrature of its own (not
+/// `Curves::length`'s): the 8-point Gauss–Legendre rule on each piece between the knots and
+/// the sign changes of a coordinate of p', of the speed from [`Curves::eval`], halved until
+/// the halves agree with the whole to 1e-13 of the piece's length.
+fn arc(curves: &Curves, s: usize, a: f64, b: f64) -> f64 {
+    const X: [f64; 4] = [
+        0.183_434_642_495_649_8,
+        0.525_532_409_916_329,
+        0.796_666_477_413_626_7,
+        0.960_289_856_497_536_3,
+    ];
+    const W: [f64; 4] = [
+        0.362_683_783_378_362,
+        0.313_706_645_877_887_3,
+        0.222_381_034_453_374_5,
+        0.101_228_536_290_376_3,
+    ];
+    let dim = curves.dim();
+    let speed = |t: f64| {
+        let d1 = curves.eval(s, t).d1;
+        d1[..dim].iter().map(|v| v * v).sum::<f64>().sqrt()
+    };
+    let rule = |a: f64, b: f64| {
+        let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
+        X.iter()
+            .zip(W)
+            .map(|(x, w)| w * h * (speed(m - h * x) + speed(m + h * x)))
+            .sum::<f64>()
+    };
+    fn adapt(
+        rule: &dyn Fn(f64, f64) -> f64,
+        a: f64,
+        b: f64,
+        whole: f64,
+        tol: f64,
+        depth: u32,
+    ) -> f64 {
+        let m = 0.5 * (a + b);
+        let (l, r) = (rule(a, m), rule(m, b));
+        if (l + r - whole).abs() <= tol || depth >= 40 {
+            return l + r;
+        }
+        adapt(rule, a, m, l, tol, depth + 1) + adapt(rule, m, b, r, tol, depth + 1)
+    }
+    // Cut at the knots, and where a coordinate of p' (a quadratic on each knot span, found
+    // from three of its values) changes sign: |p'| has a kink there in one dimension.
+    let x = curves.knots(s);
+    let mut cuts = vec![a, b];
+    for k in 0..x.len() - 1 {
+        let (x0, x1) = (x[k], x[k + 1]);
+        if x1 <= a || x0 >= b {
+            continue;
+        }
+        cuts.extend([x0, x1]);
+        let [start, middle, end] = [x0, 0.5 * (x0 + x1), x1].map(|t| curves.eval(s, t).d1);
+        for c in 0..dim {
+            let (f0, fm, f1) = (start[c], middle[c], end[c]);
+            let (c1, c2) = (4.0 * fm - 3.0 * f0 - f1, 2.0 * (f0 + f1) - 4.0 * fm);
+            let roots = if c2 != 0.0 {
+                let disc = c1 * c1 - 4.0 * c2 * f0;
+                if disc < 0.0 {
+                    vec![]
+                } else {
+                    let r = disc.sqrt();
+                    vec![(-c1 - r) / (2.0 * c2), (-c1 + r) / (2.0 * c2)]
+                }
+            } else if c1 != 0.0 {
+                vec![-f0 / c1]
+            } else {
+                vec![]
+            };
+            cuts.extend(roots.into_iter().map(|v| x0 + v * (x1 - x0)));
+        }
+    }
+    cuts.retain(|&t| t >= a && t <= b);
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    cuts.windows(2)
+        .map(|w| {
+            let whole = rule(w[0], w[1]);
+            adapt(&rule, w[0], w[1], whole, 1e-13 * whole, 0)
+        })
+        .sum()
 }

@@ -4,14 +4,15 @@
 //!
 //! The files, each using only those before it: `options.rs` ← `measure.rs` (medians,
 //! ratios, ceilings) ← `figures.rs` (the default mode, and what `--compare` runs) ←
-//! `tolerance.rs`, `sweep.rs`, `render.rs`, `compare.rs` (one file per mode) ← this file,
-//! which chooses the mode.
+//! `tolerance.rs`, `spacing.rs`, `sweep.rs`, `render.rs`, `compare.rs` (one file per mode)
+//! ← this file, which chooses the mode.
 
 mod compare;
 mod figures;
 mod measure;
 mod options;
 mod render;
+mod spacing;
 mod sweep;
 mod tolerance;
 
@@ -22,6 +23,7 @@ use hermite::Result;
 use compare::compare;
 use figures::{measure, print};
 use render::render;
+use spacing::spacing;
 use sweep::sweep;
 use tolerance::tolerance;
 
@@ -41,6 +43,9 @@ pub fn run(o: &Options) -> Result<ExitCode> {
     }
     if let Some(t) = o.tolerance {
         return tolerance(o, t);
+    }
+    if let Some(d) = o.spacing {
+        return spacing(o, d);
     }
     print(o.json, &measure(o)?);
     Ok(ExitCode::SUCCESS)

@@ -40,12 +40,19 @@ pub struct Options {
     /// same backend at --samples per segment in the same runs.
     #[arg(long, value_name = "T", allow_negative_numbers = true)]
     pub tolerance: Option<f64>,
+    /// Sample every spline D apart along its curve instead of --samples (as `eval --spacing
+    /// D`): reports the placement (on the CPU, for both backends) and samples/s end to end
+    /// against the store ceiling, and against the same backend at --samples per segment in
+    /// the same runs.
+    #[arg(long, value_name = "D", allow_negative_numbers = true,
+          conflicts_with_all = ["tolerance", "sweep", "render"])]
+    pub spacing: Option<f64>,
     /// Compare with BASELINE, the output of an earlier `hermite bench --json`: run its
     /// configuration, report each ratio to its ceiling against the baseline's, and exit 1
     /// when one falls by more than the margin.
     #[arg(long, value_name = "BASELINE", conflicts_with_all = [
         "splines", "points", "samples", "dim", "backend", "runs", "chunk_mib", "tolerance",
-        "sweep", "render"])]
+        "spacing", "sweep", "render"])]
     pub compare: Option<PathBuf>,
     /// With --compare: the fall of a ratio that counts as a regression (0.1: 10 %), widened
     /// to three times the runs' combined spread when that is larger, and at most 35 %.

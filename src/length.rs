@@ -417,8 +417,8 @@ impl Segment {
         }
         let (qx, qy) = (-0.5 * (bx + sx), -0.5 * (by + sy));
         let div = |(nx, ny): (f64, f64), (dx, dy): (f64, f64)| {
-            let d = dx * dx + dy * dy;
-            ((nx * dx + ny * dy) / d, (ny * dx - nx * dy) / d)
+            let r = 1.0 / (dx * dx + dy * dy);
+            ((nx * dx + ny * dy) * r, (ny * dx - nx * dy) * r)
         };
         if qx == 0.0 && qy == 0.0 {
             // b = 0 and ae = 0, with a ≠ 0: e = 0, a double root at 0.
@@ -431,10 +431,11 @@ impl Segment {
     /// rule of fewest nodes whose bound (see the module's doc) is met, or the piece cut.
     fn guided(&self, roots: &[(f64, f64)], lo: f64, hi: f64, cuts: u32) -> f64 {
         let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+        let inv = 1.0 / half;
         // The rule each root allows, and the real part of the root that allows the least.
         let (mut rule, mut nearest) = (0, mid);
         for &(re, im) in roots {
-            let (x, y) = ((re - mid) / half, im / half);
+            let (x, y) = ((re - mid) * inv, im * inv);
             // A root on the real line at or beyond an end leaves the speed linear through
             // it: |u - z| is u - z or z - u over the whole piece.
             if y.abs() <= 1e-8 && x.abs() >= 1.0 - 1e-9 {

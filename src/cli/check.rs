@@ -674,3 +674,54 @@ fn arc(curves: &Curves, s: usize, a: f64, b: f64) -> f64 {
         })
         .sum()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The gaps are measured, not taken on trust: the placement's own parameters pass, one
+    /// of them moved by a millionth of D fails the f64 bound, and a device sample moved
+    /// along its curve fails the f32 bound.
+    #[test]
+    fn spacing_gaps_see_a_misplaced_sample() {
+        let curves = hermite::solve(random::mixed_unit(2, 24, 5));
+        let d = 0.3;
+        let params = super::super::lengths::spacing_parameters(&curves, d).unwrap();
+        let place = |p: hermite::Parameters| Sampling::at(p, Extrapolate::Clamp);
+        let eval = |s: &Sampling| hermite::cpu::evaluate(&curves, s, Derivatives::None).unwrap();
+        let good = spacing_gaps(&curves, &eval(&place(params.clone())), d).unwrap();
+        assert!(good.cpu.0 <= SPACING_F64, "{}", good.cpu.0);
+        assert!(good.device.0 <= SPACING_F32, "{}", good.device.0);
+        assert!(good.last <= 1.0 + SPACING_F64 && good.empty == 0);
+        // The spline with the most samples: its second sample 1e-6 D further along.
+        let s = (0..curves.len())
+            .max_by_key(|&s| params.spline(s).len())
+            .unwrap();
+        assert!(params.spline(s).len() > 3);
+        let mut values = params.values().to_vec();
+        let i = params.offsets()[s] + 1;
+        let speed = curves.eval(s, values[i]).d1[..2]
+            .iter()
+            .map(|v| v * v)
+            .sum::<f64>()
+            .sqrt();
+        values[i] += 1e-6 * d / speed;
+        let moved = hermite::Parameters::new(values, params.offsets().to_vec()).unwrap();
+        let bad = spacing_gaps(&curves, &eval(&place(moved)), d).unwrap();
+        assert!(
+            bad.cpu.0 > 1e-7 && bad.cpu.1 == s,
+            "{} at {}",
+            bad.cpu.0,
+            bad.cpu.1
+        );
+        // The device's sample 1e-4 D along the curve from where it was placed.
+        let mut samples = eval(&place(params.clone()));
+        let e = curves.eval(s, params.spline(s)[1]);
+        for c in 0..2 {
+            samples.points[i * 2 + c] += (1e-4 * d * e.d1[c] / speed) as f32;
+        }
+        let bad = spacing_gaps(&curves, &samples, d).unwrap();
+        assert!(bad.device.0 > 5e-5 && bad.device.1 == s, "{}", bad.device.0);
+        assert!(bad.cpu.0 <= SPACING_F64);
+    }
+}

@@ -56,7 +56,9 @@ fn lengths(c: &mut Criterion) {
         let t = Instant::now();
         black_box(kurbo_lengths(&curves));
         let b = t.elapsed().as_secs_f64();
-        (ours.push(a), theirs.push(b), ratios.push(b / a));
+        ours.push(a);
+        theirs.push(b);
+        ratios.push(b / a);
     }
     let median = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);

@@ -1,13 +1,15 @@
 //! Flattening within a tolerance, on the same curves: kurbo's `flatten`, lyon_geom's
 //! `for_each_flattened`, and hermite's own placement by curvature
 //! (`Sampling::Tolerance`), with the uniform bound `n = ceil(sqrt(max |c''| / (8 T)))`
-//! for reference. Points per segment, output points per second (the slope solve
-//! included on every side, rayon over splines on every side, median of interleaved
+//! for reference. Wall time, points per segment, output points per second (the slope
+//! solve included on every side, rayon over splines on every side, median of interleaved
 //! runs), and the largest distance of each polyline from the curve on a sample of
-//! splines.
+//! splines; at the end, per tolerance, hermite's time over lyon_geom's and its points
+//! over kurbo's.
 //!
-//! `cargo bench --bench flatten`; `FLATTEN_T` (default 1e-3) and `FLATTEN_SPLINES`
-//! (default 100 000) override the tolerance and the batch size.
+//! `cargo bench --bench flatten`; `FLATTEN_T` (default `1e-2,1e-3,1e-4`: a list, each
+//! measured in the same run) and `FLATTEN_SPLINES` (default 100 000) override the
+//! tolerances and the batch size.
 
 use hermite::tolerance::Local;
 use hermite::{Curves, Derivatives, Sampling};
@@ -323,7 +325,15 @@ struct Row {
 }
 
 fn main() {
-    let t: f64 = env_or("FLATTEN_T", 1e-3);
+    let tolerances: Vec<f64> = std::env::var("FLATTEN_T")
+        .unwrap_or_else(|_| "1e-2,1e-3,1e-4".into())
+        .split(',')
+        .map(|v| {
+            v.trim()
+                .parse()
+                .unwrap_or_else(|_| panic!("FLATTEN_T: {v} does not parse"))
+        })
+        .collect();
     let splines: usize = env_or("FLATTEN_SPLINES", 100_000);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
@@ -336,31 +346,92 @@ fn main() {
     let segments = curves.total_segments();
     println!(
         "batch: {splines} natural 2-D splines x {POINTS} points, uniform knots, {segments} \
-         segments; tolerance {t:e}; median of {RUNS} interleaved runs"
+         segments; median of {RUNS} interleaved runs"
     );
+    let per_segment = |points: usize| (points - splines) as f64 / segments as f64;
+    let mut summary = Vec::new();
+    for &t in &tolerances {
+        let rows = measure(&batch, &curves, t);
+        println!("tolerance {t:e}");
+        println!(
+            "{:<26} {:>14} {:>12} {:>14} {:>10}",
+            "method", "points/segment", "M points/s", "max distance", "median s"
+        );
+        for r in &rows {
+            let (rate, secs) = match r.seconds {
+                Some(s) => (
+                    format!("{:.2}", r.points as f64 / s / 1e6),
+                    format!("{s:.4}"),
+                ),
+                None => ("-".into(), "-".into()),
+            };
+            println!(
+                "{:<26} {:>14.3} {:>12} {:>14.3e} {:>10}",
+                r.method,
+                per_segment(r.points),
+                rate,
+                r.max_distance,
+                secs
+            );
+        }
+        for r in &rows {
+            let json = serde_json::json!({
+                "method": r.method,
+                "tolerance": t,
+                "points_per_segment": per_segment(r.points),
+                "points_per_s": r.seconds.map(|s| r.points as f64 / s),
+                "max_distance": r.max_distance,
+                "seconds": r.seconds,
+            });
+            println!("{json}");
+        }
+        let [kurbo, lyon, hermite] = [&rows[0], &rows[1], &rows[2]];
+        summary.push((
+            t,
+            hermite.seconds.unwrap() / lyon.seconds.unwrap(),
+            per_segment(hermite.points) / per_segment(kurbo.points),
+        ));
+        assert!(
+            hermite.max_distance <= t,
+            "hermite's polyline is {:e} from the curve, over the tolerance {t:e}",
+            hermite.max_distance
+        );
+    }
+    println!(
+        "{:<12} {:>22} {:>24}",
+        "tolerance", "hermite s / lyon_geom s", "hermite points / kurbo's"
+    );
+    for (t, time, points) in summary {
+        println!("{t:<12e} {time:>22.3} {points:>24.3}");
+    }
+}
+
+/// Counts, distances and timings of every method at tolerance `t`.
+fn measure(batch: &hermite::Batch, curves: &Curves, t: f64) -> [Row; 5] {
+    let splines = curves.len();
     let sampling = Sampling::Tolerance(t);
 
     // Counts and distances, outside the timings.
     let hermite_samples =
-        hermite::cpu::evaluate(&curves, &sampling, Derivatives::None).expect("evaluates");
+        hermite::cpu::evaluate(curves, &sampling, Derivatives::None).expect("evaluates");
     let hermite_points = hermite_samples.len();
-    let hermite_max = hermite_distance(&curves, &hermite_samples);
+    let hermite_max = hermite_distance(curves, &hermite_samples);
     drop(hermite_samples);
     let uniform_points = splines
         + (0..curves.len())
             .into_par_iter()
             .map(|s| {
                 (0..curves.segments(s))
-                    .map(|k| uniform_count(&Local::<2>::of(&curves, s, k), t))
+                    .map(|k| uniform_count(&Local::<2>::of(curves, s, k), t))
                     .sum::<usize>()
             })
             .sum::<usize>();
-    let kurbo_points = kurbo_flatten(&curves, t);
-    let lyon_points = lyon_flatten(&curves, t);
+    let kurbo_points = kurbo_flatten(curves, t);
+    let lyon_points = lyon_flatten(curves, t);
     let (kurbo_max, lyon_max, uniform_max) = (
-        kurbo_distance(&curves, t),
-        lyon_distance(&curves, t),
-        uniform_distance(&curves, t),
+        kurbo_distance(curves, t),
+        lyon_distance(curves, t),
+        uniform_distance(curves, t),
     );
 
     // Timings, interleaved run by run.
@@ -391,7 +462,7 @@ fn main() {
         drop((out, c));
 
         let start = Instant::now();
-        let placed = hermite::tolerance::place(&curves, t).expect("places");
+        let placed = hermite::tolerance::place(curves, t).expect("places");
         times[3].push(start.elapsed().as_secs_f64());
         assert_eq!(placed.parameters.values().len(), hermite_points);
         drop(placed);
@@ -403,8 +474,8 @@ fn main() {
         drop(c);
     }
     let [kurbo_t, lyon_t, hermite_t, place_t, solve_t] = times.map(median);
-
-    let rows = [
+    println!("solve alone at {t:e}: {solve_t:.4} s (median)");
+    [
         Row {
             method: "kurbo",
             points: kurbo_points,
@@ -435,43 +506,5 @@ fn main() {
             max_distance: uniform_max,
             seconds: None,
         },
-    ];
-    println!("solve alone: {solve_t:.4} s (median)");
-    println!(
-        "{:<26} {:>14} {:>12} {:>14} {:>10}",
-        "method", "points/segment", "M points/s", "max distance", "median s"
-    );
-    let per_segment = |points: usize| (points - splines) as f64 / segments as f64;
-    for r in &rows {
-        let (rate, secs) = match r.seconds {
-            Some(s) => (
-                format!("{:.2}", r.points as f64 / s / 1e6),
-                format!("{s:.4}"),
-            ),
-            None => ("-".into(), "-".into()),
-        };
-        println!(
-            "{:<26} {:>14.3} {:>12} {:>14.3e} {:>10}",
-            r.method,
-            per_segment(r.points),
-            rate,
-            r.max_distance,
-            secs
-        );
-    }
-    for r in &rows {
-        let json = serde_json::json!({
-            "method": r.method,
-            "tolerance": t,
-            "points_per_segment": per_segment(r.points),
-            "points_per_s": r.seconds.map(|s| r.points as f64 / s),
-            "max_distance": r.max_distance,
-            "seconds": r.seconds,
-        });
-        println!("{json}");
-    }
-    assert!(
-        hermite_max <= t,
-        "hermite's polyline is {hermite_max:e} from the curve, over the tolerance {t:e}"
-    );
+    ]
 }

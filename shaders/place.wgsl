@@ -3,9 +3,9 @@
 // (an exclusive prefix sum, block by block), and `place` writes every sample at its place.
 // Its CPU counterpart, in f64, is `Local::place` in src/sampling/tolerance.rs, whose comment proves
 // the bound checked here (squared, so that a check takes no square root): every piece
-// [a, b] of a segment is within δ²/8 · max |P c''(a)|, |P c''(b)| of its chord, P the
-// projection off the chord where the curve moves forward along it (d̂ · c' >= 0 on the
-// piece), else the identity.
+// [a, b] of a segment is within δ² ((λa + λb) / 16 + |λb − λa| / (72 √3)) of its chord,
+// λ = |P c''| at a and b, P the projection off the chord where the curve moves forward
+// along it (d̂ · c' >= 0 on the piece), else the identity.
 //
 // The prelude of `place_shader(dim)` in src/gpu/pipelines.rs (the one eval.wgsl has, and
 // `vdot`) comes before this file. A node table and segment table are eval.wgsl's.
@@ -15,10 +15,10 @@ override DERIVATIVES: u32 = 0u;  // the order of derivatives written besides pos
 const LAST_SEGMENT: u32 = 0x80000000u;
 // In a segment's count: its samples were placed at uniform steps (the fallback).
 const UNIFORM: u32 = 0x80000000u;
-// Twins of DENSITY_STEPS, TRIES, LINEAR and MAX_PER_SEGMENT in src/sampling/tolerance.rs.
+// Twins of DENSITY_STEPS, TRIES, SPREAD and MAX_PER_SEGMENT in src/sampling/tolerance.rs.
 const STEPS: u32 = 16u;
 const TRIES: u32 = 24u;
-const LINEAR: u32 = 3u;
+const SPREAD: f32 = 0.0080187537;
 const MAX_PER_SEGMENT: u32 = 65536u;
 // The loop iterations one invocation may take. llvmpipe ends every loop of an invocation
 // once 65 535 iterations have passed in all its loops together, and counts them per SIMD
@@ -139,29 +139,34 @@ fn end_at(l: Local, u: f32) -> End {
     return End(u, offset(l, u), d1(l, u), d2(l, u));
 }
 
-// |P v|² for P the projection off d (inverse = 1 / d · d, along = d · v), formed as a
+// |P v| for P the projection off d (inverse = 1 / d · d, along = d · v), formed as a
 // vector.
-fn perp_squared(v: Vec, d: Vec, inverse: f32, along: f32) -> f32 {
+fn perp(v: Vec, d: Vec, inverse: f32, along: f32) -> f32 {
     let p = v - (along * inverse) * d;
-    return vdot(p, p);
+    return sqrt(vdot(p, p));
+}
+
+// The bound over δ² of a piece whose |P c''| is la and lb at its ends (`spread` in
+// src/sampling/tolerance.rs).
+fn spread(la: f32, lb: f32) -> f32 {
+    return (la + lb) * (1.0 / 16.0) + abs(lb - la) * SPREAD;
 }
 
 // The square of the bound on the distance between the piece [a, b] and its chord: the
-// bound of `bound_ratio` in src/sampling/tolerance.rs, formed here with divisions (the forward
-// check evaluates d · c' where d · c'' vanishes, where the CPU uses that quadratic's
-// minimum in closed form): the same value but for rounding.
+// bound of `bound_ratio` in src/sampling/tolerance.rs, formed here with divisions and
+// square roots (the forward check evaluates d · c' where d · c'' vanishes, where the CPU
+// uses that quadratic's minimum in closed form): the same value but for rounding.
 fn bound_squared(l: Local, a: End, b: End) -> f32 {
     let delta = b.u - a.u;
-    let k = delta * delta / 8.0;
-    let k2 = k * k;
-    let full = k2 * max(vdot(a.d2, a.d2), vdot(b.d2, b.d2));
+    let k = delta * delta;
+    let full = k * spread(sqrt(vdot(a.d2, a.d2)), sqrt(vdot(b.d2, b.d2)));
     if DIM == 1u {
-        return full;
+        return full * full;
     }
     let d = b.point - a.point;
     let dd = vdot(d, d);
     if !(dd > 0.0) {
-        return full;
+        return full * full;
     }
     let ga = vdot(d, a.d2);
     let gb = vdot(d, b.d2);
@@ -170,10 +175,11 @@ fn bound_squared(l: Local, a: End, b: End) -> f32 {
         lowest = min(lowest, vdot(d, d1(l, a.u + delta * ga / (ga - gb))));
     }
     if lowest < 0.0 {
-        return full;
+        return full * full;
     }
     let inverse = 1.0 / dd;
-    return k2 * max(perp_squared(a.d2, d, inverse, ga), perp_squared(b.d2, d, inverse, gb));
+    let normal = k * spread(perp(a.d2, d, inverse, ga), perp(b.d2, d, inverse, gb));
+    return normal * normal;
 }
 
 // The density's cumulative integral at the ends of the STEPS steps, each step at the
@@ -260,17 +266,15 @@ fn worst_piece(l: Local, n: u32, total: f32, stop: f32) -> f32 {
 }
 
 // The segment's sample count | UNIFORM, or 0 where it needs more than MAX_PER_SEGMENT:
-// the density's count and the LINEAR after it tried one by one (each walk stopping at its
-// first piece over the tolerance), then grown to one that passes and the smallest that
-// passes above the last that failed found by bisection, as `Local::place` does.
+// the first count that passes of the density's and those after it, each grown from the
+// last by the root of its first failing piece's excess (at least by one, at most
+// twofold), each walk stopping at that piece, as `Local::place` does.
 // `l` is scaled by `scale()`.
 fn decide(l: Local) -> u32 {
     let total = integral(l);
     let t = params.tolerance * scale();
     let squared = t * t;
-    let first = max(u32(ceil(total / sqrt(8.0 * t))), 1u);
-    var n = first;
-    var failed = first - 1u;
+    var n = max(u32(ceil(total / sqrt(8.0 * t))), 1u);
     for (var tries = 0u; tries < TRIES; tries++) {
         if n > MAX_PER_SEGMENT {
             break;
@@ -278,30 +282,12 @@ fn decide(l: Local) -> u32 {
         if work + n > LANE_WORK {
             return DEFERRED;
         }
-        let linear = n < first + LINEAR;
-        let w = worst_piece(l, n, total, select(16.0 * squared, squared, linear));
+        let w = worst_piece(l, n, total, squared);
         if w <= squared {
-            // At most log2(MAX_PER_SEGMENT) steps.
-            while n - failed > 1u {
-                if work + n > LANE_WORK {
-                    return DEFERRED;
-                }
-                let mid = failed + (n - failed) / 2u;
-                if worst_piece(l, mid, total, squared) <= squared {
-                    n = mid;
-                } else {
-                    failed = mid;
-                }
-            }
             return checked_count(n);
         }
-        failed = n;
-        if linear {
-            n += 1u;
-        } else {
-            let grown = u32(ceil(f32(n) * min(sqrt(sqrt(w / squared)), 2.0)));
-            n = max(grown, n + 1u);
-        }
+        let grown = u32(ceil(f32(n) * min(sqrt(sqrt(w / squared)), 2.0)));
+        n = max(grown, n + 1u);
     }
     let most = sqrt(max(vdot(d2(l, 0.0), d2(l, 0.0)), vdot(d2(l, 1.0), d2(l, 1.0))));
     let uniform = max(u32(ceil(sqrt(most / (8.0 * t)))), 1u);

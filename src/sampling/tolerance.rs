@@ -62,10 +62,6 @@ pub const DENSITY_STEPS: usize = 16;
 /// Counts tried before the uniform fallback.
 pub const TRIES: usize = 24;
 
-/// Counts tried one by one, from the density's, before the count grows by the worst
-/// piece's excess.
-pub const LINEAR: usize = 3;
-
 /// The tolerance each piece is checked against: `T` less 1/1024 of it, here in f64 as on
 /// the device in f32 (`shaders/place.wgsl`), so that rounding in the bound's arithmetic
 /// cannot let a piece over `T` pass, and so that the two decide alike except where a
@@ -174,14 +170,12 @@ impl<const D: usize> Local<D> {
         let total = cumulative[DENSITY_STEPS];
         let cumulative = Cumulative::new(cumulative);
         // The walk of n samples, placed into `out`: it stops at the first piece whose
-        // bound (squared) is past `stop`, returning it; else it returns the largest where
-        // `track`, or 0.
-        let walk = |n: usize, stop: f64, track: bool, out: &mut Vec<f64>| {
+        // bound (squared) is past `stop`, returning it, else 0.
+        let walk = |n: usize, stop: f64, out: &mut Vec<f64>| {
             out.clear();
             out.push(0.0);
             let mut cursor = 0;
             let mut ends = poly.ends(0.0);
-            let mut worst: f64 = 0.0;
             let each = total / n as f64;
             for j in 1..=n {
                 let u = if j < n {
@@ -194,58 +188,30 @@ impl<const D: usize> Local<D> {
                 if num > stop * den {
                     return num / den;
                 }
-                if track && num > worst * den {
-                    worst = num / den;
-                }
                 if j < n {
                     out.push(u);
                 }
                 ends = next;
             }
-            worst
+            0.0
         };
-        // From the density's count, one by one, then growing (past 4 T the count doubles
-        // whatever the rest of the pieces hold) and bisecting for the smallest that passes
-        // above the last that failed. The count is the boundary of the pass/fail
-        // comparison above the first count (n passes, n - 1 fails or is below it), not the
-        // end of a path of guesses, so the device's f32 lands on the same count but where
-        // a piece ties the threshold.
+        // From the density's count, each count that fails grown by the root of its first
+        // failing piece's excess (a piece's bound goes with its length
+        // squared; at least by one, at most twofold): the count is the first of that
+        // sequence that passes, which the device's f32 follows alike but where a piece
+        // ties the threshold.
         let first = ((total / (8.0 * unit).sqrt()).ceil() as usize).max(1);
-        let (mut n, mut failed) = (first, first - 1);
+        let mut n = first;
         for _ in 0..TRIES {
             if n > MAX_PER_SEGMENT {
                 break;
             }
-            let linear = n < first + LINEAR;
-            let w = if linear {
-                walk(n, squared, false, out)
-            } else {
-                walk(n, 16.0 * squared, true, out)
-            };
+            let w = walk(n, squared, out);
             if w <= squared {
-                // At most log2(MAX_PER_SEGMENT) steps.
-                while n - failed > 1 {
-                    let mid = failed + (n - failed) / 2;
-                    if walk(mid, squared, false, out) <= squared {
-                        n = mid;
-                    } else {
-                        failed = mid;
-                    }
-                }
-                if out.len() != n {
-                    walk(n, f64::INFINITY, false, out);
-                }
                 return Ok(());
             }
-            failed = n;
-            // A piece's bound goes with its length squared: grow by the root of the
-            // excess, at least by one, at most twofold.
-            n = if linear {
-                n + 1
-            } else {
-                let grown = (n as f64 * (w / squared).sqrt().sqrt().min(2.0)).ceil() as usize;
-                grown.max(n + 1)
-            };
+            let grown = (n as f64 * (w / squared).sqrt().sqrt().min(2.0)).ceil() as usize;
+            n = grown.max(n + 1);
         }
         let most = norm(self.d2(0.0)).max(norm(self.d2(1.0)));
         let n = ((most / (8.0 * tolerance)).sqrt().ceil() as usize).max(1);
@@ -325,23 +291,26 @@ impl<const D: usize> Poly<D> {
     }
 
     /// The square of the bound of the module's proof on the distance between the piece
-    /// `[a.u, b.u]` and its chord, as a ratio `(num, den)` with `den > 0`: no square root,
-    /// and no division, so that a check against a threshold costs a multiplication.
+    /// `[a.u, b.u]` and its chord, as a ratio `(num, den)` with `den > 0`: for dim 2 no
+    /// square root and no division, so that a check against a threshold costs a
+    /// multiplication.
     #[inline(always)]
     fn bound_ratio(&self, a: &Ends<D>, b: &Ends<D>) -> (f64, f64) {
         let delta = b.u - a.u;
-        let k = delta * delta / 8.0;
-        let k2 = k * k;
-        let (ca, cb) = (a.d2, b.d2);
-        let full = (k2 * a.d2_squared.max(b.d2_squared), 1.0);
+        let k = delta * delta;
+        let full = || {
+            let m = spread(a.d2_squared.sqrt(), b.d2_squared.sqrt());
+            ((k * m).powi(2), 1.0)
+        };
         if D == 1 {
-            return full;
+            return full();
         }
         let d: [f64; D] = std::array::from_fn(|c| b.point[c] - a.point[c]);
         let dd = dot(d, d);
         if dd.is_nan() || dd <= 0.0 {
-            return full;
+            return full();
         }
+        let (ca, cb) = (a.d2, b.d2);
         // d · c'(u) >= 0 on [a, b]: at both ends, and at the minimum of this quadratic,
         // where its derivative d · c'' (affine, ga at a, gb at b) rises through zero:
         // there it is qa - δ ga² / (2 (gb - ga)).
@@ -349,23 +318,35 @@ impl<const D: usize> Poly<D> {
         let (qa, qb) = (dot(d, a.d1), dot(d, b.d1));
         if qa < 0.0 || qb < 0.0 || (ga < 0.0 && gb > 0.0 && 2.0 * qa * (gb - ga) < delta * ga * ga)
         {
-            return full;
+            return full();
         }
         if D == 2 {
-            // |P v|² |d|² = (v × d)²: no cancellation.
-            let cross = |v: [f64; D]| v[0] * d[1] - v[1] * d[0];
-            let (xa, xb) = (cross(ca), cross(cb));
-            return (k2 * (xa * xa).max(xb * xb), dd);
+            // |P v| |d| = |v × d|: no cancellation, no square root.
+            let cross = |v: [f64; D]| (v[0] * d[1] - v[1] * d[0]).abs();
+            return ((k * spread(cross(ca), cross(cb))).powi(2), dd);
         }
         // |P v|² with P the projection off d, formed as a vector (no cancellation).
         let inverse = 1.0 / dd;
         let perp = |v: [f64; D], along: f64| {
             let s = along * inverse;
-            (0..D).map(|c| (v[c] - s * d[c]).powi(2)).sum::<f64>()
+            (0..D)
+                .map(|c| (v[c] - s * d[c]).powi(2))
+                .sum::<f64>()
+                .sqrt()
         };
-        (k2 * perp(ca, ga).max(perp(cb, gb)), 1.0)
+        ((k * spread(perp(ca, ga), perp(cb, gb))).powi(2), 1.0)
     }
 }
+
+/// `(λa + λb) / 16 + |λb − λa| / (72 √3)`: the module's bound over `δ²` for a piece whose
+/// `|P c''|` is `λa` and `λb` at its ends.
+#[inline(always)]
+fn spread(la: f64, lb: f64) -> f64 {
+    (la + lb) * (1.0 / 16.0) + (lb - la).abs() * SPREAD
+}
+
+/// `1 / (72 √3)`: the largest of `x (1 − x) (x − 1/2) / 6` on `[0, 1]`.
+pub const SPREAD: f64 = 0.008_018_753_738_744_803;
 
 /// The cumulative density on [`DENSITY_STEPS`] steps, with each step's reciprocal width
 /// (0 for an empty step), inverted piecewise-linearly.
@@ -421,45 +402,63 @@ pub struct Placement {
     pub segments: Vec<usize>,
 }
 
+/// Splines placed by one parallel task.
+const SPLINES_PER_TASK: usize = 256;
+
 /// Places the samples of every segment of `curves` within `tolerance`, in parallel.
 pub fn place(curves: &Curves, tolerance: f64) -> Result<Placement> {
     use rayon::prelude::*;
     validate(tolerance)?;
-    // Per spline its samples' knot parameters and each segment's count: one allocation a
-    // spline, the local parameters of a segment going through a buffer kept per thread.
-    let per_spline: Vec<Result<(Vec<f64>, Vec<usize>)>> = (0..curves.len())
-        .into_par_iter()
-        .map_init(Vec::new, |u, s| {
-            let x = curves.knots(s);
-            let segments = curves.segments(s);
-            let (mut t, mut counts) = (Vec::new(), Vec::with_capacity(segments));
-            for k in 0..segments {
-                crate::with_dim!(curves.dim(), D => Local::<D>::of(curves, s, k).place(tolerance, u))
-                    .map_err(|_| too_many(s, k, tolerance))?;
-                let h = x[k + 1] - x[k];
-                t.extend(u.iter().map(|u| x[k] + u * h));
-                if k + 1 == segments {
-                    t.push(x[k + 1]);
+    // Per run of splines its samples' knot parameters and each segment's count, the local
+    // parameters of a segment going through a buffer kept per task; then each run's
+    // parameters copied into place, in parallel.
+    let firsts: Vec<usize> = (0..curves.len()).step_by(SPLINES_PER_TASK).collect();
+    let runs: Vec<Result<(Vec<f64>, Vec<usize>)>> = firsts
+        .par_iter()
+        .map(|&first| {
+            let mut u = Vec::new();
+            let (mut t, mut counts) = (Vec::new(), Vec::new());
+            for s in first..(first + SPLINES_PER_TASK).min(curves.len()) {
+                let x = curves.knots(s);
+                let segments = curves.segments(s);
+                for k in 0..segments {
+                    crate::with_dim!(curves.dim(), D => Local::<D>::of(curves, s, k).place(tolerance, &mut u))
+                        .map_err(|_| too_many(s, k, tolerance))?;
+                    let h = x[k + 1] - x[k];
+                    t.extend(u.iter().map(|u| x[k] + u * h));
+                    if k + 1 == segments {
+                        t.push(x[k + 1]);
+                    }
+                    counts.push(u.len() + usize::from(k + 1 == segments));
                 }
-                counts.push(u.len() + usize::from(k + 1 == segments));
             }
             Ok((t, counts))
         })
         .collect();
-    let samples = per_spline
-        .iter()
-        .map(|r| r.as_ref().map_or(0, |(t, _)| t.len()))
-        .sum();
-    let (mut t, mut segment_starts, mut spline_starts) =
-        (Vec::with_capacity(samples), vec![0], vec![0]);
-    for spline in per_spline {
-        let (ts, counts) = spline?;
-        t.extend_from_slice(&ts);
+    let runs = runs.into_iter().collect::<Result<Vec<_>>>()?;
+    let mut segment_starts = Vec::with_capacity(curves.total_segments() + 1);
+    segment_starts.push(0);
+    let mut total = 0;
+    for (_, counts) in &runs {
         for c in counts {
-            segment_starts.push(segment_starts[segment_starts.len() - 1] + c);
+            total += c;
+            segment_starts.push(total);
         }
-        spline_starts.push(t.len());
     }
+    let spline_starts: Vec<usize> = (0..=curves.len())
+        .map(|s| segment_starts[curves.node_offsets()[s] - s])
+        .collect();
+    let mut t = vec![0.0; total];
+    let mut pieces = Vec::with_capacity(runs.len());
+    let mut rest = &mut t[..];
+    for (ts, _) in &runs {
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(ts.len());
+        pieces.push((head, ts));
+        rest = tail;
+    }
+    pieces
+        .into_par_iter()
+        .for_each(|(to, from)| to.copy_from_slice(from));
     Ok(Placement {
         parameters: Parameters::new(t, spline_starts)?,
         segments: segment_starts,

@@ -505,6 +505,53 @@ mod tests {
         );
     }
 
+    /// The piece bound is over the distance between a piece and its chord (measured
+    /// densely) on random segments and pieces, and never over the earlier bound
+    /// `δ²/8 · max |P c''|`; where `|P c''|` differs between the ends it is well under it.
+    #[test]
+    fn the_piece_bound_holds_and_is_tighter() {
+        let mut rng = crate::testing::random::Rng::new(5);
+        let mut r = || rng.uniform(-1.0, 1.0);
+        let (mut ratio_sum, mut pieces) = (0.0, 0);
+        for _ in 0..2000 {
+            let l = Local::<2> {
+                p0: [r(), r()],
+                dp: [r(), r()],
+                d0: [3.0 * r(), 3.0 * r()],
+                d1: [3.0 * r(), 3.0 * r()],
+            };
+            let (x, y) = (0.5 * (r() + 1.0), 0.5 * (r() + 1.0));
+            let (a, b) = (x.min(y), x.max(y));
+            if b - a < 1e-3 {
+                continue;
+            }
+            let bound = l.piece_bound(a, b);
+            let (ca, cb) = (l.at(a), l.at(b));
+            let far = (0..=256)
+                .map(|j| {
+                    let p = l.at(a + (b - a) * f64::from(j) / 256.0);
+                    let d = [cb[0] - ca[0], cb[1] - ca[1]];
+                    let dd = d[0] * d[0] + d[1] * d[1];
+                    let s = (((p[0] - ca[0]) * d[0] + (p[1] - ca[1]) * d[1]) / dd).clamp(0.0, 1.0);
+                    (p[0] - ca[0] - s * d[0]).hypot(p[1] - ca[1] - s * d[1])
+                })
+                .fold(0.0, f64::max);
+            assert!(
+                far <= bound * (1.0 + 1e-12),
+                "{l:?} [{a}, {b}]: {far} over {bound}"
+            );
+            let old = (b - a).powi(2) / 8.0 * norm(l.d2(a)).max(norm(l.d2(b)));
+            assert!(
+                bound <= old * (1.0 + 1e-12),
+                "{bound} over the earlier {old}"
+            );
+            ratio_sum += bound / old;
+            pieces += 1;
+        }
+        let mean = ratio_sum / f64::from(pieces);
+        assert!(mean < 0.9, "on average {mean} of the earlier bound");
+    }
+
     #[test]
     fn tolerances_must_be_positive_and_finite() {
         for t in [0.0, -1.0, f64::NAN, f64::INFINITY] {

@@ -482,6 +482,44 @@ pub fn tolerance_cases() -> Vec<(String, Batch, Vec<f64>)> {
         special,
         vec![1e-2, 1e-4, 1e-6],
     ));
+    // Hard single segments from their Bézier control points (tangents 3 (b1 - b0) and
+    // 3 (b3 - b2)): a loop, a true cusp (c' vanishes inside the segment), an S with its
+    // inflection.
+    let mut hard = Batch::new(2).unwrap();
+    let beziers = [
+        [[0.0, 0.0], [2.0, 2.0], [-1.0, 2.0], [1.0, 0.0]],
+        [[0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [1.0, 0.0]],
+        [[0.0, 0.0], [1.0, 1.0], [0.0, -1.0], [1.0, 0.0]],
+    ];
+    for b in beziers {
+        let t = [
+            3.0 * (b[1][0] - b[0][0]),
+            3.0 * (b[1][1] - b[0][1]),
+            3.0 * (b[3][0] - b[2][0]),
+            3.0 * (b[3][1] - b[2][1]),
+        ];
+        let p = [b[0][0], b[0][1], b[3][0], b[3][1]];
+        hard.push(&p, End::Tangents(t.to_vec()), &Knots::Uniform)
+            .unwrap();
+    }
+    cases.push((
+        "loop, cusp, inflection".into(),
+        hard,
+        vec![1e-1, 1e-3, 1e-5],
+    ));
+    // Long near-straight splines: 1e6 long, nudged by 1 (tolerances over f32's resolution
+    // there, 1e6 · 2^-24, so that the device can decide as the host does).
+    let mut long = Batch::new(2).unwrap();
+    for _ in 0..20 {
+        let p: Vec<f64> = (0..6)
+            .flat_map(|i| {
+                let x = 2e5 * f64::from(i);
+                [x, -0.25 * x + rng.uniform(-1.0, 1.0)]
+            })
+            .collect();
+        long.push(&p, End::NotAKnot, &Knots::Chordal).unwrap();
+    }
+    cases.push(("long near-straight".into(), long, vec![10.0, 1.0]));
     // 1e25: squares of the bounds and of T past f32's range (the device places in units of
     // T where T is over 1).
     for scale in [1e-6, 1e6, 1e25] {

@@ -341,9 +341,12 @@ fn at<const D: usize, T>(
                 let h = x[k + 1] - x[k];
                 let w = u.unwrap_or(f64::NAN);
                 let arrays = [Some(&mut *points), d1.as_deref_mut(), d2.as_deref_mut()];
-                let orders = [(bases(w), 1.0), (bases_d1(w), h), (bases_d2(w), h * h)];
-                for (array, (w, scale)) in arrays.into_iter().zip(orders) {
+                let orders: [(fn(f64) -> [f64; 4], f64); 3] =
+                    [(bases, 1.0), (bases_d1, h), (bases_d2, h * h)];
+                for (array, (of, scale)) in arrays.into_iter().zip(orders) {
+                    // Only the orders asked for.
                     let Some(array) = array else { continue };
+                    let w = of(w);
                     for c in 0..D {
                         let (p0, p1) = (p[k * D + c], p[(k + 1) * D + c]);
                         let (m0, m1) = (h * m[k * D + c], h * m[(k + 1) * D + c]);

@@ -5,10 +5,16 @@
 //! `c(u) = p0 + H3 (p1 - p0) + H1 d0 + H2 d1` (points' units) and `c''(u)` is affine in `u`.
 //! Take a piece `[a, b]` (length `δ`) and its chord `L(u)`, the linear interpolation of
 //! `c(a)` and `c(b)`. The error `e = c - L` vanishes at both ends and `e'' = c''`, so
-//! `e(u) = -∫ G(u, s) c''(s) ds` with Green's function `G >= 0`, `∫ G(u, s) ds =
-//! (u - a)(b - u) / 2 <= δ² / 8`; for any linear map `P`, `|P e(u)| <= δ² / 8 · max |P c''|`,
-//! and `|P c''|` is a norm of an affine function, convex, so its maximum on `[a, b]` is at
-//! `a` or `b`. Two cases:
+//! `e(u) = -∫ G(u, s) c''(s) ds` with Green's function `G >= 0`, so for any linear map
+//! `P`, `|P e(u)| <= ∫ G(u, s) |P c''(s)| ds`. `|P c''|` is a norm of an affine function,
+//! convex, so on `[a, b]` it is at most the line `λ(s)` through its values `λa`, `λb` at
+//! the ends, and `∫ G λ = w(u)`, the solution of `w'' = -λ` vanishing at both ends: with
+//! `x = (u - a) / δ`, `w = δ² x (1 - x) (λa (2 - x) + λb (1 + x)) / 6
+//! = δ² x (1 - x) (3 m + (λb - λa)(x - 1/2)) / 6`, `m = (λa + λb) / 2`. The two terms
+//! peak at `x = 1/2` (`m / 8`) and at `x = 1/2 ± 1 / (2 √3)` (`|λb - λa| / (72 √3)`), so
+//! `|P e(u)| <= B = δ² ((λa + λb) / 16 + |λb - λa| / (72 √3))` ([`SPREAD`]), which is
+//! `δ² m / 8` where `|P c''|` is constant (where it is exact) and never more than
+//! `δ² / 8 · max(λa, λb)`. Two cases:
 //!
 //! - `P = I` (the *full* bound): `|c(u) - L(u)| <= B`, and `L(u)` lies on the chord, so
 //!   every curve point is within `B` of the polyline; and every chord point `L(u)` within
@@ -32,22 +38,19 @@
 //! inflection, where the density vanishes, and would get no samples however many the
 //! segment had), and inverted piecewise-linearly. The count starts at the density's,
 //! `ceil(∫ / sqrt(8 T))`; every piece is then checked against the bound above (squared and
-//! as a ratio, so that a check takes a multiplication, no division and no square root; in
-//! units of `T` where `T` is over 1, so that its square stays within f32's range on the
-//! device). The next [`LINEAR`] counts are tried one by one, each walk stopping at its
-//! first piece over `T` (on random splines two thirds of the segments need one to three
-//! more samples than the density's count, and a failing walk stops early). Past those,
-//! while a count fails, it grows by the square root of the worst piece's excess over `T`
-//! (a piece's bound goes with its length squared; at least by one, at most twofold, so
-//! the check of a try stops at the first piece past `4 T`), and the count is then the
-//! smallest that passes above the last that failed, by bisection. Either way the count is
-//! a boundary of the pass/fail comparison (n passes, n − 1 fails or is
-//! below the density's count), not the end of a path of guesses, so that the device's
-//! placement in f32 (`shaders/place.wgsl`) lands on the same count but where a piece ties
-//! the threshold. After [`TRIES`] counts, or past [`MAX_PER_SEGMENT`], it falls back to
-//! uniform steps by the full bound, `n = ceil(sqrt(max |c''| / (8 T)))`, which always
-//! passes. More than [`MAX_PER_SEGMENT`] samples in one segment is an error.
-//! Pieces are checked against [`checked_against`]`(T)`, a hair under `T`.
+//! as a ratio, so that for dim 2 a check takes a multiplication, no division and no square
+//! root; in units of `T` where `T` is over 1, so that its square stays within f32's range
+//! on the device), each walk stopping at its first piece over `T`. While a count fails it
+//! grows by the square root of that piece's excess over `T` (a piece's bound goes with its
+//! length squared; at least by one, at most twofold), and the count is the first of that
+//! sequence that passes: not the smallest that passes (no bisection: on the benchmark
+//! batch 1.3 walks a segment at `T = 1e-2`, 2.1 at `1e-3`, 2.2 at `1e-4`, the counts 7 %,
+//! 4 % and 3 % over kurbo's), but a path the device's placement in f32
+//! (`shaders/place.wgsl`) follows alike but where a piece ties the threshold. After
+//! [`TRIES`] counts, or past [`MAX_PER_SEGMENT`], it falls back to uniform steps by the
+//! full bound, `n = ceil(sqrt(max |c''| / (8 T)))`, which always passes. More than
+//! [`MAX_PER_SEGMENT`] samples in one segment is an error. Pieces are checked against
+//! [`checked_against`]`(T)`, a hair under `T`.
 
 use super::parameters::Parameters;
 use crate::curves::Curves;

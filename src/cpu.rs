@@ -341,8 +341,7 @@ fn at<const D: usize, T>(
                 let h = x[k + 1] - x[k];
                 let w = u.unwrap_or(f64::NAN);
                 let arrays = [Some(&mut *points), d1.as_deref_mut(), d2.as_deref_mut()];
-                let orders: [(fn(f64) -> [f64; 4], f64); 3] =
-                    [(bases, 1.0), (bases_d1, h), (bases_d2, h * h)];
+                let orders: [(Bases, f64); 3] = [(bases, 1.0), (bases_d1, h), (bases_d2, h * h)];
                 for (array, (of, scale)) in arrays.into_iter().zip(orders) {
                     // Only the orders asked for.
                     let Some(array) = array else { continue };
@@ -384,6 +383,9 @@ fn at<const D: usize, T>(
             }
         });
 }
+
+/// One of the basis families: `bases`, `bases_d1`, `bases_d2`.
+type Bases = fn(f64) -> [f64; 4];
 
 impl<'a, T: Send> Out<'a, T> {
     /// The outputs cut as [`split_runs`] cuts a batch into parallel tasks: runs of whole

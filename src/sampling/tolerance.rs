@@ -5,10 +5,16 @@
 //! `c(u) = p0 + H3 (p1 - p0) + H1 d0 + H2 d1` (points' units) and `c''(u)` is affine in `u`.
 //! Take a piece `[a, b]` (length `δ`) and its chord `L(u)`, the linear interpolation of
 //! `c(a)` and `c(b)`. The error `e = c - L` vanishes at both ends and `e'' = c''`, so
-//! `e(u) = -∫ G(u, s) c''(s) ds` with Green's function `G >= 0`, `∫ G(u, s) ds =
-//! (u - a)(b - u) / 2 <= δ² / 8`; for any linear map `P`, `|P e(u)| <= δ² / 8 · max |P c''|`,
-//! and `|P c''|` is a norm of an affine function, convex, so its maximum on `[a, b]` is at
-//! `a` or `b`. Two cases:
+//! `e(u) = -∫ G(u, s) c''(s) ds` with Green's function `G >= 0`, so for any linear map
+//! `P`, `|P e(u)| <= ∫ G(u, s) |P c''(s)| ds`. `|P c''|` is a norm of an affine function,
+//! convex, so on `[a, b]` it is at most the line `λ(s)` through its values `λa`, `λb` at
+//! the ends, and `∫ G λ = w(u)`, the solution of `w'' = -λ` vanishing at both ends: with
+//! `x = (u - a) / δ`, `w = δ² x (1 - x) (λa (2 - x) + λb (1 + x)) / 6
+//! = δ² x (1 - x) (3 m + (λb - λa)(x - 1/2)) / 6`, `m = (λa + λb) / 2`. The two terms
+//! peak at `x = 1/2` (`m / 8`) and at `x = 1/2 ± 1 / (2 √3)` (`|λb - λa| / (72 √3)`), so
+//! `|P e(u)| <= B = δ² ((λa + λb) / 16 + |λb - λa| / (72 √3))` ([`SPREAD`]), which is
+//! `δ² m / 8` where `|P c''|` is constant (where it is exact) and never more than
+//! `δ² / 8 · max(λa, λb)`. Two cases:
 //!
 //! - `P = I` (the *full* bound): `|c(u) - L(u)| <= B`, and `L(u)` lies on the chord, so
 //!   every curve point is within `B` of the polyline; and every chord point `L(u)` within
@@ -32,22 +38,19 @@
 //! inflection, where the density vanishes, and would get no samples however many the
 //! segment had), and inverted piecewise-linearly. The count starts at the density's,
 //! `ceil(∫ / sqrt(8 T))`; every piece is then checked against the bound above (squared and
-//! as a ratio, so that a check takes a multiplication, no division and no square root; in
-//! units of `T` where `T` is over 1, so that its square stays within f32's range on the
-//! device). The next [`LINEAR`] counts are tried one by one, each walk stopping at its
-//! first piece over `T` (on random splines two thirds of the segments need one to three
-//! more samples than the density's count, and a failing walk stops early). Past those,
-//! while a count fails, it grows by the square root of the worst piece's excess over `T`
-//! (a piece's bound goes with its length squared; at least by one, at most twofold, so
-//! the check of a try stops at the first piece past `4 T`), and the count is then the
-//! smallest that passes above the last that failed, by bisection. Either way the count is
-//! a boundary of the pass/fail comparison (n passes, n − 1 fails or is
-//! below the density's count), not the end of a path of guesses, so that the device's
-//! placement in f32 (`shaders/place.wgsl`) lands on the same count but where a piece ties
-//! the threshold. After [`TRIES`] counts, or past [`MAX_PER_SEGMENT`], it falls back to
-//! uniform steps by the full bound, `n = ceil(sqrt(max |c''| / (8 T)))`, which always
-//! passes. More than [`MAX_PER_SEGMENT`] samples in one segment is an error.
-//! Pieces are checked against [`checked_against`]`(T)`, a hair under `T`.
+//! as a ratio, so that for dim 2 a check takes a multiplication, no division and no square
+//! root; in units of `T` where `T` is over 1, so that its square stays within f32's range
+//! on the device), each walk stopping at its first piece over `T`. While a count fails it
+//! grows by the square root of that piece's excess over `T` (a piece's bound goes with its
+//! length squared; at least by one, at most twofold), and the count is the first of that
+//! sequence that passes: not the smallest that passes (no bisection: on the benchmark
+//! batch 1.3 walks a segment at `T = 1e-2`, 2.1 at `1e-3`, 2.2 at `1e-4`, the counts 7 %,
+//! 4 % and 3 % over kurbo's), but a path the device's placement in f32
+//! (`shaders/place.wgsl`) follows alike but where a piece ties the threshold. After
+//! [`TRIES`] counts, or past [`MAX_PER_SEGMENT`], it falls back to uniform steps by the
+//! full bound, `n = ceil(sqrt(max |c''| / (8 T)))`, which always passes. More than
+//! [`MAX_PER_SEGMENT`] samples in one segment is an error. Pieces are checked against
+//! [`checked_against`]`(T)`, a hair under `T`.
 
 use super::parameters::Parameters;
 use crate::curves::Curves;
@@ -61,10 +64,6 @@ pub const DENSITY_STEPS: usize = 16;
 
 /// Counts tried before the uniform fallback.
 pub const TRIES: usize = 24;
-
-/// Counts tried one by one, from the density's, before the count grows by the worst
-/// piece's excess.
-pub const LINEAR: usize = 3;
 
 /// The tolerance each piece is checked against: `T` less 1/1024 of it, here in f64 as on
 /// the device in f32 (`shaders/place.wgsl`), so that rounding in the bound's arithmetic
@@ -174,14 +173,12 @@ impl<const D: usize> Local<D> {
         let total = cumulative[DENSITY_STEPS];
         let cumulative = Cumulative::new(cumulative);
         // The walk of n samples, placed into `out`: it stops at the first piece whose
-        // bound (squared) is past `stop`, returning it; else it returns the largest where
-        // `track`, or 0.
-        let walk = |n: usize, stop: f64, track: bool, out: &mut Vec<f64>| {
+        // bound (squared) is past `stop`, returning it, else 0.
+        let walk = |n: usize, stop: f64, out: &mut Vec<f64>| {
             out.clear();
             out.push(0.0);
             let mut cursor = 0;
             let mut ends = poly.ends(0.0);
-            let mut worst: f64 = 0.0;
             let each = total / n as f64;
             for j in 1..=n {
                 let u = if j < n {
@@ -194,58 +191,30 @@ impl<const D: usize> Local<D> {
                 if num > stop * den {
                     return num / den;
                 }
-                if track && num > worst * den {
-                    worst = num / den;
-                }
                 if j < n {
                     out.push(u);
                 }
                 ends = next;
             }
-            worst
+            0.0
         };
-        // From the density's count, one by one, then growing (past 4 T the count doubles
-        // whatever the rest of the pieces hold) and bisecting for the smallest that passes
-        // above the last that failed. The count is the boundary of the pass/fail
-        // comparison above the first count (n passes, n - 1 fails or is below it), not the
-        // end of a path of guesses, so the device's f32 lands on the same count but where
-        // a piece ties the threshold.
+        // From the density's count, each count that fails grown by the root of its first
+        // failing piece's excess (a piece's bound goes with its length
+        // squared; at least by one, at most twofold): the count is the first of that
+        // sequence that passes, which the device's f32 follows alike but where a piece
+        // ties the threshold.
         let first = ((total / (8.0 * unit).sqrt()).ceil() as usize).max(1);
-        let (mut n, mut failed) = (first, first - 1);
+        let mut n = first;
         for _ in 0..TRIES {
             if n > MAX_PER_SEGMENT {
                 break;
             }
-            let linear = n < first + LINEAR;
-            let w = if linear {
-                walk(n, squared, false, out)
-            } else {
-                walk(n, 16.0 * squared, true, out)
-            };
+            let w = walk(n, squared, out);
             if w <= squared {
-                // At most log2(MAX_PER_SEGMENT) steps.
-                while n - failed > 1 {
-                    let mid = failed + (n - failed) / 2;
-                    if walk(mid, squared, false, out) <= squared {
-                        n = mid;
-                    } else {
-                        failed = mid;
-                    }
-                }
-                if out.len() != n {
-                    walk(n, f64::INFINITY, false, out);
-                }
                 return Ok(());
             }
-            failed = n;
-            // A piece's bound goes with its length squared: grow by the root of the
-            // excess, at least by one, at most twofold.
-            n = if linear {
-                n + 1
-            } else {
-                let grown = (n as f64 * (w / squared).sqrt().sqrt().min(2.0)).ceil() as usize;
-                grown.max(n + 1)
-            };
+            let grown = (n as f64 * (w / squared).sqrt().sqrt().min(2.0)).ceil() as usize;
+            n = grown.max(n + 1);
         }
         let most = norm(self.d2(0.0)).max(norm(self.d2(1.0)));
         let n = ((most / (8.0 * tolerance)).sqrt().ceil() as usize).max(1);
@@ -325,23 +294,26 @@ impl<const D: usize> Poly<D> {
     }
 
     /// The square of the bound of the module's proof on the distance between the piece
-    /// `[a.u, b.u]` and its chord, as a ratio `(num, den)` with `den > 0`: no square root,
-    /// and no division, so that a check against a threshold costs a multiplication.
+    /// `[a.u, b.u]` and its chord, as a ratio `(num, den)` with `den > 0`: for dim 2 no
+    /// square root and no division, so that a check against a threshold costs a
+    /// multiplication.
     #[inline(always)]
     fn bound_ratio(&self, a: &Ends<D>, b: &Ends<D>) -> (f64, f64) {
         let delta = b.u - a.u;
-        let k = delta * delta / 8.0;
-        let k2 = k * k;
-        let (ca, cb) = (a.d2, b.d2);
-        let full = (k2 * a.d2_squared.max(b.d2_squared), 1.0);
+        let k = delta * delta;
+        let full = || {
+            let m = spread(a.d2_squared.sqrt(), b.d2_squared.sqrt());
+            ((k * m).powi(2), 1.0)
+        };
         if D == 1 {
-            return full;
+            return full();
         }
         let d: [f64; D] = std::array::from_fn(|c| b.point[c] - a.point[c]);
         let dd = dot(d, d);
         if dd.is_nan() || dd <= 0.0 {
-            return full;
+            return full();
         }
+        let (ca, cb) = (a.d2, b.d2);
         // d · c'(u) >= 0 on [a, b]: at both ends, and at the minimum of this quadratic,
         // where its derivative d · c'' (affine, ga at a, gb at b) rises through zero:
         // there it is qa - δ ga² / (2 (gb - ga)).
@@ -349,23 +321,35 @@ impl<const D: usize> Poly<D> {
         let (qa, qb) = (dot(d, a.d1), dot(d, b.d1));
         if qa < 0.0 || qb < 0.0 || (ga < 0.0 && gb > 0.0 && 2.0 * qa * (gb - ga) < delta * ga * ga)
         {
-            return full;
+            return full();
         }
         if D == 2 {
-            // |P v|² |d|² = (v × d)²: no cancellation.
-            let cross = |v: [f64; D]| v[0] * d[1] - v[1] * d[0];
-            let (xa, xb) = (cross(ca), cross(cb));
-            return (k2 * (xa * xa).max(xb * xb), dd);
+            // |P v| |d| = |v × d|: no cancellation, no square root.
+            let cross = |v: [f64; D]| (v[0] * d[1] - v[1] * d[0]).abs();
+            return ((k * spread(cross(ca), cross(cb))).powi(2), dd);
         }
         // |P v|² with P the projection off d, formed as a vector (no cancellation).
         let inverse = 1.0 / dd;
         let perp = |v: [f64; D], along: f64| {
             let s = along * inverse;
-            (0..D).map(|c| (v[c] - s * d[c]).powi(2)).sum::<f64>()
+            (0..D)
+                .map(|c| (v[c] - s * d[c]).powi(2))
+                .sum::<f64>()
+                .sqrt()
         };
-        (k2 * perp(ca, ga).max(perp(cb, gb)), 1.0)
+        ((k * spread(perp(ca, ga), perp(cb, gb))).powi(2), 1.0)
     }
 }
+
+/// `(λa + λb) / 16 + |λb − λa| / (72 √3)`: the module's bound over `δ²` for a piece whose
+/// `|P c''|` is `λa` and `λb` at its ends.
+#[inline(always)]
+fn spread(la: f64, lb: f64) -> f64 {
+    (la + lb) * (1.0 / 16.0) + (lb - la).abs() * SPREAD
+}
+
+/// `1 / (72 √3)`: the largest of `x (1 − x) (x − 1/2) / 6` on `[0, 1]`.
+pub const SPREAD: f64 = 0.008_018_753_738_744_803;
 
 /// The cumulative density on [`DENSITY_STEPS`] steps, with each step's reciprocal width
 /// (0 for an empty step), inverted piecewise-linearly.
@@ -421,45 +405,63 @@ pub struct Placement {
     pub segments: Vec<usize>,
 }
 
+/// Splines placed by one parallel task.
+const SPLINES_PER_TASK: usize = 256;
+
 /// Places the samples of every segment of `curves` within `tolerance`, in parallel.
 pub fn place(curves: &Curves, tolerance: f64) -> Result<Placement> {
     use rayon::prelude::*;
     validate(tolerance)?;
-    // Per spline its samples' knot parameters and each segment's count: one allocation a
-    // spline, the local parameters of a segment going through a buffer kept per thread.
-    let per_spline: Vec<Result<(Vec<f64>, Vec<usize>)>> = (0..curves.len())
-        .into_par_iter()
-        .map_init(Vec::new, |u, s| {
-            let x = curves.knots(s);
-            let segments = curves.segments(s);
-            let (mut t, mut counts) = (Vec::new(), Vec::with_capacity(segments));
-            for k in 0..segments {
-                crate::with_dim!(curves.dim(), D => Local::<D>::of(curves, s, k).place(tolerance, u))
-                    .map_err(|_| too_many(s, k, tolerance))?;
-                let h = x[k + 1] - x[k];
-                t.extend(u.iter().map(|u| x[k] + u * h));
-                if k + 1 == segments {
-                    t.push(x[k + 1]);
+    // Per run of splines its samples' knot parameters and each segment's count, the local
+    // parameters of a segment going through a buffer kept per task; then each run's
+    // parameters copied into place, in parallel.
+    let firsts: Vec<usize> = (0..curves.len()).step_by(SPLINES_PER_TASK).collect();
+    let runs: Vec<Result<(Vec<f64>, Vec<usize>)>> = firsts
+        .par_iter()
+        .map(|&first| {
+            let mut u = Vec::new();
+            let (mut t, mut counts) = (Vec::new(), Vec::new());
+            for s in first..(first + SPLINES_PER_TASK).min(curves.len()) {
+                let x = curves.knots(s);
+                let segments = curves.segments(s);
+                for k in 0..segments {
+                    crate::with_dim!(curves.dim(), D => Local::<D>::of(curves, s, k).place(tolerance, &mut u))
+                        .map_err(|_| too_many(s, k, tolerance))?;
+                    let h = x[k + 1] - x[k];
+                    t.extend(u.iter().map(|u| x[k] + u * h));
+                    if k + 1 == segments {
+                        t.push(x[k + 1]);
+                    }
+                    counts.push(u.len() + usize::from(k + 1 == segments));
                 }
-                counts.push(u.len() + usize::from(k + 1 == segments));
             }
             Ok((t, counts))
         })
         .collect();
-    let samples = per_spline
-        .iter()
-        .map(|r| r.as_ref().map_or(0, |(t, _)| t.len()))
-        .sum();
-    let (mut t, mut segment_starts, mut spline_starts) =
-        (Vec::with_capacity(samples), vec![0], vec![0]);
-    for spline in per_spline {
-        let (ts, counts) = spline?;
-        t.extend_from_slice(&ts);
+    let runs = runs.into_iter().collect::<Result<Vec<_>>>()?;
+    let mut segment_starts = Vec::with_capacity(curves.total_segments() + 1);
+    segment_starts.push(0);
+    let mut total = 0;
+    for (_, counts) in &runs {
         for c in counts {
-            segment_starts.push(segment_starts[segment_starts.len() - 1] + c);
+            total += c;
+            segment_starts.push(total);
         }
-        spline_starts.push(t.len());
     }
+    let spline_starts: Vec<usize> = (0..=curves.len())
+        .map(|s| segment_starts[curves.node_offsets()[s] - s])
+        .collect();
+    let mut t = vec![0.0; total];
+    let mut pieces = Vec::with_capacity(runs.len());
+    let mut rest = &mut t[..];
+    for (ts, _) in &runs {
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(ts.len());
+        pieces.push((head, ts));
+        rest = tail;
+    }
+    pieces
+        .into_par_iter()
+        .for_each(|(to, from)| to.copy_from_slice(from));
     Ok(Placement {
         parameters: Parameters::new(t, spline_starts)?,
         segments: segment_starts,
@@ -504,6 +506,53 @@ mod tests {
             arc.place(1e-30, &mut u).is_err(),
             "over the most per segment"
         );
+    }
+
+    /// The piece bound is over the distance between a piece and its chord (measured
+    /// densely) on random segments and pieces, and never over the earlier bound
+    /// `δ²/8 · max |P c''|`; where `|P c''|` differs between the ends it is well under it.
+    #[test]
+    fn the_piece_bound_holds_and_is_tighter() {
+        let mut rng = crate::testing::random::Rng::new(5);
+        let mut r = || rng.uniform(-1.0, 1.0);
+        let (mut ratio_sum, mut pieces) = (0.0, 0);
+        for _ in 0..2000 {
+            let l = Local::<2> {
+                p0: [r(), r()],
+                dp: [r(), r()],
+                d0: [3.0 * r(), 3.0 * r()],
+                d1: [3.0 * r(), 3.0 * r()],
+            };
+            let (x, y) = (0.5 * (r() + 1.0), 0.5 * (r() + 1.0));
+            let (a, b) = (x.min(y), x.max(y));
+            if b - a < 1e-3 {
+                continue;
+            }
+            let bound = l.piece_bound(a, b);
+            let (ca, cb) = (l.at(a), l.at(b));
+            let far = (0..=256)
+                .map(|j| {
+                    let p = l.at(a + (b - a) * f64::from(j) / 256.0);
+                    let d = [cb[0] - ca[0], cb[1] - ca[1]];
+                    let dd = d[0] * d[0] + d[1] * d[1];
+                    let s = (((p[0] - ca[0]) * d[0] + (p[1] - ca[1]) * d[1]) / dd).clamp(0.0, 1.0);
+                    (p[0] - ca[0] - s * d[0]).hypot(p[1] - ca[1] - s * d[1])
+                })
+                .fold(0.0, f64::max);
+            assert!(
+                far <= bound * (1.0 + 1e-12),
+                "{l:?} [{a}, {b}]: {far} over {bound}"
+            );
+            let old = (b - a).powi(2) / 8.0 * norm(l.d2(a)).max(norm(l.d2(b)));
+            assert!(
+                bound <= old * (1.0 + 1e-12),
+                "{bound} over the earlier {old}"
+            );
+            ratio_sum += bound / old;
+            pieces += 1;
+        }
+        let mean = ratio_sum / f64::from(pieces);
+        assert!(mean < 0.9, "on average {mean} of the earlier bound");
     }
 
     #[test]

@@ -62,7 +62,7 @@ pub(super) struct Placer<'a> {
     pub(super) device: &'a Device,
     pub(super) pipelines: &'a Pipelines,
     pub(super) scan: &'a Scan,
-    /// A cap on the bytes of one output binding (`Gpu::set_max_chunk_bytes`).
+    /// A cap on the bytes of one output binding (`GpuOptions::with_max_chunk_bytes`).
     pub(super) max_chunk_bytes: Option<u64>,
 }
 

@@ -5,8 +5,8 @@ use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
-use hermite::Result;
 use hermite::gpu::{Gpu, GpuOptions};
+use hermite::{ChunkOut, Curves, Derivatives, Result, Sampling};
 
 use super::options::Options;
 
@@ -101,4 +101,24 @@ pub(super) fn store_loop(out: &mut [f32]) {
     out.par_chunks_mut(1 << 16)
         .enumerate()
         .for_each(|(i, c)| c.fill(i as f32));
+}
+
+/// The device's samples of `curves`, streamed into `out` (grown to fit, then written in place).
+pub(super) fn stream_into(
+    out: &mut Vec<f32>,
+    gpu: &Gpu,
+    curves: &Curves,
+    sampling: &Sampling,
+) -> Result<()> {
+    let dim = curves.dim();
+    let mut copy = |chunk: &ChunkOut<'_>| {
+        let range = chunk.samples.start * dim..chunk.samples.end * dim;
+        if out.len() < range.end {
+            out.resize(range.end, 0.0);
+        }
+        hermite::testing::parallel_copy(&mut out[range], chunk.points);
+        Ok(())
+    };
+    gpu.stream(curves, sampling, Derivatives::None, &mut copy)
+        .map(|_| ())
 }

@@ -3,13 +3,13 @@
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use hermite::{ChunkOut, Curves, Derivatives, Extrapolate, Layout, Result, Sampling};
+use hermite::{Curves, Derivatives, Extrapolate, Layout, Result, Sampling};
 
 use crate::cli::lengths::spacing_parameters;
 use crate::cli::random;
 use crate::cli::report::{Adapter, Host, VERSION};
 
-use super::measure::{gpu, medians, store_loop};
+use super::measure::{gpu, medians, store_loop, stream_into};
 use super::options::{Backends, Options};
 
 /// `hermite bench --spacing D`: per backend, the placement (on the CPU in f64, for both:
@@ -33,31 +33,14 @@ pub(super) fn spacing(o: &Options, d: f64) -> Result<ExitCode> {
     } else {
         Some(gpu(o)?)
     };
-    let dim = o.dim;
     let uniform_sampling = Sampling::per_segment(o.samples);
     let uniform_layout = Layout::new(&curves, &uniform_sampling, Derivatives::None)?;
     let mut uniform_out = vec![0f32; uniform_layout.floats()];
-    let copy_into = |out: &mut Vec<f32>,
-                     gpu: &hermite::gpu::Gpu,
-                     c: &Curves,
-                     sampling: &Sampling|
-     -> Result<()> {
-        let mut copy = |chunk: &ChunkOut<'_>| {
-            let range = chunk.samples.start * dim..chunk.samples.end * dim;
-            if out.len() < range.end {
-                out.resize(range.end, 0.0);
-            }
-            hermite::testing::parallel_copy(&mut out[range], chunk.points);
-            Ok(())
-        };
-        gpu.stream(c, sampling, Derivatives::None, &mut copy)
-            .map(|_| ())
-    };
     // One untimed GPU run of each, so that the timed runs write into memory already there.
     let (mut gpu_out, mut gpu_uniform_out) = (Vec::new(), Vec::new());
     if let Some(g) = &gpu {
-        copy_into(&mut gpu_out, g, &curves, &sampling)?;
-        copy_into(&mut gpu_uniform_out, g, &curves, &uniform_sampling)?;
+        stream_into(&mut gpu_out, g, &curves, &sampling)?;
+        stream_into(&mut gpu_uniform_out, g, &curves, &uniform_sampling)?;
     }
     // Each backend's whole: solve, place (at --spacing), evaluate into touched memory.
     let cpu_whole = |spaced: bool, out: &mut Vec<f32>| -> Result<()> {
@@ -78,7 +61,7 @@ pub(super) fn spacing(o: &Options, d: f64) -> Result<ExitCode> {
         } else {
             uniform_sampling.clone()
         };
-        copy_into(out, g, &c, &sampling)
+        stream_into(out, g, &c, &sampling)
     };
     // 0: store ceiling, 1: placement, 2: CPU whole, 3: GPU whole, 4 and 5: the same at
     // --samples.

@@ -3,12 +3,12 @@
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use hermite::{ChunkOut, Curves, Derivatives, Layout, Result, Sampling};
+use hermite::{Derivatives, Layout, Result, Sampling};
 
 use crate::cli::random;
 use crate::cli::report::{Adapter, Host, VERSION};
 
-use super::measure::{gpu, medians, store_loop};
+use super::measure::{gpu, medians, store_loop, stream_into};
 use super::options::{Backends, Options};
 
 /// `hermite bench --tolerance T`: per backend, the placement, the evaluation of the placed
@@ -43,29 +43,13 @@ pub(super) fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
     let uniform_layout = Layout::new(&curves, &uniform_sampling, Derivatives::None)?;
     let mut uniform_out = vec![0f32; uniform_layout.floats()];
     // The GPU places its own samples (in f32: a few more or fewer than the CPU's).
-    let copy_into = |out: &mut Vec<f32>,
-                     gpu: &hermite::gpu::Gpu,
-                     c: &Curves,
-                     sampling: &Sampling|
-     -> Result<()> {
-        let mut copy = |chunk: &ChunkOut<'_>| {
-            let range = chunk.samples.start * dim..chunk.samples.end * dim;
-            if out.len() < range.end {
-                out.resize(range.end, 0.0);
-            }
-            hermite::testing::parallel_copy(&mut out[range], chunk.points);
-            Ok(())
-        };
-        gpu.stream(c, sampling, Derivatives::None, &mut copy)
-            .map(|_| ())
-    };
     // One untimed GPU run of each, as the CPU's layout and touched output above: its sample
     // count, and its output memory allocated before the timed runs write into it.
     let (mut gpu_out, mut gpu_uniform_out) = (Vec::new(), Vec::new());
     let gpu_samples = match &gpu {
         Some(g) => {
-            copy_into(&mut gpu_out, g, &curves, &sampling)?;
-            copy_into(&mut gpu_uniform_out, g, &curves, &uniform_sampling)?;
+            stream_into(&mut gpu_out, g, &curves, &sampling)?;
+            stream_into(&mut gpu_uniform_out, g, &curves, &uniform_sampling)?;
             gpu_out.len() / dim
         }
         None => 0,
@@ -78,7 +62,7 @@ pub(super) fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
     };
     let gpu_whole = |sampling: &Sampling, out: &mut Vec<f32>| -> Result<()> {
         match &gpu {
-            Some(g) => copy_into(out, g, &hermite::solve(batch.clone()), sampling),
+            Some(g) => stream_into(out, g, &hermite::solve(batch.clone()), sampling),
             None => Ok(()),
         }
     };

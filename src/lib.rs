@@ -61,7 +61,7 @@ pub use samples::{ChunkOut, Samples, Sink, Value};
 pub use sampling::{
     Derivatives, Extrapolate, Layout, Parameters, Placement, Sampling, segment_of, tolerance,
 };
-pub use solve::{solve, solve_reusing};
+pub use solve::{solve, solve_columns, solve_reusing};
 
 /// The README's code blocks, compiled and run as doc tests.
 #[cfg(doctest)]

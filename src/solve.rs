@@ -5,6 +5,7 @@
 //! `h_i m_{i-1} + 2 (h_{i-1} + h_i) m_i + h_{i-1} m_{i+1} = 3 (h_i δ_{i-1} + h_{i-1} δ_i)`;
 //! the end rows follow SciPy's `CubicSpline`.
 
+mod columns;
 mod local;
 
 use rayon::prelude::*;
@@ -12,6 +13,8 @@ use rayon::prelude::*;
 use crate::batch::{Batch, End, Kind, Parts, Row};
 use crate::curves::Curves;
 use crate::error::F32_LIMIT;
+
+pub use columns::solve_columns;
 
 /// Nodes (or samples) a parallel task handles at once: large enough to amortise scheduling.
 const ITEMS_PER_TASK: usize = 1 << 14;

@@ -49,7 +49,7 @@ mod solve;
 
 /// The command's reproducible random batches and the tiny-skia reference picture, for the
 /// command, the tests and the benchmarks: not part of the library's API.
-#[cfg(any(test, feature = "cli"))]
+#[cfg(any(test, feature = "cli", feature = "testing"))]
 #[doc(hidden)]
 pub mod testing;
 

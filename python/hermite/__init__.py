@@ -77,6 +77,7 @@ class _PiecewiseCubic:
                  backend="cpu", dtype=np.float64):
         self._backend = _backend(backend)
         self._dtype = _dtype(dtype)
+        given_y = y
         x = _floats(x, "x")
         y = _floats(y, "y")
         if x.ndim not in (1, 2):
@@ -120,10 +121,15 @@ class _PiecewiseCubic:
         self._batch = batch
         self._k = k
         y3 = np.ascontiguousarray(yy).reshape(batch, n, k)
+        if isinstance(given_y, np.ndarray) and np.may_share_memory(y3, given_y):
+            # The points are read again by every evaluation (and for ``c``): a copy of
+            # their own, so that later changes to the caller's y change nothing here.
+            y3 = y3.copy()
         x2 = x.reshape(-1, n)
         if x2.shape[0] > 1 and np.array_equal(x2, np.broadcast_to(x2[0], x2.shape)):
             # One row of knots for all: evaluations then find each parameter's segment once.
             x2 = x2[:1]
+        x2 = x2.copy()
         if rule == "periodic":
             if not np.allclose(y3[:, 0], y3[:, -1], rtol=1e-15, atol=1e-15):
                 raise ValueError(
@@ -478,7 +484,9 @@ class Curves:
     * ``knots``: ``'uniform'``, ``'chordal'``, ``'centripetal'``, or a (P,) array of
       per-point knots (a periodic spline's closing knot follows its last one by the mean
       of its gaps, as the command does with ``IN.knots.npy``);
-    * ``tangents``: (P, D) explicit slopes (then ``end`` is ignored).
+    * ``tangents``: (P, D) explicit slopes, one per point; ``end`` must then stay
+  ``'natural'`` (tangents leave no end condition to choose: any other ``end`` is a
+  ``ValueError``).
 
     ``sample``, ``tessellate`` and ``at`` return :class:`Samples`.
     """
@@ -519,25 +527,39 @@ class Curves:
             name = knots
         else:
             name, knot_values = "uniform", _floats(knots, "knots").ravel()
-        t = None if tangents is None else _floats(tangents, "tangents").reshape(total, -1)
+        t = None
+        if tangents is not None:
+            if not (isinstance(end, str) and end == "natural"):
+                raise ValueError(
+                    f"end={end!r} with tangents: the tangents give every slope, so no end "
+                    "condition applies; leave end at its default ('natural')"
+                )
+            t = _floats(tangents, "tangents").reshape(total, -1)
         self._curves = _hermite.curves(p, full, ends, name, knot_values, t)
         self.dim = self._curves.dim
 
     def __len__(self):
         return len(self._curves)
 
+    def _evaluate(self, how, value, params, param_offsets, extrapolate, derivatives, backend,
+                  precision):
+        return Samples(self._curves.evaluate({
+            "how": how, "value": value, "params": params, "param_offsets": param_offsets,
+            "extrapolate": extrapolate, "derivatives": int(derivatives),
+            "backend": _backend(backend), "precision": precision,
+        }))
+
     def sample(self, samples=16, derivatives=0, backend="auto", precision="f32"):
         """``samples`` per segment (the command's ``--samples S``), then each spline's final
         knot: a spline of m segments gives m*S + 1 samples."""
-        return Samples(self._curves.evaluate("samples", float(samples), None, None, "extend",
-                                             int(derivatives), _backend(backend), precision))
+        return self._evaluate("samples", float(samples), None, None, "extend", derivatives,
+                              backend, precision)
 
     def tessellate(self, tolerance, derivatives=0, backend="auto", precision="f32"):
         """As many samples per segment as keep each polyline within ``tolerance`` (the
         points' units) of its curve (the command's ``--tolerance T``)."""
-        return Samples(self._curves.evaluate("tolerance", float(tolerance), None, None,
-                                             "extend", int(derivatives), _backend(backend),
-                                             precision))
+        return self._evaluate("tolerance", float(tolerance), None, None, "extend", derivatives,
+                              backend, precision)
 
     def at(self, params, param_offsets, extrapolate="extend", derivatives=0, backend="auto",
            precision="f32"):
@@ -554,56 +576,30 @@ class Curves:
         if o.size and (o.min() < 0 or o.max() > v.size):
             raise ValueError("parameter offsets must lie within the parameters")
         full = np.append(o, v.size).astype(np.uint64)
-        return Samples(self._curves.evaluate("at", 0.0, v, full, extrapolate, int(derivatives),
-                                             _backend(backend), precision))
+        return self._evaluate("at", 0.0, v, full, extrapolate, derivatives, backend, precision)
 
 
 def adapters():
-    """Every GPU adapter wgpu finds (``WGPU_BACKEND`` and ``WGPU_ADAPTER_NAME`` narrow the
-    search, as for the command), as dicts: index, name, backend, device_type, driver,
-    driver_info, vendor, device, opened (whether hermite could open it) and error."""
-    return list(_hermite.adapters())
+    """Every GPU adapter wgpu finds, best first (``WGPU_BACKEND`` and ``WGPU_ADAPTER_NAME``
+    narrow the search, as for the command): the list ``hermite info --json`` gives under
+    ``"adapters"``, each a dict with the same keys: index, name, vendor, device, device_type,
+    driver, driver_info, backend, subgroup_min_size, subgroup_max_size, timestamps,
+    features, limits, chosen (the adapter ``backend='gpu'`` takes), auto (the one
+    ``backend='auto'`` takes) and why."""
+    return json.loads(_hermite.info_json())["adapters"]
 
 
-def check(splines=10_000, seed=1, tolerance=None, samples=16, backend="gpu"):
-    """Checks the GPU (or ``backend``) against the f64 reference on a random batch, as the
-    command's ``check``: ``splines`` splines split over dimensions 1 to 4, random ends and
-    knot spacings, from ``seed``; ``samples`` per segment with first and second derivatives,
+def check(splines=10_000, seed=1, tolerance=None, samples=16):
+    """Checks the chosen GPU adapter against the f64 reference, as ``hermite check --json``
+    does, and returns the dict it prints: the same random batches from ``seed`` (``splines``
+    splines over dimensions 1 to 4, every end condition and knot spacing), sampled
+    ``samples`` per segment and at random parameters with first and second derivatives,
     compared under ``F32_TOLERANCE``; with ``tolerance``, also sampled within it and the
-    polylines measured against the curves in f64. Returns a dict: backend, splines, seed,
-    samples, max_abs_error, max_relative_error, outside, tolerance, passed, by_dim, and
-    with ``tolerance`` max_distance."""
-    rng = np.random.default_rng(seed)
-    ends = ["natural", "clamped", "not-a-knot", "periodic", "catmull-rom", "pchip", "akima",
-            "makima"]
-    spacings = ["uniform", "chordal", "centripetal"]
-    by_dim = {}
-    passed = True
-    total = {"samples": 0, "max_abs_error": 0.0, "max_relative_error": 0.0, "outside": 0}
-    distance = 0.0
-    name = None
-    for dim in range(1, 5):
-        count = splines // 4 + (1 if dim <= splines % 4 else 0)
-        if count == 0:
-            continue
-        lengths = rng.integers(2, 17, size=count)
-        offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])
-        points = rng.uniform(-1, 1, size=(int(lengths.sum()), dim))
-        end = [ends[i] for i in rng.integers(0, len(ends), size=count)]
-        for spacing in spacings:
-            c = Curves(points, offsets, end=end, knots=spacing)
-            r = c._curves.compare(int(samples), _backend(backend), tolerance)
-            name = r["backend"]
-            passed &= bool(r["passed"])
-            by_dim.setdefault(dim, []).append({"knots": spacing, **r})
-            total["samples"] += r["samples"]
-            total["outside"] += r["outside"]
-            total["max_abs_error"] = max(total["max_abs_error"], r["max_abs_error"])
-            total["max_relative_error"] = max(total["max_relative_error"], r["max_relative_error"])
-            distance = max(distance, r.get("max_distance", 0.0))
-    out = {"backend": name, "splines": splines, "seed": seed, "samples_per_segment": samples,
-           **total, "tolerance": F32_TOLERANCE, "passed": passed, "by_dim": by_dim}
+    polylines measured against the curves in f64 (``polyline``). Keys: hermite_version,
+    host, adapter, device, splines, seed, samples_per_segment, tolerance, samples,
+    max_abs_error, max_relative_error, worst_spline, outside, polyline, passed, seconds,
+    sampling (per way of sampling) and breakdown (per end condition x knot spacing x dim).
+    Raises ``RuntimeError`` when there is no adapter."""
     if tolerance is not None:
-        out["within"] = tolerance
-        out["max_distance"] = distance
-    return out
+        tolerance = float(tolerance)
+    return json.loads(_hermite.check_json(int(splines), int(seed), int(samples), tolerance))

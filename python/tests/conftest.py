@@ -14,8 +14,11 @@ def require_gpu():
     fails under HERMITE_REQUIRE_GPU=1 (as in CI) and otherwise skips, saying so."""
     import hermite
 
-    if any(a["opened"] for a in hermite.adapters()):
+    try:
+        hermite.Curves([[0.0], [1.0]], [0]).sample(1, backend="gpu")
         return True
+    except RuntimeError:
+        pass
     if os.environ.get("HERMITE_REQUIRE_GPU") == "1":
         pytest.fail("no GPU adapter, and HERMITE_REQUIRE_GPU=1")
     pytest.skip("SKIPPED: no GPU adapter")

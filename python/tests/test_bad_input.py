@@ -139,3 +139,13 @@ def test_calls_refuse():
     raises(ValueError, ["backend"], lambda: s(0.5, backend="tpu"))
     b = hermite.CubicSpline(np.stack([np.arange(4.0)] * 2), np.zeros((2, 4)), axis=1)
     raises(ValueError, ["shape (m,) or (2, m)"], lambda: b(np.zeros((3, 2))))
+
+
+def test_tangents_with_an_end_are_refused():
+    # Tangents give every slope: an end condition beside them would be silently unused.
+    for end in ("periodic", "clamped", ["natural"], ("natural", "natural")):
+        raises(ValueError, ["end=", "tangents"],
+               lambda: hermite.Curves([[0.0], [1.0], [2.0]], [0], end=end,
+                                      tangents=[[1.0], [1.0], [1.0]]))
+    c = hermite.Curves([[0.0], [1.0], [2.0]], [0], tangents=[[1.0], [1.0], [1.0]])
+    assert len(c) == 1

@@ -2,6 +2,7 @@
 `hermite eval` (the binary in HERMITE_BIN, which .ci/run sets) must give the same arrays
 as the Python call, byte for byte on the CPU backend."""
 
+import json
 import os
 import subprocess
 import tempfile
@@ -150,10 +151,36 @@ def test_gpu_agrees_with_the_reference():
     assert r["passed"], r
     report = hermite.check(splines=400, seed=3, tolerance=0.01)
     assert report["passed"], report
-    assert any(a["opened"] for a in hermite.adapters())
+    assert any(a["chosen"] for a in hermite.adapters())
     x = np.cumsum(np.ones(20))
     y = np.sin(x)[:, None] * [1, 2, 3]
     s = hermite.CubicSpline(x, y, dtype=np.float32, backend="gpu")
     t = np.linspace(0, 21, 100)
     want = hermite.CubicSpline(x, y)(t)
     assert np.abs(s(t) - want).max() <= 100 * hermite.F32_TOLERANCE * np.abs(want).max()
+
+
+def test_adapters_are_info_json():
+    # The same list, key for key and value for value, as the command's `info --json`.
+    out = subprocess.run([binary(), "info", "--json"], check=True, capture_output=True,
+                         text=True).stdout
+    assert hermite.adapters() == json.loads(out)["adapters"]
+
+
+def test_check_is_check_json():
+    if not require_gpu():
+        return
+    # The same dict as `check --json` for the same options: every key, every figure (the
+    # same random batches on the same adapter), all but the time it took.
+    for tolerance in (None, 0.01):
+        args = ["check", "--json", "--splines", "120", "--seed", "4", "--samples", "5"]
+        if tolerance is not None:
+            args += ["--tolerance", str(tolerance)]
+        out = subprocess.run([binary()] + args, check=True, capture_output=True,
+                             text=True).stdout
+        want = json.loads(out)
+        got = hermite.check(splines=120, seed=4, samples=5, tolerance=tolerance)
+        assert got.keys() == want.keys()
+        assert got["seconds"] > 0
+        del got["seconds"], want["seconds"]
+        assert got == want

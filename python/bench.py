@@ -12,7 +12,12 @@ import argparse
 import os
 import platform
 import statistics
+import sys
 import time
+from pathlib import Path
+
+# The installed package, not the source tree beside this file (which has no compiled part).
+sys.path = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 import numpy as np
 import scipy
@@ -59,6 +64,35 @@ def report(job, rows):
         print(f"  {name:<34} {seconds:9.4f} s   {seconds / base:7.2f}x hermite's time")
 
 
+def torch_natural(torch, x, y, t):
+    """A batched natural cubic spline in PyTorch (one x for all, y of shape (n, ...)):
+    second derivatives by the Thomas algorithm over the n rows, each step a tensor op over
+    every spline at once, then evaluated at t. Returns (len(t), ...)."""
+    n = x.shape[0]
+    h = (x[1:] - x[:-1]).reshape((-1,) + (1,) * (y.dim() - 1))
+    delta = (y[1:] - y[:-1]) / h
+    rhs = 6 * (delta[1:] - delta[:-1])
+    diag = 2 * (h[:-1] + h[1:])
+    c = torch.empty_like(diag)
+    d = torch.empty_like(rhs)
+    c[0], d[0] = h[1] / diag[0], rhs[0] / diag[0]
+    for i in range(1, n - 2):
+        w = diag[i] - h[i] * c[i - 1]
+        c[i] = h[i + 1] / w
+        d[i] = (rhs[i] - h[i] * d[i - 1]) / w
+    m = torch.zeros_like(y)
+    m[n - 2] = d[n - 3]
+    for i in range(n - 4, -1, -1):
+        m[i + 1] = d[i] - c[i] * m[i + 2]
+    k = torch.clamp(torch.searchsorted(x, t, right=True) - 1, 0, n - 2)
+    shape = (-1,) + (1,) * (y.dim() - 1)
+    hk = h[k]
+    a = ((x[k + 1] - t) / hk.reshape(-1)).reshape(shape)
+    b = 1 - a
+    return (a * y[k] + b * y[k + 1]
+            + ((a ** 3 - a) * m[k] + (b ** 3 - b) * m[k + 1]) * hk * hk / 6)
+
+
 def benchmark_batch(runs, scale):
     """100 000 natural 2-D splines x 16 points x 32 samples a segment (481 a spline)."""
     b, n, per = 100_000 // scale, 16, 32
@@ -94,7 +128,10 @@ def benchmark_batch(runs, scale):
             rows.append((f"interpax {jnp.dtype(dtype).name} (jit)", median_time(lambda: f(yy).block_until_ready(), runs)))
     torch = optional("torch")
     if torch is not None:
-        print("  (torch: no batched natural cubic spline in torch itself; not timed)")
+        for dtype, rows in ((torch.float32, rows32), (torch.float64, rows64)):
+            tx, ty, tt = (torch.as_tensor(a, dtype=dtype) for a in (x, y.transpose(1, 0, 2), t))
+            rows.append((f"torch {str(dtype).split('.')[-1]} (batched natural spline)",
+                         median_time(lambda: torch_natural(torch, tx, ty, tt), runs)))
     report(f"benchmark batch, float32: {b} natural 2-D splines x {n} points x {per} samples a segment", rows32)
     report("benchmark batch, float64 (the SciPy drop-in)", rows64)
 

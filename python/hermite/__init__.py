@@ -13,8 +13,10 @@ Two sets of names:
 Slopes are solved in float64 on the CPU; float64 results are the library's f64 reference,
 float32 results its fast path (CPU) or its GPU kernels. The GIL is released while solving
 and evaluating. Float64 C-contiguous inputs are read in place; any other dtype or layout is
-converted once (a copy). Results are NumPy arrays written once; ``out=`` writes into an
-array you own.
+converted once (a copy). The SciPy classes keep one copy of ``y`` (of the converted array,
+or of yours when it needed no conversion), so that changing ``y`` afterwards changes no
+result, as with SciPy. Results are NumPy arrays written once; ``out=`` writes into an array
+you own.
 """
 
 import json

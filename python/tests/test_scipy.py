@@ -269,3 +269,27 @@ def test_small_spline_shapes_and_dtypes_match_scipy():
     close(ours(t), ref(t))
     # integer input is converted like SciPy's
     close(hermite.CubicSpline([0, 1, 2], [0, 1, 0])(0.5), si.CubicSpline([0, 1, 2], [0, 1, 0])(0.5))
+
+
+@pytest.mark.parametrize("bc", ["natural", "not-a-knot", "clamped", "pair"])
+def test_wide_rows_on_shared_knots(bc):
+    # More than 4 values per point on one row of knots: solved by columns; parameters per
+    # batch entry (and the GPU) then need the library's splines, made from those slopes.
+    rng = np.random.default_rng(11)
+    x = np.cumsum(rng.uniform(0.5, 1, 9))
+    batch = 3
+    y = rng.uniform(-1, 1, (batch, 9, 6))
+    if bc == "pair":
+        bc = ((1, rng.uniform(-1, 1, 6)), (2, rng.uniform(-1, 1, 6)))
+    s = hermite.CubicSpline(np.broadcast_to(x, (batch, 9)), y, axis=1, bc_type=bc)
+    t = rng.uniform(x[0] - 1, x[-1] + 1, (batch, 7))
+    refs = [si.CubicSpline(x, y[b], bc_type=bc) for b in range(batch)]
+    for nu in (0, 1, 2):
+        want = np.stack([refs[b](t[b], nu) for b in range(batch)])
+        np.testing.assert_allclose(s(t, nu), want, rtol=1e-12, atol=1e-12)
+        shared = np.stack([refs[b](t[0], nu) for b in range(batch)])
+        np.testing.assert_allclose(s(t[0], nu), shared, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(s.c, np.stack([r.c for r in refs]), rtol=1e-12, atol=1e-12)
+    y[...] = 0  # the spline keeps its own copy of the points
+    np.testing.assert_allclose(s(t[0]), np.stack([r(t[0]) for r in refs]), rtol=1e-12,
+                               atol=1e-12)

@@ -101,9 +101,10 @@ pub struct Spline {
     /// The library's splines: made when built, except for columns solved together (then
     /// on first need: the GPU, or parameters per batch entry).
     curves: OnceLock<Curves>,
-    /// For several splines per batch entry on shared knots: the slopes node-major,
-    /// `(B, n, k)`, so that an evaluation's rows read memory front to back. Solved so when
-    /// built for the tridiagonal ends, else gathered from `curves` on first evaluation.
+    /// On shared knots: the slopes node-major, `(B, n, k)`, so that an evaluation's rows
+    /// read memory front to back. Solved so when built for the tridiagonal ends; for the
+    /// others, with several splines per batch entry, gathered from `curves` on first
+    /// evaluation.
     slopes: OnceLock<Py<PyArray3<f64>>>,
 }
 
@@ -216,7 +217,8 @@ impl Spline {
             engine = Engine::Cpu;
         }
         let (x, y) = (self.x.bind(py).readonly(), self.y.bind(py).readonly());
-        let node_major = self.shared(&q, engine) && self.groups > 1;
+        let node_major =
+            self.shared(&q, engine) && (self.groups > 1 || self.slopes.get().is_some());
         let slopes = match node_major {
             true => Some(self.node_slopes(py)?.bind(py).readonly()),
             false => None,
@@ -459,12 +461,20 @@ impl Spline {
             return;
         }
         if groups == 1 {
-            // One task per batch entry (its m rows); its nodes are the library's own.
-            let curves = data.curves.expect("the library's splines");
+            // One task per batch entry (its m rows), one spline: its nodes lie as the
+            // library's do, in the points given and the slopes solved by columns, or in
+            // the library's splines.
+            let nodes = n * k_all;
             out.par_chunks_mut(m * k_all)
                 .enumerate()
                 .for_each(|(b, rows)| {
-                    let (p, m) = (curves.points(b), curves.slopes(b));
+                    let (p, m) = match (data.slopes, data.curves) {
+                        (Some(s), _) => (&data.y[b * nodes..][..nodes], &s[b * nodes..][..nodes]),
+                        (None, c) => {
+                            let c = c.expect("the library's splines");
+                            (c.points(b), c.slopes(b))
+                        }
+                    };
                     match d {
                         1 => spline_rows::<T, 1>(p, m, &placed, rows),
                         2 => spline_rows::<T, 2>(p, m, &placed, rows),
@@ -572,8 +582,9 @@ pub fn spline(
         slopes: OnceLock::new(),
     };
     let (x, y) = (x.as_slice()?, y.as_slice()?);
-    if x_rows == 1 && groups > 1 && matches!(rule, "natural" | "not-a-knot" | "pair") {
-        // Many columns on one row of knots: solved together, row by row, in place.
+    if x_rows == 1 && matches!(rule, "natural" | "not-a-knot" | "pair") {
+        // Every column on one row of knots: each batch entry's solved together, row by
+        // row, with no copy into the library's batch.
         // NumPy's memory, so that its huge-page advice spares most page faults.
         let array = PyArray3::<f64>::zeros(py, [b_count, n, k], false);
         let mut rw = array.readwrite();

@@ -61,7 +61,8 @@ def report(job, rows):
     base = dict(rows).get("hermite") or rows[0][1]
     print(f"\n{job}")
     for name, seconds in rows:
-        print(f"  {name:<34} {seconds:9.4f} s   {seconds / base:7.2f}x hermite's time")
+        shown = f"{seconds:9.4f} s " if seconds >= 0.01 else f"{seconds * 1e3:9.4f} ms"
+        print(f"  {name:<34} {shown}   {seconds / base:7.2f}x hermite's time")
 
 
 def torch_natural(torch, x, y, t):

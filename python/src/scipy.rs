@@ -324,6 +324,10 @@ impl Spline {
             return Ok(());
         }
         let curves = data.curves.expect("the library's splines");
+        if self.groups == 1 && matches!(engine, Engine::Cpu) {
+            self.eval_own(q, curves, out);
+            return Ok(());
+        }
         let m = q.m;
         let splines = curves.len();
         let mut values = Vec::with_capacity(splines * m);
@@ -425,36 +429,60 @@ impl Spline {
     /// for all): each parameter's segment and bases are found once, then each output row
     /// (one parameter of one batch entry, all its columns) is written in place, in f64
     /// and rounded to `T` (the library's Hermite form, its weights formed per parameter).
-    fn eval_shared<T: Float>(&self, q: &Query<'_>, data: &Data<'_>, out: &mut [T]) {
+    /// One spline per batch entry, each on its own knots (the library's splines), on the
+    /// CPU: each entry's rows written in place as on shared knots, its parameters' segments
+    /// and weights found per entry.
+    fn eval_own<T: Float>(&self, q: &Query<'_>, curves: &Curves, out: &mut [T]) {
+        let (m, d) = (q.m, self.dim);
+        if out.is_empty() {
+            return;
+        }
+        out.par_chunks_mut(m * d)
+            .enumerate()
+            .for_each_init(Vec::new, |placed, (b, rows)| {
+                let row = if q.rows == 1 { 0 } else { b };
+                let x = curves.knots(b);
+                placed.clear();
+                placed.extend(q.t[row * m..][..m].iter().map(|&t| self.weights(q, x, t)));
+                let (p, s) = (curves.points(b), curves.slopes(b));
+                match d {
+                    1 => spline_rows::<T, 1>(p, s, placed, rows),
+                    2 => spline_rows::<T, 2>(p, s, placed, rows),
+                    3 => spline_rows::<T, 3>(p, s, placed, rows),
+                    _ => spline_rows::<T, 4>(p, s, placed, rows),
+                }
+            });
+    }
+
+    /// Parameter `t`'s segment on knots `x` and the weights of the segment's end points
+    /// and slopes (dy/dx): the bases, the slopes' scaled by h, all over h^nu (None: NaN).
+    fn weights(&self, q: &Query<'_>, x: &[f64], t: f64) -> (usize, Option<[f64; 4]>) {
         use hermite::basis::{bases, bases_d1, bases_d2};
-        use hermite::segment_of;
-        let (n, nu) = (self.nodes, q.derivatives.order());
+        let Some(t) = q.extrapolate.place(x, self.closed, t) else {
+            return (0, None);
+        };
+        let k = hermite::segment_of(x, t);
+        let h = x[k + 1] - x[k];
+        let u = (t - x[k]) / h;
+        let (w, scale) = match q.derivatives.order() {
+            0 => (bases(u), 1.0),
+            1 => (bases_d1(u), h),
+            _ => (bases_d2(u), h * h),
+        };
+        let w = [
+            w[0] / scale,
+            w[1] * h / scale,
+            w[2] * h / scale,
+            w[3] / scale,
+        ];
+        (k, Some(w))
+    }
+
+    fn eval_shared<T: Float>(&self, q: &Query<'_>, data: &Data<'_>, out: &mut [T]) {
+        let n = self.nodes;
         let x = &data.x[..n];
-        // Per parameter: its segment and the weights of the segment's end points and
-        // slopes (dy/dx): the bases, the slopes' scaled by h, all over h^nu (None: NaN).
         let placed: Vec<(usize, Option<[f64; 4]>)> =
-            q.t.iter()
-                .map(|&t| match q.extrapolate.place(x, self.closed, t) {
-                    None => (0, None),
-                    Some(t) => {
-                        let k = segment_of(x, t);
-                        let h = x[k + 1] - x[k];
-                        let u = (t - x[k]) / h;
-                        let (w, scale) = match nu {
-                            0 => (bases(u), 1.0),
-                            1 => (bases_d1(u), h),
-                            _ => (bases_d2(u), h * h),
-                        };
-                        let w = [
-                            w[0] / scale,
-                            w[1] * h / scale,
-                            w[2] * h / scale,
-                            w[3] / scale,
-                        ];
-                        (k, Some(w))
-                    }
-                })
-                .collect();
+            q.t.iter().map(|&t| self.weights(q, x, t)).collect();
         let (d, groups, m) = (self.dim, self.groups, q.m);
         let k_all = d * groups;
         if out.is_empty() {

@@ -49,7 +49,7 @@ mod solve;
 
 /// The command's reproducible random batches and the tiny-skia reference picture, for the
 /// command, the tests and the benchmarks: not part of the library's API.
-#[cfg(any(test, feature = "cli"))]
+#[cfg(any(test, feature = "cli", feature = "testing"))]
 #[doc(hidden)]
 pub mod testing;
 
@@ -61,7 +61,7 @@ pub use samples::{ChunkOut, Samples, Sink, Value};
 pub use sampling::{
     Derivatives, Extrapolate, Layout, Parameters, Placement, Sampling, segment_of, tolerance,
 };
-pub use solve::{solve, solve_reusing};
+pub use solve::{solve, solve_columns, solve_reusing};
 
 /// The README's code blocks, compiled and run as doc tests.
 #[cfg(doctest)]

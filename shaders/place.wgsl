@@ -15,8 +15,6 @@ override DERIVATIVES: u32 = 0u;  // the order of derivatives written besides pos
 const LAST_SEGMENT: u32 = 0x80000000u;
 // In a segment's count: its samples were placed at uniform steps (the fallback).
 const UNIFORM: u32 = 0x80000000u;
-// In a segment's count: its samples were placed by the closed-form density.
-const CLOSED: u32 = 0x20000000u;
 // Twins of DENSITY_STEPS, TRIES, SPREAD and MAX_PER_SEGMENT in src/sampling/tolerance.rs.
 const STEPS: u32 = 16u;
 const TRIES: u32 = 24u;
@@ -185,121 +183,10 @@ fn bound_squared(l: Local, a: End, b: End) -> f32 {
 }
 
 // The density's cumulative integral at the ends of the STEPS steps, each step at the
-// larger of the density at its two ends, as in `Local::place`; filled by `integral`
-// where the closed form is not taken.
+// larger of the density at its two ends, as in `Local::place`; filled by `integral`.
 var<private> cumulative: array<f32, 17>;
 
-// The closed form of `Closed` in src/sampling/tolerance.rs (dims 1 and 2): the density
-// sqrt|s|, s = c'' in dim 1, c'' against the segment chord's unit normal in dim 2; |s| at
-// 0, at its zero z (0 where z < 1) and at 1, and the integral over [0, z]. Set by
-// `closed_total`.
-var<private> closed: bool = false;
-var<private> closed_x: vec3<f32>;
-var<private> closed_z: f32;
-var<private> closed_first: f32;
-
-// The integral of sqrt(x) along a run of length l over which x goes linearly from x0 to x1.
-fn run_integral(l: f32, x0: f32, x1: f32) -> f32 {
-    let r0 = sqrt(x0);
-    let r1 = sqrt(x1);
-    if r0 + r1 > 0.0 {
-        return (2.0 / 3.0) * l * (x0 + r0 * r1 + x1) / (r0 + r1);
-    }
-    return 0.0;
-}
-
-// The distance along such a run at which its integral reaches f.
-fn run_invert(l: f32, x0: f32, x1: f32, f: f32) -> f32 {
-    let gamma = (x1 - x0) / l;
-    let r0 = sqrt(x0);
-    let q = max(x0 * r0 + 1.5 * gamma * f, 0.0);
-    var x = 0.0;
-    if q > 0.0 {
-        x = pow(q, 2.0 / 3.0);
-    }
-    let r = sqrt(x);
-    let den = x + r * r0 + x0;
-    if den > 0.0 {
-        return clamp(1.5 * f * (r + r0) / den, 0.0, l);
-    }
-    return 0.0;
-}
-
-// The least of e · c'(u) = e · (3 c3 u² + 2 c2 u + c1) over [0, 1].
-fn forward_speed(e: Vec, l: Local) -> f32 {
-    let q1 = vdot(e, l.c1);
-    let q2 = vdot(e, l.c2);
-    let q3 = vdot(e, l.c3);
-    var least = min(q1, 3.0 * q3 + 2.0 * q2 + q1);
-    if q3 > 0.0 && -q2 > 0.0 && -q2 < 3.0 * q3 {
-        least = min(least, q1 - q2 * q2 / (3.0 * q3));
-    }
-    return least;
-}
-
-fn is_finite(x: f32) -> bool {
-    return abs(x) <= 3.4028235e38;
-}
-
-// The closed form's total, or -1 where it is not taken (dims 3 and 4, an empty chord).
-fn closed_total(l: Local) -> f32 {
-    if DIM > 2u {
-        return -1.0;
-    }
-    var s0 = across(d2(l, 0.0), Vec(1.0));
-    var s1 = across(d2(l, 1.0), Vec(1.0));
-    if DIM == 2u {
-        // The chord's unit normal, formed from the chord over its largest component so
-        // that nothing squared overflows.
-        let d = offset(l, 1.0);
-        let m = largest(d);
-        if !(m > 0.0 && is_finite(m)) {
-            return -1.0;
-        }
-        let e = d / m;
-        // Only where the curve moves forward along the chord without nearly stalling
-        // (`forward_speed` in src/sampling/tolerance.rs, here against d / m).
-        if forward_speed(e, l) < vdot(e, d) / 8.0 {
-            return -1.0;
-        }
-        let unit = e * inverseSqrt(vdot(e, e));
-        s0 = across(d2(l, 0.0), unit);
-        s1 = across(d2(l, 1.0), unit);
-    }
-    if !(is_finite(s0) && is_finite(s1)) {
-        return -1.0;
-    }
-    let x0 = abs(s0);
-    let x1 = abs(s1);
-    closed = true;
-    if (s0 < 0.0) != (s1 < 0.0) && x0 > 0.0 && x1 > 0.0 {
-        closed_z = x0 / (x0 + x1);
-        closed_x = vec3<f32>(x0, 0.0, x1);
-        closed_first = run_integral(closed_z, x0, 0.0);
-        return closed_first + run_integral(1.0 - closed_z, 0.0, x1);
-    }
-    closed_z = 1.0;
-    closed_x = vec3<f32>(x0, x1, x1);
-    closed_first = run_integral(1.0, x0, x1);
-    return closed_first;
-}
-
-// The u at which the closed form's integral reaches `goal` (`Closed::invert`).
-fn closed_invert(goal: f32) -> f32 {
-    if goal <= 0.0 {
-        return 0.0;
-    }
-    var u = 0.0;
-    if goal <= closed_first || closed_z >= 1.0 {
-        u = run_invert(closed_z, closed_x.x, closed_x.y, goal);
-    } else {
-        u = closed_z + run_invert(1.0 - closed_z, 0.0, closed_x.z, goal - closed_first);
-    }
-    return min(u, 1.0);
-}
-
-// The density's integral over [0, 1] on STEPS steps, their cumulative ends kept in
-// `cumulative`.
+// The density's integral over [0, 1], its steps' cumulative ends kept in `cumulative`.
 fn integral(l: Local) -> f32 {
     var left = density(l, 0.0);
     var sum = 0.0;
@@ -344,9 +231,6 @@ fn next_u(w: ptr<function, Walk>) -> f32 {
         return f32(j) / f32((*w).n);
     }
     let goal = (*w).each * f32(j);
-    if closed {
-        return closed_invert(goal);
-    }
     loop {
         if goal <= cumulative[(*w).i + 1u] || (*w).i + 1u >= STEPS {
             break;
@@ -387,23 +271,9 @@ fn worst_piece(l: Local, n: u32, total: f32, stop: f32) -> f32 {
 // twofold), each walk stopping at that piece, as `Local::place` does.
 // `l` is scaled by `scale()`.
 fn decide(l: Local) -> u32 {
+    let total = integral(l);
     let t = params.tolerance * scale();
     let squared = t * t;
-    // First the closed form's count (dims 1 and 2), once.
-    let sum = closed_total(l);
-    if sum >= 0.0 {
-        let n = max(u32(ceil(sum / sqrt(8.0 * t))), 1u);
-        if n <= MAX_PER_SEGMENT {
-            if work + n > LANE_WORK {
-                return DEFERRED;
-            }
-            if worst_piece(l, n, sum, squared) <= squared {
-                return checked_count(n) | CLOSED;
-            }
-        }
-    }
-    closed = false;
-    let total = integral(l);
     var n = max(u32(ceil(total / sqrt(8.0 * t))), 1u);
     for (var tries = 0u; tries < TRIES; tries++) {
         if n > MAX_PER_SEGMENT {
@@ -456,8 +326,8 @@ fn count(@builtin(global_invocation_id) id: vec3<u32>) {
         starts[g] = 0u;
         return;
     }
-    let samples = (decided & ~(UNIFORM | CLOSED)) + select(0u, 1u, l.last);
-    counts[g] = samples | (decided & (UNIFORM | CLOSED));
+    let samples = (decided & ~UNIFORM) + select(0u, 1u, l.last);
+    counts[g] = samples | (decided & UNIFORM);
     starts[g] = samples;
 }
 
@@ -497,9 +367,7 @@ fn place(@builtin(global_invocation_id) id: vec3<u32>) {
     // The samples before the final knot.
     let n = end - start - select(0u, 1u, l.last);
     var total = 0.0;
-    if (counts[g] & CLOSED) != 0u {
-        total = closed_total(scaled(l, scale()));
-    } else if !uniform {
+    if !uniform {
         total = integral(scaled(l, scale()));
     }
     var w = walk(n, uniform, total);

@@ -40,20 +40,7 @@ pub fn at_shader(dim: usize) -> String {
 /// the scalars of dim 1.
 pub fn place_shader(dim: usize) -> String {
     let dot = if dim == 1 { "a * b" } else { "dot(a, b)" };
-    // For the closed-form density (dims 1 and 2): `a` against the unit normal of `n`
-    // (`a` itself for dim 1), and the largest magnitude among a point.s components.
-    let (across, largest) = match dim {
-        1 => ("a", "abs(d)"),
-        2 => ("a.x * n.y - a.y * n.x", "max(abs(d.x), abs(d.y))"),
-        _ => ("0.0", "0.0"),
-    };
-    prelude(dim)
-        + &format!(
-            "fn vdot(a: Vec, b: Vec) -> f32 {{ return {dot}; }}\n\
-             fn across(a: Vec, n: Vec) -> f32 {{ return {across}; }}\n\
-             fn largest(d: Vec) -> f32 {{ return {largest}; }}\n\n"
-        )
-        + PLACE
+    prelude(dim) + &format!("fn vdot(a: Vec, b: Vec) -> f32 {{ return {dot}; }}\n\n") + PLACE
 }
 
 /// `store`, what every kernel writes a sample with (`shaders/shared/store.wgsl`), the

@@ -31,20 +31,13 @@
 //! directions (Hausdorff), so a polyline whose pieces all have `bound <= T` is within `T`.
 //! For dim 1 only the full bound is meaningful (the interpolation error of a function).
 //!
-//! **The placement.** Samples go at equal steps of the integral of a density that makes
-//! each piece's error about equal. First, in dims 1 and 2, in closed form: `sqrt|s(u)|`
-//! with `s = α + β u` affine, `c''` itself for dim 1, for dim 2 `c''` against the unit
-//! normal of the segment's chord (taken only where the curve moves forward along that
-//! chord, `d · c'` at least an eighth of its mean on the segment); the integral of a root
-//! of a linear function is a 3/2 power, split at the zero of `s`, and its inverse a 2/3
-//! power, so the set-up is O(1) and each sample one power. Its count,
-//! `ceil(∫ / sqrt(8 T))`, is walked once; where a piece fails (or in dims 3 and 4) the
-//! density is `sqrt(|c''⊥(u)|)` (the normal component of `c''` against the tangent `c'`;
-//! `|c''|` for dim 1), its integral taken on [`DENSITY_STEPS`] equal steps,
+//! **The placement.** Samples go at equal steps of `∫ sqrt(|c''⊥(u)|) du` (the normal
+//! component of `c''` against the tangent `c'`; `|c''|` for dim 1), the density that makes
+//! each piece's error about equal; the integral is taken on [`DENSITY_STEPS`] equal steps,
 //! each at the larger of the density at its two ends (a step's midpoint can sit on an
 //! inflection, where the density vanishes, and would get no samples however many the
-//! segment had), and inverted piecewise-linearly. The count starts at that density's,
-//! `ceil(∫ / sqrt(8 T))`. Either way every piece is checked against the bound above (squared and
+//! segment had), and inverted piecewise-linearly. The count starts at the density's,
+//! `ceil(∫ / sqrt(8 T))`; every piece is then checked against the bound above (squared and
 //! as a ratio, so that for dim 2 a check takes a multiplication, no division and no square
 //! root; in units of `T` where `T` is over 1, so that its square stays within f32's range
 //! on the device), each walk stopping at its first piece over `T`. While a count fails it
@@ -170,17 +163,26 @@ impl<const D: usize> Local<D> {
         let unit = tolerance * scale;
         let squared = unit * unit;
         let poly = Poly::of(self, scale);
-        // The walk of n samples at equal steps of `density`, placed into `out`: it stops
-        // at the first piece whose bound (squared) is past `stop`, returning it, else 0.
-        let walk = |density: &Density, n: usize, stop: f64, out: &mut Vec<f64>| {
+        let edges: [f64; DENSITY_STEPS + 1] =
+            std::array::from_fn(|i| poly.density(i as f64 / DENSITY_STEPS as f64));
+        let mut cumulative = [0.0; DENSITY_STEPS + 1];
+        for i in 0..DENSITY_STEPS {
+            let step = edges[i].max(edges[i + 1]);
+            cumulative[i + 1] = cumulative[i] + step / DENSITY_STEPS as f64;
+        }
+        let total = cumulative[DENSITY_STEPS];
+        let cumulative = Cumulative::new(cumulative);
+        // The walk of n samples, placed into `out`: it stops at the first piece whose
+        // bound (squared) is past `stop`, returning it, else 0.
+        let walk = |n: usize, stop: f64, out: &mut Vec<f64>| {
             out.clear();
             out.push(0.0);
             let mut cursor = 0;
             let mut ends = poly.ends(0.0);
-            let each = density.total() / n as f64;
+            let each = total / n as f64;
             for j in 1..=n {
                 let u = if j < n {
-                    density.invert(&mut cursor, each * j as f64)
+                    cumulative.invert(&mut cursor, each * j as f64)
                 } else {
                     1.0
                 };
@@ -196,27 +198,18 @@ impl<const D: usize> Local<D> {
             }
             0.0
         };
-        let count = |total: f64| ((total / (8.0 * unit).sqrt()).ceil() as usize).max(1);
-        // First the closed form's count (dims 1 and 2), once.
-        if let Some(closed) = Closed::of(&poly) {
-            let n = count(closed.total);
-            let closed = Density::Closed(closed);
-            if n <= MAX_PER_SEGMENT && walk(&closed, n, squared, out) <= squared {
-                return Ok(());
-            }
-        }
-        // Then from the table's count, each count that fails grown by the root of its
-        // first failing piece's excess (a piece's bound goes with its length squared; at
-        // least by one, at most twofold): the count is the first of that sequence that
-        // passes, which the device's f32 follows alike but where a piece ties the
-        // threshold.
-        let table = Density::table(&poly);
-        let mut n = count(table.total());
+        // From the density's count, each count that fails grown by the root of its first
+        // failing piece's excess (a piece's bound goes with its length
+        // squared; at least by one, at most twofold): the count is the first of that
+        // sequence that passes, which the device's f32 follows alike but where a piece
+        // ties the threshold.
+        let first = ((total / (8.0 * unit).sqrt()).ceil() as usize).max(1);
+        let mut n = first;
         for _ in 0..TRIES {
             if n > MAX_PER_SEGMENT {
                 break;
             }
-            let w = walk(&table, n, squared, out);
+            let w = walk(n, squared, out);
             if w <= squared {
                 return Ok(());
             }
@@ -357,149 +350,6 @@ fn spread(la: f64, lb: f64) -> f64 {
 
 /// `1 / (72 √3)`: the largest of `x (1 − x) (x − 1/2) / 6` on `[0, 1]`.
 pub const SPREAD: f64 = 0.008_018_753_738_744_803;
-
-/// Where a segment's samples go: equal steps of a density's integral, in closed form
-/// (dims 1 and 2) or on [`DENSITY_STEPS`] steps.
-enum Density {
-    Closed(Closed),
-    Table(Cumulative),
-}
-
-impl Density {
-    fn table<const D: usize>(poly: &Poly<D>) -> Self {
-        let edges: [f64; DENSITY_STEPS + 1] =
-            std::array::from_fn(|i| poly.density(i as f64 / DENSITY_STEPS as f64));
-        let mut cumulative = [0.0; DENSITY_STEPS + 1];
-        for i in 0..DENSITY_STEPS {
-            let step = edges[i].max(edges[i + 1]);
-            cumulative[i + 1] = cumulative[i] + step / DENSITY_STEPS as f64;
-        }
-        Density::Table(Cumulative::new(cumulative))
-    }
-
-    fn total(&self) -> f64 {
-        match self {
-            Density::Closed(c) => c.total,
-            Density::Table(c) => c.at[DENSITY_STEPS],
-        }
-    }
-
-    fn invert(&self, cursor: &mut usize, target: f64) -> f64 {
-        match self {
-            Density::Closed(c) => c.invert(target),
-            Density::Table(c) => c.invert(cursor, target),
-        }
-    }
-}
-
-/// `sqrt|s(u)|` in closed form, `s = α + β u` affine: `c''` itself in dim 1 (the density
-/// of the table, exactly), in dim 2 `c''` against the segment chord's unit normal (taken
-/// only where the curve moves forward along the chord, see `Closed::of`). `|s|`
-/// is linear on `[0, z]` and on `[z, 1]` (`z` its zero, or 1 where it keeps its sign),
-/// and on a run where it goes from `x0` to `x1` over a length `l` its root integrates to
-/// `(2/3) l (x0 + sqrt(x0 x1) + x1) / (sqrt x0 + sqrt x1)`, inverted through a 2/3 power.
-struct Closed {
-    /// `|s|` at 0, at `z` (0 where `z < 1`) and at 1.
-    x: [f64; 3],
-    z: f64,
-    /// The integral over `[0, z]`, and over `[0, 1]`.
-    first: f64,
-    total: f64,
-}
-
-/// The least of `d · c'(u) = d · (3 c3 u² + 2 c2 u + c1)` over `[0, 1]`.
-fn forward_speed<const D: usize>(d: [f64; D], c1: [f64; D], c2: [f64; D], c3: [f64; D]) -> f64 {
-    let (q1, q2, q3) = (dot(d, c1), dot(d, c2), dot(d, c3));
-    let mut least = q1.min(3.0 * q3 + 2.0 * q2 + q1);
-    if q3 > 0.0 && -q2 > 0.0 && -q2 < 3.0 * q3 {
-        least = least.min(q1 - q2 * q2 / (3.0 * q3));
-    }
-    least
-}
-
-/// `∫ sqrt(x)` along a run of length `l` over which `x` goes linearly from `x0` to `x1`.
-fn run_integral(l: f64, x0: f64, x1: f64) -> f64 {
-    let (r0, r1) = (x0.sqrt(), x1.sqrt());
-    if r0 + r1 > 0.0 {
-        (2.0 / 3.0) * l * (x0 + r0 * r1 + x1) / (r0 + r1)
-    } else {
-        0.0
-    }
-}
-
-/// The distance along such a run at which its integral reaches `f`.
-fn run_invert(l: f64, x0: f64, x1: f64, f: f64) -> f64 {
-    let gamma = (x1 - x0) / l;
-    let r0 = x0.sqrt();
-    let q = (x0 * r0 + 1.5 * gamma * f).max(0.0);
-    let x = (q * q).cbrt();
-    let r = x.sqrt();
-    let den = x + r * r0 + x0;
-    if den > 0.0 {
-        (1.5 * f * (r + r0) / den).clamp(0.0, l)
-    } else {
-        0.0
-    }
-}
-
-impl Closed {
-    fn of<const D: usize>(poly: &Poly<D>) -> Option<Self> {
-        let (s0, s1) = match D {
-            1 => (poly.d2(0.0)[0], poly.d2(1.0)[0]),
-            2 => {
-                let d: [f64; D] = std::array::from_fn(|c| poly.c1[c] + poly.c2[c] + poly.c3[c]);
-                let length = norm(d);
-                if !(length > 0.0 && length.is_finite()) {
-                    return None;
-                }
-                // Only where the curve moves forward along the chord without nearly
-                // stalling (`d · c'` at least an eighth of its mean `|d|²` on [0, 1]),
-                // where the chord's normal stands for the curve's.
-                if forward_speed(d, poly.c1, poly.c2, poly.c3) < dot(d, d) / 8.0 {
-                    return None;
-                }
-                let across = |v: [f64; D]| (v[0] * d[1] - v[1] * d[0]) / length;
-                (across(poly.d2(0.0)), across(poly.d2(1.0)))
-            }
-            _ => return None,
-        };
-        if !(s0.is_finite() && s1.is_finite()) {
-            return None;
-        }
-        let (x0, x1) = (s0.abs(), s1.abs());
-        Some(if (s0 < 0.0) != (s1 < 0.0) && x0 > 0.0 && x1 > 0.0 {
-            let z = x0 / (x0 + x1);
-            let first = run_integral(z, x0, 0.0);
-            Closed {
-                x: [x0, 0.0, x1],
-                z,
-                first,
-                total: first + run_integral(1.0 - z, 0.0, x1),
-            }
-        } else {
-            let total = run_integral(1.0, x0, x1);
-            Closed {
-                x: [x0, x1, x1],
-                z: 1.0,
-                first: total,
-                total,
-            }
-        })
-    }
-
-    /// The `u` at which the integral reaches `target`.
-    fn invert(&self, target: f64) -> f64 {
-        if target <= 0.0 {
-            return 0.0;
-        }
-        let u = if target <= self.first || self.z >= 1.0 {
-            run_invert(self.z, self.x[0], self.x[1], target)
-        } else {
-            self.z + run_invert(1.0 - self.z, 0.0, self.x[2], target - self.first)
-        };
-        u.min(1.0)
-    }
-}
 
 /// The cumulative density on [`DENSITY_STEPS`] steps, with each step's reciprocal width
 /// (0 for an empty step), inverted piecewise-linearly.

@@ -347,6 +347,18 @@ impl Batch {
         })
     }
 
+    /// Makes room for `splines` more splines of `points` more points in all, so that pushing
+    /// a batch whose size is known grows each array once instead of doubling it.
+    pub fn reserve(&mut self, splines: usize, points: usize) {
+        self.points.reserve(points * self.dim);
+        self.point_offsets.reserve(splines);
+        // A periodic spline's closing knot is one more than its points.
+        self.knots.reserve(points + splines);
+        self.node_offsets.reserve(splines);
+        self.kinds.reserve(splines);
+        self.uniform.reserve(splines);
+    }
+
     /// Validates one spline and appends it. `points` holds `dim` coordinates per point.
     /// On error the batch is unchanged and the error names the spline's index.
     pub fn push(&mut self, points: &[f64], end: End, knots: &Knots) -> Result<()> {

@@ -91,6 +91,7 @@ pub fn curves(
     let named = Knots::from_name(knots).map_err(|p| p.to_string());
     py.detach(|| {
         let mut batch = Batch::new(dim)?;
+        batch.reserve(splines, total);
         let parse = |text: &str, s: usize| End::parse(text).map_err(|p| Error::spline(s, p));
         let shared = if ends.len() == 1 {
             Some(parse(&ends[0], 0)?)

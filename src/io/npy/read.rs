@@ -176,6 +176,7 @@ pub fn read_batch(path: &Path, defaults: &crate::io::Defaults) -> Result<Batch> 
         Err(e) => return Err(Error::io(knots_path, e)),
     };
     let mut batch = Batch::new(dim)?;
+    batch.reserve(offsets.len().saturating_sub(1), total);
     for pair in offsets.windows(2) {
         let closed = defaults.end.is_closed();
         let own = knots

@@ -487,8 +487,8 @@ impl Batch {
 }
 
 /// Finds the first non-finite value, or one beyond [`F32_LIMIT`], reporting the index of
-/// the point it belongs to.
-fn finite(what: &'static str, values: &[f64], dim: usize) -> Result<(), Problem> {
+/// the point (or row of `dim` values) it belongs to.
+pub(crate) fn finite(what: &'static str, values: &[f64], dim: usize) -> Result<(), Problem> {
     match values
         .iter()
         .position(|v| v.is_nan() || v.abs() > F32_LIMIT)

@@ -2,8 +2,8 @@
 //! shape `(n, k)`): one factorisation for all of them, each substitution step a row of `k`
 //! values read and written front to back, with no regrouping into splines.
 
-use crate::batch::{End, Row};
-use crate::error::{Error, F32_LIMIT, Problem, Result};
+use crate::batch::{End, Row, finite};
+use crate::error::{Error, Problem, Result};
 use crate::knots::Knots;
 
 /// The slopes of `width` splines of one coordinate each on the same `knots`, their points
@@ -143,27 +143,6 @@ pub fn solve_columns(
         }
     }
     Ok(true)
-}
-
-/// The first value that is NaN, infinite or beyond the f32 range, as a problem of the
-/// `what` at its row.
-fn finite(what: &'static str, values: &[f64], width: usize) -> Result<(), Problem> {
-    match values
-        .iter()
-        .position(|v| v.is_nan() || v.abs() > F32_LIMIT)
-    {
-        None => Ok(()),
-        Some(i) if values[i].is_finite() => Err(Problem::OutOfRange {
-            what,
-            index: i / width,
-            value: values[i],
-        }),
-        Some(i) => Err(Problem::NotFinite {
-            what,
-            index: i / width,
-            value: values[i],
-        }),
-    }
 }
 
 #[cfg(test)]

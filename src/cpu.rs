@@ -330,6 +330,28 @@ fn drive<const D: usize, T>(
         });
 }
 
+/// One segment's Hermite form: its points, its slopes times `h`, and `h`.
+struct Segment<const D: usize> {
+    p0: [f64; D],
+    d0: [f64; D],
+    d1: [f64; D],
+    p1: [f64; D],
+    h: f64,
+}
+
+impl<const D: usize> Segment<D> {
+    fn of(x: &[f64], p: &[f64], m: &[f64], k: usize) -> Self {
+        let h = x[k + 1] - x[k];
+        Segment {
+            p0: std::array::from_fn(|i| p[k * D + i]),
+            d0: std::array::from_fn(|i| h * m[k * D + i]),
+            d1: std::array::from_fn(|i| h * m[(k + 1) * D + i]),
+            p1: std::array::from_fn(|i| p[(k + 1) * D + i]),
+            h,
+        }
+    }
+}
+
 /// Splines `first..` at the parameters of `layout` (given or placed; `offsets` a window of
 /// the layout's), in f64, each value converted by `convert`: `u = (t - x_k) / h_k` in the
 /// segment `k` the sample was placed in, or, for given parameters, the one `segment_of`
@@ -353,21 +375,21 @@ fn at<const D: usize, T>(
         .for_each(|(splines, o)| {
             let (points, mut d1, mut d2) = (o.points, o.derivatives, o.second_derivatives);
             let mut at = 0;
-            let mut emit = |x: &[f64], p: &[f64], m: &[f64], k: usize, u: Option<f64>| {
-                let h = x[k + 1] - x[k];
-                let w = u.unwrap_or(f64::NAN);
-                let arrays = [Some(&mut *points), d1.as_deref_mut(), d2.as_deref_mut()];
-                let orders: [(Bases, f64); 3] = [(bases, 1.0), (bases_d1, h), (bases_d2, h * h)];
-                for (array, (of, scale)) in arrays.into_iter().zip(orders) {
-                    // Only the orders asked for.
-                    let Some(array) = array else { continue };
-                    let w = of(w);
-                    for c in 0..D {
-                        let (p0, p1) = (p[k * D + c], p[(k + 1) * D + c]);
-                        let (m0, m1) = (h * m[k * D + c], h * m[(k + 1) * D + c]);
-                        let v = combine(w, p0, m0, m1, p1) / scale;
-                        array[at * D + c] = convert(if u.is_some() { v } else { f64::NAN });
+            // Sample `at` of the window at `u` (NaN outside the knots where asked for) on
+            // segment `c`: only the orders asked for.
+            let mut emit = |c: &Segment<D>, u: f64| {
+                let write = |array: &mut [T], w: [f64; 4], scale: f64| {
+                    for i in 0..D {
+                        let v = combine(w, c.p0[i], c.d0[i], c.d1[i], c.p1[i]);
+                        array[at * D + i] = convert(if scale == 1.0 { v } else { v / scale });
                     }
+                };
+                write(points, bases(u), 1.0);
+                if let Some(d1) = d1.as_deref_mut() {
+                    write(d1, bases_d1(u), c.h);
+                }
+                if let Some(d2) = d2.as_deref_mut() {
+                    write(d2, bases_d2(u), c.h * c.h);
                 }
                 at += 1;
             };
@@ -380,28 +402,25 @@ fn at<const D: usize, T>(
                     let g = curves.node_offsets()[s] - s;
                     let starts = &placement.segments[g..=g + curves.segments(s)];
                     for (k, run) in starts.windows(2).enumerate() {
-                        let h = x[k + 1] - x[k];
+                        let c = Segment::<D>::of(x, p, m, k);
                         let run = run[0] - layout.offsets[s]..run[1] - layout.offsets[s];
                         for &t in &ts[run] {
-                            emit(x, p, m, k, Some((t - x[k]) / h));
+                            emit(&c, (t - x[k]) / c.h);
                         }
                     }
                     continue;
                 }
                 for &t in ts {
                     let placed = extrapolate.place(x, curves.is_closed(s), t);
-                    let (k, u) = placed.map_or((0, None), |t| {
+                    let (k, u) = placed.map_or((0, f64::NAN), |t| {
                         let k = segment_of(x, t);
-                        (k, Some((t - x[k]) / (x[k + 1] - x[k])))
+                        (k, (t - x[k]) / (x[k + 1] - x[k]))
                     });
-                    emit(x, p, m, k, u);
+                    emit(&Segment::of(x, p, m, k), u);
                 }
             }
         });
 }
-
-/// One of the basis families: `bases`, `bases_d1`, `bases_d2`.
-type Bases = fn(f64) -> [f64; 4];
 
 impl<'a, T: Send> Out<'a, T> {
     /// The outputs cut as [`split_runs`] cuts a batch into parallel tasks: runs of whole

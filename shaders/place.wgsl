@@ -13,21 +13,22 @@
 override DERIVATIVES: u32 = 0u;  // the order of derivatives written besides positions
 
 const LAST_SEGMENT: u32 = 0x80000000u;
-// In a segment's count: its samples were placed at uniform steps (the fallback).
-const UNIFORM: u32 = 0x80000000u;
-// Twins of DENSITY_STEPS, TRIES, SPREAD and MAX_PER_SEGMENT in src/sampling/tolerance.rs.
-const STEPS: u32 = 16u;
-const TRIES: u32 = 24u;
+// Twins of AIM, GROWTH, SHRINK and SPREAD in src/sampling/tolerance.rs (AIM_ROOT its
+// square root, as there).
+const AIM: f32 = 0.98;
+const AIM_ROOT: f32 = 0.98994946;
+const GROWTH: f32 = 2.0;
+const SHRINK: f32 = 0.0625;
 const SPREAD: f32 = 0.0080187537;
-const MAX_PER_SEGMENT: u32 = 65536u;
 // The loop iterations one invocation may take. llvmpipe ends every loop of an invocation
 // once 65 535 iterations have passed in all its loops together, and counts them per SIMD
 // vector (up to the sum over its 8 lanes), so a lane keeps under 1/8 of that; a real GPU's
-// watchdog wants bounded invocations too. A segment whose search would take more is
-// deferred: `count` says so, and the host places and evaluates that segment itself.
+// watchdog wants bounded invocations too. A segment whose walk would take more (its
+// pieces tried, passing or not) is deferred: `count` says so, and the host places and
+// evaluates that segment itself (and refuses one that needs more than MAX_PER_SEGMENT
+// samples, which takes more than this).
 const LANE_WORK: u32 = 8000u;
-// What `decide` returns for such a segment, and its mark in `counts` (`place` skips it).
-const DEFERRED: u32 = 0x7fffffffu;
+// A deferred segment's mark in `counts` (`place` skips it).
 const HOST: u32 = 0x40000000u;
 
 // The loop iterations this invocation has taken (against LANE_WORK).
@@ -46,14 +47,12 @@ struct Params {
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> nodes: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read> segments: array<vec2<u32>>;
-// Per segment its sample count (the final knot included for a spline's last) | UNIFORM,
-// or HOST.
+// Per segment its sample count (the final knot included for a spline's last), or HOST.
 @group(0) @binding(3) var<storage, read_write> counts: array<u32>;
 // The counts, then the scan's result: per segment its first sample, then the total.
 @group(0) @binding(4) var<storage, read_write> starts: array<u32>;
-// `count`: [0] !g for the first segment g that needs more than MAX_PER_SEGMENT samples,
-// or 0; [1] 1 where a segment's search would run past LANE_WORK, or 0.
-@group(0) @binding(5) var<storage, read_write> flags: array<atomic<u32>, 2>;
+// `count`: 1 where a segment's walk would run past LANE_WORK, or 0.
+@group(0) @binding(5) var<storage, read_write> deferred: atomic<u32>;
 @group(0) @binding(6) var<storage, read_write> us: array<f32>;
 @group(0) @binding(7) var<storage, read_write> points: array<Element>;
 @group(0) @binding(8) var<storage, read_write> derivatives: array<Element>;
@@ -83,8 +82,8 @@ fn local(g: u32) -> Local {
 
 // The segment with c1, c2 and c3 multiplied by `by`. A placement works in units of the
 // tolerance where it is over 1 (as `Local::place` in src/sampling/tolerance.rs), so that its square
-// stays within f32's range; below 1 it can only underflow, where every piece fails and the
-// count falls back to uniform steps, which pass.
+// stays within f32's range; below 1 it can only underflow, where pieces fail and the walk
+// runs long, and is deferred to the host.
 fn scaled(l: Local, by: f32) -> Local {
     return Local(l.p0, l.c1 * by, l.c2 * by, l.c3 * by, l.h, l.last);
 }
@@ -110,21 +109,31 @@ fn d2(l: Local, u: f32) -> Vec {
     return 6.0 * l.c3 * u + 2.0 * l.c2;
 }
 
-// sqrt(|c''⊥(u)|): the density whose integral places the samples.
-fn density(l: Local, u: f32) -> f32 {
-    let a = d2(l, u);
+// The step tried first from u = 0 (`first_step` in src/sampling/tolerance.rs): the length
+// of a piece whose bound is AIM of the tolerance `t` where |c''⊥|, the normal component of
+// c'' against the tangent c' (|c''| for dim 1), is its value at 0 throughout.
+fn first_step(l: Local, t: f32) -> f32 {
+    let a = d2(l, 0.0);
     let aa = vdot(a, a);
-    if DIM == 1u {
-        return sqrt(sqrt(aa));
-    }
-    let t = d1(l, u);
-    let tt = vdot(t, t);
     var normal = aa;
-    if tt > 0.0 {
-        let at = vdot(a, t);
-        normal = max(aa - at * at / tt, 0.0);
+    if DIM > 1u {
+        let v = d1(l, 0.0);
+        let vv = vdot(v, v);
+        if vv > 0.0 {
+            let av = vdot(a, v);
+            normal = max(aa - av * av / vv, 0.0);
+        }
     }
-    return sqrt(sqrt(normal));
+    return min(sqrt(AIM * 8.0 * t / sqrt(normal)), 1.0);
+}
+
+// The factor from a piece's length to the next one tried, from `ratio`, its bound over
+// the tolerance, squared (`next_step` in src/sampling/tolerance.rs): at most GROWTH, at
+// least SHRINK, SHRINK where the ratio is NaN.
+fn next_step(ratio: f32) -> f32 {
+    let f = AIM_ROOT / sqrt(sqrt(ratio));
+    let g = select(SHRINK, f, f >= SHRINK);
+    return select(g, GROWTH, g >= GROWTH);
 }
 
 // What a piece bound needs at one end: u, c(u) - p0, c'(u), c''(u).
@@ -182,127 +191,39 @@ fn bound_squared(l: Local, a: End, b: End) -> f32 {
     return normal * normal;
 }
 
-// The density's cumulative integral at the ends of the STEPS steps, each step at the
-// larger of the density at its two ends, as in `Local::place`; filled by `integral`.
-var<private> cumulative: array<f32, 17>;
-
-// The density's integral over [0, 1], its steps' cumulative ends kept in `cumulative`.
-fn integral(l: Local) -> f32 {
-    var left = density(l, 0.0);
-    var sum = 0.0;
-    cumulative[0] = 0.0;
-    work += STEPS;
-    for (var i = 0u; i < STEPS; i++) {
-        let right = density(l, f32(i + 1u) / f32(STEPS));
-        sum += max(left, right) / f32(STEPS);
-        cumulative[i + 1u] = sum;
-        left = right;
-    }
-    return sum;
-}
-
-// The samples of a segment in order, at equal steps of the density's piecewise-linear
-// integral (as `Cumulative::invert` in src/sampling/tolerance.rs: the goal `(total / n) j` falls in the
-// first step whose cumulative end reaches it, the last step taking any rounding beyond),
-// or at uniform steps. `count` and `place` both take their u from `next_u`, so that the
-// samples `place` writes are those `count` checked.
+// A segment's walk, as `Local::place` in src/sampling/tolerance.rs: from its last sample
+// `a`, each piece tried `step` long (to the segment's end where that is nearer), a sample
+// where it passes; each next step from the tried piece's bound. `count` and `place` walk
+// alike, so that the samples `place` writes are those `count` checked.
 struct Walk {
-    n: u32,
-    uniform: bool,
-    // The integral's share of each sample: its total over n.
-    each: f32,
-    // The next sample, and the step it is looked for in.
-    j: u32,
-    i: u32,
+    a: End,
+    step: f32,
 }
 
-fn walk(n: u32, uniform: bool, total: f32) -> Walk {
-    return Walk(n, uniform, total / f32(n), 1u, 0u);
+fn begin(l: Local, t: f32) -> Walk {
+    return Walk(end_at(l, 0.0), first_step(l, t));
 }
 
-// The u of sample w.j (1 <= j < n; 1 for j >= n: the segment's end), and on to the next.
-fn next_u(w: ptr<function, Walk>) -> f32 {
-    let j = (*w).j;
-    (*w).j = j + 1u;
-    if j >= (*w).n {
-        return 1.0;
+// One piece tried: its end's u where it passes (1 at the segment's end), else -1.
+fn try_piece(l: Local, w: ptr<function, Walk>, squared: f32) -> f32 {
+    let a = (*w).a;
+    var u = a.u + (*w).step;
+    if (*w).step >= 1.0 - a.u {
+        u = 1.0;
     }
-    if (*w).uniform {
-        return f32(j) / f32((*w).n);
+    let b = end_at(l, u);
+    let bound = bound_squared(l, a, b);
+    (*w).step = (u - a.u) * next_step(bound / squared);
+    if bound <= squared {
+        (*w).a = b;
+        return u;
     }
-    let goal = (*w).each * f32(j);
-    loop {
-        if goal <= cumulative[(*w).i + 1u] || (*w).i + 1u >= STEPS {
-            break;
-        }
-        (*w).i += 1u;
-        work += 1u;
-    }
-    let lo = cumulative[(*w).i];
-    let hi = cumulative[(*w).i + 1u];
-    var within = 0.0;
-    if hi > lo {
-        within = clamp((goal - lo) / (hi - lo), 0.0, 1.0);
-    }
-    return min((f32((*w).i) + within) / f32(STEPS), 1.0);
+    return -1.0;
 }
 
-// The square of the largest bound over the pieces of n samples (their chords' distance to
-// the curve); the walk stops at the first piece past `stop` (a square too).
-fn worst_piece(l: Local, n: u32, total: f32, stop: f32) -> f32 {
-    var w = walk(n, false, total);
-    var a = end_at(l, 0.0);
-    var worst = 0.0;
-    for (var j = 0u; j < n; j++) {
-        let b = end_at(l, next_u(&w));
-        worst = max(worst, bound_squared(l, a, b));
-        a = b;
-        work += 1u;
-        if worst > stop {
-            break;
-        }
-    }
-    return worst;
-}
-
-// The segment's sample count | UNIFORM, or 0 where it needs more than MAX_PER_SEGMENT:
-// the first count that passes of the density's and those after it, each grown from the
-// last by the root of its first failing piece's excess (at least by one, at most
-// twofold), each walk stopping at that piece, as `Local::place` does.
-// `l` is scaled by `scale()`.
-fn decide(l: Local) -> u32 {
-    let total = integral(l);
-    let t = params.tolerance * scale();
-    let squared = t * t;
-    var n = max(u32(ceil(total / sqrt(8.0 * t))), 1u);
-    for (var tries = 0u; tries < TRIES; tries++) {
-        if n > MAX_PER_SEGMENT {
-            break;
-        }
-        if work + n > LANE_WORK {
-            return DEFERRED;
-        }
-        let w = worst_piece(l, n, total, squared);
-        if w <= squared {
-            return checked_count(n);
-        }
-        let grown = u32(ceil(f32(n) * min(sqrt(sqrt(w / squared)), 2.0)));
-        n = max(grown, n + 1u);
-    }
-    let most = sqrt(max(vdot(d2(l, 0.0), d2(l, 0.0)), vdot(d2(l, 1.0), d2(l, 1.0))));
-    let uniform = max(u32(ceil(sqrt(most / (8.0 * t)))), 1u);
-    if !(f32(uniform) <= f32(MAX_PER_SEGMENT)) {
-        return 0u;
-    }
-    return checked_count(uniform) | UNIFORM;
-}
-
-// n, or DEFERRED where placing n samples would take `place` past LANE_WORK.
-fn checked_count(n: u32) -> u32 {
-    if n + 4u * STEPS > LANE_WORK {
-        return DEFERRED;
-    }
-    return n;
+// The tolerance the pieces are checked against, in the units of `scaled`, and its square.
+fn unit() -> f32 {
+    return params.tolerance * scale();
 }
 
 @compute @workgroup_size(TILE)
@@ -315,22 +236,34 @@ fn count(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let l = local(g);
-    var decided = decide(scaled(l, scale()));
-    if decided == 0u {
-        atomicMax(&flags[0], ~g);
-        decided = 1u;
-    } else if (decided & ~UNIFORM) == DEFERRED {
-        // The host places this one and writes its count into `starts` before the scan.
-        atomicMax(&flags[1], 1u);
-        counts[g] = HOST;
-        starts[g] = 0u;
-        return;
+    let placing = scaled(l, scale());
+    let t = unit();
+    let squared = t * t;
+    var w = begin(placing, t);
+    // The samples before the final knot: the first at 0, then each piece that passes
+    // short of the end.
+    var n = 1u;
+    loop {
+        if work >= LANE_WORK {
+            // The host places this one and writes its count into `starts` before the scan.
+            atomicMax(&deferred, 1u);
+            counts[g] = HOST;
+            starts[g] = 0u;
+            return;
+        }
+        work += 1u;
+        let u = try_piece(placing, &w, squared);
+        if u == 1.0 {
+            break;
+        }
+        if u >= 0.0 {
+            n += 1u;
+        }
     }
-    let samples = (decided & ~UNIFORM) + select(0u, 1u, l.last);
-    counts[g] = samples | (decided & UNIFORM);
+    let samples = n + select(0u, 1u, l.last);
+    counts[g] = samples;
     starts[g] = samples;
 }
-
 
 // Sample `i` of the window at u: its u, position and derivatives.
 fn emit(l: Local, i: u32, u: f32) {
@@ -363,22 +296,31 @@ fn place(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let l = local(g);
-    let uniform = (counts[g] & UNIFORM) != 0u;
-    // The samples before the final knot.
-    let n = end - start - select(0u, 1u, l.last);
-    var total = 0.0;
-    if !uniform {
-        total = integral(scaled(l, scale()));
-    }
-    var w = walk(n, uniform, total);
+    let placing = scaled(l, scale());
+    let t = unit();
+    let squared = t * t;
+    var w = begin(placing, t);
     // Samples before the window are walked past, not written.
-    for (var j = 0u; j < hi - start; j++) {
-        var u = 0.0;
-        if j > 0u {
-            u = next_u(&w);
+    if start >= lo {
+        emit(l, start - params.first, 0.0);
+    }
+    var j = start + 1u;
+    loop {
+        if j >= hi || work >= LANE_WORK {
+            break;
         }
-        if j + start >= lo {
-            emit(l, j + start - params.first, u);
+        work += 1u;
+        let u = try_piece(placing, &w, squared);
+        if u < 0.0 {
+            continue;
         }
+        // The segment's end is the next segment's first sample, or the spline's final knot.
+        if u == 1.0 && !l.last {
+            break;
+        }
+        if j >= lo {
+            emit(l, j - params.first, u);
+        }
+        j += 1u;
     }
 }

@@ -857,8 +857,8 @@ fn count_gaps(device: &hermite::Layout, host: &hermite::Layout) -> [usize; 3] {
 /// polyline within T of its curve (checked densely in f64 at the parameters the device
 /// placed), every value and derivative within tolerance of the reference there, each
 /// segment's count the CPU path's but for a few (f32 and f64 decide alike except where a
-/// piece's bound is within rounding of the threshold, and a count's pass or fail is not
-/// monotone in the count: such a tie can move the search by more than one), and the same
+/// piece's bound is within rounding of the threshold; such a tie changes the rest of that
+/// segment's walk, which can move its count by more than one), and the same
 /// bits in one chunk as under a cap that cuts the batch into many chunks and each chunk's
 /// output into many windows.
 #[test]
@@ -930,9 +930,9 @@ fn tolerance_scan_over_a_million_segments() {
 }
 
 /// A tolerance that would need more than 65 536 samples in a segment is one error naming
-/// the spline and segment, from the device (refused at once) as from the host (a search
-/// too long for the device, deferred to it); segments needing over 8 000 samples are
-/// placed and evaluated on the host, exactly as the CPU path places them.
+/// the spline and segment (from the host: a walk that long is deferred to it); segments
+/// needing over 8 000 samples are placed and evaluated on the host, exactly as the CPU
+/// path places them.
 #[test]
 fn tolerance_too_fine_for_the_device() {
     let Some(gpu) = common::gpu() else { return };
@@ -950,9 +950,9 @@ fn tolerance_too_fine_for_the_device() {
             "{t}: {e}"
         );
     }
-    // Over 8 000 samples a segment: more than the device's search may walk (its
+    // Over 8 000 samples a segment: more than the device's walk may take (its
     // LANE_WORK), so the host places these segments.
-    let sampling = Sampling::Tolerance(1e-9);
+    let sampling = Sampling::Tolerance(1e-10);
     let got = gpu
         .evaluate(&curves, &sampling, Derivatives::Second)
         .unwrap();
@@ -969,7 +969,7 @@ fn tolerance_too_fine_for_the_device() {
     );
     assert_matches_reference(&curves, &got, "deferred");
     let (far, _) = hermite::check::polyline_distance(&curves, &got.layout).unwrap();
-    assert!(far <= 1e-9, "{far:e}");
+    assert!(far <= 1e-10, "{far:e}");
 }
 
 /// Invocations that loop long (one spline's run of 200 000 parameters in `at_lanes`, 60 000

@@ -18,12 +18,15 @@ use hermite::{Batch, Curves, End, Knots, Sampling};
 /// A pixel differs when a channel differs by more than this (of 255): a quarter of full
 /// scale. Edge pixels legitimately differ a little between analytic coverage (a box
 /// filter of the distance) and tiny-skia's supersampling, and by the quarter pixel the
-/// polyline may stray from the curve: about 1 in 1 000 channels by more than 32 on these
-/// batches, none by more than 96.
+/// polyline may stray from the curve (tiny-skia's own flattening strays too), which at an
+/// edge moves a channel by up to about 64.
 const THRESHOLD: u8 = 64;
 
-/// At most this fraction of the stroked pixels may differ.
-const MOST: f64 = 0.01;
+/// At most this fraction of the stroked pixels may differ. The placement walks each piece
+/// up to 0.98 of the tolerance, so on the periodic loop at a quarter pixel 1.7 % of its
+/// stroked pixels differ by more than [`THRESHOLD`] (0.5 % when pieces sat well under the
+/// tolerance); a missing piece or a wrong join differs on far more.
+const MOST: f64 = 0.025;
 
 /// Pixels that differ (over [`THRESHOLD`]) and pixels stroked (not white, in either).
 fn difference(gpu: &Image, reference: &tiny_skia::Pixmap) -> (usize, usize) {

@@ -46,7 +46,7 @@ struct Buffers {
     segments: wgpu::Buffer,
     counts: wgpu::Buffer,
     starts: wgpu::Buffer,
-    /// `count`'s flags: the first segment refused (as `!g`), and whether one was deferred.
+    /// `count`'s flag: whether a segment was deferred to the host.
     flags: wgpu::Buffer,
     /// The prefix sum's levels above `starts`.
     scan: ScanBuffers,
@@ -175,7 +175,7 @@ impl Placer<'_> {
                 starts_bytes,
                 U::STORAGE | U::COPY_SRC | U::COPY_DST,
             ),
-            flags: buffer(d, "flags", 8, U::STORAGE | U::COPY_SRC | U::COPY_DST),
+            flags: buffer(d, "flags", 4, U::STORAGE | U::COPY_SRC | U::COPY_DST),
             scan: ScanBuffers::new(d, segments + 1),
             outputs: [o0.0, o1.0, o2.0, o3.0],
             readback: [o0.1, o1.1, o2.1, o3.1],
@@ -248,18 +248,13 @@ impl Placer<'_> {
             &group,
             ((chunk.segments as u32).div_ceil(TILE), 1),
         );
-        encoder.copy_buffer_to_buffer(&b.flags, 0, &b.starts_readback, 0, 8);
+        encoder.copy_buffer_to_buffer(&b.flags, 0, &b.starts_readback, 0, 4);
         let t = Instant::now();
         self.device.wait(q.submit([encoder.finish()]))?;
         timings.wait += t.elapsed();
-        let [refused, deferred] = self.read(&b.starts_readback, 16, |bytes| {
-            let words: &[u32] = bytemuck::cast_slice(bytes);
-            [words[0], words[1]]
+        let deferred = self.read(&b.starts_readback, 4, |bytes| {
+            bytemuck::cast_slice::<u8, u32>(bytes)[0]
         })?;
-        if refused != 0 {
-            let (s, k) = owners[!refused as usize];
-            return Err(too_many(s, k, tolerance));
-        }
         // Segments whose search is too long for one invocation: placed here, in f64, their
         // counts written where the scan will read them.
         let host = if deferred == 0 {

@@ -31,26 +31,27 @@
 //! directions (Hausdorff), so a polyline whose pieces all have `bound <= T` is within `T`.
 //! For dim 1 only the full bound is meaningful (the interpolation error of a function).
 //!
-//! **The placement.** Samples go at equal steps of `∫ sqrt(|c''⊥(u)|) du` (the normal
-//! component of `c''` against the tangent `c'`; `|c''|` for dim 1), the density that makes
-//! each piece's error about equal; the integral is taken on [`DENSITY_STEPS`] equal steps,
-//! each at the larger of the density at its two ends (a step's midpoint can sit on an
-//! inflection, where the density vanishes, and would get no samples however many the
-//! segment had), and inverted piecewise-linearly. The count starts at the density's,
-//! `ceil(∫ / sqrt(8 T))`; every piece is then checked against the bound above (squared and
-//! as a ratio, so that for dim 2 a check takes a multiplication, no division and no square
-//! root; in units of `T` where `T` is over 1, so that its square stays within f32's range
-//! on the device), each walk stopping at its first piece over `T`. While a count fails it
-//! grows by the square root of that piece's excess over `T` (a piece's bound goes with its
-//! length squared; at least by one, at most twofold), and the count is the first of that
-//! sequence that passes: not the smallest that passes (no bisection: on the benchmark
-//! batch 1.3 walks a segment at `T = 1e-2`, 2.1 at `1e-3`, 2.2 at `1e-4`, the counts 7 %,
-//! 4 % and 3 % over kurbo's), but a path the device's placement in f32
-//! (`shaders/place.wgsl`) follows alike but where a piece ties the threshold. After
-//! [`TRIES`] counts, or past [`MAX_PER_SEGMENT`], it falls back to uniform steps by the
-//! full bound, `n = ceil(sqrt(max |c''| / (8 T)))`, which always passes. More than
-//! [`MAX_PER_SEGMENT`] samples in one segment is an error. Pieces are checked against
-//! [`checked_against`]`(T)`, a hair under `T`.
+//! **The placement** is a walk along the segment: from its last sample `a` it tries a
+//! piece `[a, a + step]` (to the segment's end where that is nearer), checks its bound
+//! (squared and as a ratio, so that for dim 2 a check takes a multiplication, no
+//! division and no square root; in units of `T` where `T` is over 1, so that its square
+//! stays within f32's range on the device) and keeps its end as the next sample where it
+//! passes. Either way the next step is the tried piece's length times
+//! `sqrt(AIM T / bound)` (a piece's bound goes with its length squared; [`AIM`] a little
+//! under 1, so that a step from a piece that failed passes where the curvature is even;
+//! at most [`GROWTH`], at least [`SHRINK`], in f32 as on the device); the first is the
+//! length whose bound would be `AIM T` where `|c''⊥|` (the normal component of `c''`
+//! against the tangent `c'`; `|c''|` for dim 1) is its value at 0 throughout. Each sample
+//! takes one evaluation where the step's guess is right (1.3 tries a sample on the
+//! benchmark batch at `T = 1e-3`, its count 3 % over kurbo's), and a walk's tries depend on
+//! nothing else, so in dim 2 four walk at once in SIMD lanes (`tolerance/lanes.rs`, the
+//! same arithmetic). The device walks alike in f32 (`shaders/place.wgsl`) and decides as
+//! here but where a piece's bound ties the threshold. After [`MAX_TRIES`] tries it falls
+//! back to uniform steps by the full bound, `n = ceil(sqrt(max |c''| / (8 T)))`, which
+//! always passes. More than [`MAX_PER_SEGMENT`] samples in one segment is an error.
+//! Pieces are checked against [`checked_against`]`(T)`, a hair under `T`.
+
+mod lanes;
 
 use super::parameters::Parameters;
 use crate::curves::Curves;
@@ -59,11 +60,17 @@ use crate::error::{Error, Result, shortest};
 /// The most samples one segment may get: a tolerance that needs more is refused.
 pub const MAX_PER_SEGMENT: usize = 1 << 16;
 
-/// Steps on which the density integral is taken.
-pub const DENSITY_STEPS: usize = 16;
+/// The bound each step aims at, as a share of the tolerance.
+pub const AIM: f64 = 0.98;
 
-/// Counts tried before the uniform fallback.
-pub const TRIES: usize = 24;
+/// The most a step may grow from one piece to the next, and shrink from one try to the
+/// next.
+pub const GROWTH: f32 = 2.0;
+/// See [`GROWTH`].
+pub const SHRINK: f32 = 1.0 / 16.0;
+
+/// Pieces tried in one segment (passing or not) before the uniform fallback.
+pub const MAX_TRIES: usize = 4 * MAX_PER_SEGMENT;
 
 /// The tolerance each piece is checked against: `T` less 1/1024 of it, here in f64 as on
 /// the device in f32 (`shaders/place.wgsl`), so that rounding in the bound's arithmetic
@@ -157,64 +164,32 @@ impl<const D: usize> Local<D> {
         let tolerance = checked_against(tolerance);
         // In units of the tolerance where it is over 1 (the segment scaled by its inverse),
         // so that its square stays within the device's f32 however large it is; below 1 it
-        // can only underflow, where every piece fails and the count falls back to uniform
-        // steps, which pass (as on the device, `scaled` in shaders/place.wgsl).
+        // can only underflow, where pieces fail and the walk falls back to uniform steps,
+        // which pass (as on the device, `scaled` in shaders/place.wgsl).
         let scale = (1.0 / tolerance).min(1.0);
         let unit = tolerance * scale;
         let squared = unit * unit;
         let poly = Poly::of(self, scale);
-        let edges: [f64; DENSITY_STEPS + 1] =
-            std::array::from_fn(|i| poly.density(i as f64 / DENSITY_STEPS as f64));
-        let mut cumulative = [0.0; DENSITY_STEPS + 1];
-        for i in 0..DENSITY_STEPS {
-            let step = edges[i].max(edges[i + 1]);
-            cumulative[i + 1] = cumulative[i] + step / DENSITY_STEPS as f64;
-        }
-        let total = cumulative[DENSITY_STEPS];
-        let cumulative = Cumulative::new(cumulative);
-        // The walk of n samples, placed into `out`: it stops at the first piece whose
-        // bound (squared) is past `stop`, returning it, else 0.
-        let walk = |n: usize, stop: f64, out: &mut Vec<f64>| {
-            out.clear();
-            out.push(0.0);
-            let mut cursor = 0;
-            let mut ends = poly.ends(0.0);
-            let each = total / n as f64;
-            for j in 1..=n {
-                let u = if j < n {
-                    cumulative.invert(&mut cursor, each * j as f64)
-                } else {
-                    1.0
-                };
-                let next = poly.ends(u);
-                let (num, den) = poly.bound_ratio(&ends, &next);
-                if num > stop * den {
-                    return num / den;
+        out.clear();
+        out.push(0.0);
+        let mut a = poly.ends(0.0);
+        let mut step = first_step(poly.normal(&a), unit);
+        for _ in 0..MAX_TRIES {
+            let u = if step >= 1.0 - a.u { 1.0 } else { a.u + step };
+            let b = poly.ends(u);
+            let (num, den) = poly.bound_ratio(&a, &b);
+            let passes = num <= squared * den;
+            step = (u - a.u) * next_step(num / (squared * den));
+            if passes {
+                if u == 1.0 {
+                    return Ok(());
                 }
-                if j < n {
-                    out.push(u);
+                if out.len() == MAX_PER_SEGMENT {
+                    return Err(out.len() + 1);
                 }
-                ends = next;
+                out.push(u);
+                a = b;
             }
-            0.0
-        };
-        // From the density's count, each count that fails grown by the root of its first
-        // failing piece's excess (a piece's bound goes with its length
-        // squared; at least by one, at most twofold): the count is the first of that
-        // sequence that passes, which the device's f32 follows alike but where a piece
-        // ties the threshold.
-        let first = ((total / (8.0 * unit).sqrt()).ceil() as usize).max(1);
-        let mut n = first;
-        for _ in 0..TRIES {
-            if n > MAX_PER_SEGMENT {
-                break;
-            }
-            let w = walk(n, squared, out);
-            if w <= squared {
-                return Ok(());
-            }
-            let grown = (n as f64 * (w / squared).sqrt().sqrt().min(2.0)).ceil() as usize;
-            n = grown.max(n + 1);
         }
         let most = norm(self.d2(0.0)).max(norm(self.d2(1.0)));
         let n = ((most / (8.0 * tolerance)).sqrt().ceil() as usize).max(1);
@@ -226,6 +201,31 @@ impl<const D: usize> Local<D> {
         Ok(())
     }
 }
+
+/// The step tried first from `u = 0`: the length of a piece whose bound is
+/// [`AIM`] of the tolerance where `|c''⊥|` is `normal` throughout (`δ² normal / 8`).
+fn first_step(normal: f64, unit: f64) -> f64 {
+    (AIM * 8.0 * unit / normal).sqrt().min(1.0)
+}
+
+/// The factor from a piece's length to the next one tried, from `ratio`, the piece's
+/// bound over the tolerance, squared: a piece's bound goes with its length squared, so the
+/// length at which it would be [`AIM`] of the tolerance; at most [`GROWTH`] times the
+/// piece, at least [`SHRINK`] (also where the ratio is NaN). In f32, as on the device: a
+/// step is a guess, which the next piece's check decides on.
+#[inline(always)]
+fn next_step(ratio: f64) -> f64 {
+    let r = ratio as f32;
+    let f = AIM_ROOT / r.sqrt().sqrt();
+    // Not `clamp`, which keeps a NaN.
+    f64::from(if f >= SHRINK { f.min(GROWTH) } else { SHRINK })
+}
+
+/// `sqrt(AIM)`.
+const AIM_ROOT: f32 = 0.989_949_46;
+
+// Under 1, so that a step from a failed piece passes where the bound goes with `δ²`.
+const _: () = assert!(AIM < 1.0);
 
 /// A segment in the power basis, relative to its first point and scaled (by the inverse
 /// of a tolerance over 1, for a placement): `(c(u) - p0) scale = ((C3 u + C2) u + C1) u`.
@@ -239,6 +239,7 @@ struct Poly<const D: usize> {
 
 /// What a piece bound needs at one end of a piece: its parameter, point (less `p0`),
 /// `c'`, `c''` and `|c''|²`.
+#[derive(Clone, Copy)]
 struct Ends<const D: usize> {
     u: f64,
     point: [f64; D],
@@ -275,22 +276,20 @@ impl<const D: usize> Poly<D> {
         }
     }
 
-    /// `sqrt(|c''⊥(u)|)`: the normal component of `c''` against the tangent `c'` (`|c''|`
+    /// `|c''⊥|` at an end: the normal component of `c''` against the tangent `c'` (`|c''|`
     /// for dim 1).
-    fn density(&self, u: f64) -> f64 {
-        let a = self.d2(u);
-        let aa = dot(a, a);
+    fn normal(&self, e: &Ends<D>) -> f64 {
+        let aa = e.d2_squared;
         if D == 1 {
-            return aa.sqrt().sqrt();
+            return aa.sqrt();
         }
-        let t = self.d1(u);
-        let tt = dot(t, t);
+        let tt = dot(e.d1, e.d1);
         let normal = if tt > 0.0 {
-            (aa - dot(a, t).powi(2) / tt).max(0.0)
+            (aa - dot(e.d2, e.d1).powi(2) / tt).max(0.0)
         } else {
             aa
         };
-        normal.sqrt().sqrt()
+        normal.sqrt()
     }
 
     /// The square of the bound of the module's proof on the distance between the piece
@@ -351,39 +350,6 @@ fn spread(la: f64, lb: f64) -> f64 {
 /// `1 / (72 √3)`: the largest of `x (1 − x) (x − 1/2) / 6` on `[0, 1]`.
 pub const SPREAD: f64 = 0.008_018_753_738_744_803;
 
-/// The cumulative density on [`DENSITY_STEPS`] steps, with each step's reciprocal width
-/// (0 for an empty step), inverted piecewise-linearly.
-struct Cumulative {
-    at: [f64; DENSITY_STEPS + 1],
-    inverse: [f64; DENSITY_STEPS],
-}
-
-impl Cumulative {
-    fn new(at: [f64; DENSITY_STEPS + 1]) -> Self {
-        let inverse = std::array::from_fn(|i| {
-            let width = at[i + 1] - at[i];
-            if width > 0.0 { 1.0 / width } else { 0.0 }
-        });
-        Cumulative { at, inverse }
-    }
-
-    /// The `u` at which the cumulative density reaches `target`: in the first step whose
-    /// end reaches it (the last step taking any rounding beyond), looked for from
-    /// `cursor`, the step the last target fell in (targets come in increasing order
-    /// within a walk).
-    fn invert(&self, cursor: &mut usize, target: f64) -> f64 {
-        if target <= 0.0 {
-            return 0.0;
-        }
-        while *cursor + 1 < DENSITY_STEPS && self.at[*cursor + 1] < target {
-            *cursor += 1;
-        }
-        let i = *cursor;
-        let within = (target - self.at[i]) * self.inverse[i];
-        ((i as f64 + within.clamp(0.0, 1.0)) / DENSITY_STEPS as f64).min(1.0)
-    }
-}
-
 /// The error for segment `k` of spline `s`, which needs more than [`MAX_PER_SEGMENT`]
 /// samples for `tolerance` (the count, saturated far past it, is not named).
 pub(crate) fn too_many(s: usize, k: usize, tolerance: f64) -> Error {
@@ -419,20 +385,40 @@ pub fn place(curves: &Curves, tolerance: f64) -> Result<Placement> {
     let runs: Vec<Result<(Vec<f64>, Vec<usize>)>> = firsts
         .par_iter()
         .map(|&first| {
-            let mut u = Vec::new();
             let (mut t, mut counts) = (Vec::new(), Vec::new());
-            for s in first..(first + SPLINES_PER_TASK).min(curves.len()) {
+            let splines = first..(first + SPLINES_PER_TASK).min(curves.len());
+            let owners: Vec<(usize, usize)> = splines
+                .flat_map(|s| (0..curves.segments(s)).map(move |k| (s, k)))
+                .collect();
+            let mut emit = |s: usize, k: usize, u: &[f64]| {
                 let x = curves.knots(s);
-                let segments = curves.segments(s);
-                for k in 0..segments {
+                let h = x[k + 1] - x[k];
+                t.extend(u.iter().map(|u| x[k] + u * h));
+                let last = k + 1 == curves.segments(s);
+                if last {
+                    t.push(x[k + 1]);
+                }
+                counts.push(u.len() + usize::from(last));
+            };
+            let mut u = Vec::new();
+            if curves.dim() == 2 {
+                let locals: Vec<Local<2>> =
+                    owners.iter().map(|&(s, k)| Local::of(curves, s, k)).collect();
+                let (walked, buffers) = lanes::walk(&locals, tolerance);
+                for ((w, &(s, k)), local) in walked.iter().zip(&owners).zip(&locals) {
+                    match w.len {
+                        Some(len) => emit(s, k, &buffers[w.lane][w.start..w.start + len]),
+                        None => {
+                            local.place(tolerance, &mut u).map_err(|_| too_many(s, k, tolerance))?;
+                            emit(s, k, &u);
+                        }
+                    }
+                }
+            } else {
+                for &(s, k) in &owners {
                     crate::with_dim!(curves.dim(), D => Local::<D>::of(curves, s, k).place(tolerance, &mut u))
                         .map_err(|_| too_many(s, k, tolerance))?;
-                    let h = x[k + 1] - x[k];
-                    t.extend(u.iter().map(|u| x[k] + u * h));
-                    if k + 1 == segments {
-                        t.push(x[k + 1]);
-                    }
-                    counts.push(u.len() + usize::from(k + 1 == segments));
+                    emit(s, k, &u);
                 }
             }
             Ok((t, counts))
@@ -553,6 +539,64 @@ mod tests {
         }
         let mean = ratio_sum / f64::from(pieces);
         assert!(mean < 0.9, "on average {mean} of the earlier bound");
+    }
+
+    /// The four-lane walk places every segment as the one-segment walk does, bit for bit:
+    /// random segments (some straight, some with a cusp or loop), tolerances over and
+    /// under 1, and lanes refilled as their segments end.
+    #[test]
+    fn lanes_walk_as_one_segment_does() {
+        let mut rng = crate::testing::random::Rng::new(9);
+        let mut r = || rng.uniform(-1.0, 1.0);
+        let mut segments: Vec<Local<2>> = (0..300)
+            .map(|i| {
+                let size = [1e-3, 1.0, 1e3][i % 3];
+                Local::<2> {
+                    p0: [r() * size, r() * size],
+                    dp: [r() * size, r() * size],
+                    d0: [3.0 * r() * size, 3.0 * r() * size],
+                    d1: [3.0 * r() * size, 3.0 * r() * size],
+                }
+            })
+            .collect();
+        // Straight, and a cusp (c' vanishes inside: tangents 3 (b1 - b0) and 3 (b3 - b2)
+        // of the Bézier (0, 0), (1, 1), (0, 1), (1, 0)).
+        segments.push(Local {
+            p0: [0.0, 0.0],
+            dp: [1.0, 1.0],
+            d0: [0.3, 0.3],
+            d1: [2.0, 2.0],
+        });
+        segments.push(Local {
+            p0: [0.0, 0.0],
+            dp: [1.0, 0.0],
+            d0: [3.0, 3.0],
+            d1: [3.0, -3.0],
+        });
+        for t in [1e-1, 1e-3, 1e-5, 10.0] {
+            let (walked, buffers) = lanes::walk(&segments, t);
+            let mut one = Vec::new();
+            let mut compared = 0;
+            for (i, (w, s)) in walked.iter().zip(&segments).enumerate() {
+                if s.place(t, &mut one).is_err() {
+                    // Refused: the lanes stop there.
+                    break;
+                }
+                let len = w.len.expect("every walk before a refusal finished");
+                assert_eq!(
+                    &buffers[w.lane][w.start..w.start + len],
+                    &one[..],
+                    "{t}: {i}"
+                );
+                compared += 1;
+            }
+            assert!(compared > 20, "{t}: {compared} compared");
+        }
+    }
+
+    #[test]
+    fn the_aim_root_is_the_f32_root_of_the_aim() {
+        assert_eq!(AIM_ROOT, AIM.sqrt() as f32);
     }
 
     #[test]

@@ -130,9 +130,7 @@ struct Tried {
 }
 
 fn set(v: &mut f64x4, l: usize, x: f64) {
-    let mut a = v.to_array();
-    a[l] = x;
-    *v = f64x4::new(a);
+    v.as_mut_array()[l] = x;
 }
 
 impl State {

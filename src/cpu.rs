@@ -274,6 +274,19 @@ struct Control<const D: usize> {
     h: f64,
 }
 
+impl<const D: usize> Control<D> {
+    /// Segment `k` of a spline with knots `x`, points `p` and slopes `m`.
+    fn of(x: &[f64], p: &[f64], m: &[f64], k: usize) -> Self {
+        Control {
+            p0: std::array::from_fn(|i| p[k * D + i]),
+            m0: std::array::from_fn(|i| m[k * D + i]),
+            m1: std::array::from_fn(|i| m[(k + 1) * D + i]),
+            p1: std::array::from_fn(|i| p[(k + 1) * D + i]),
+            h: x[k + 1] - x[k],
+        }
+    }
+}
+
 /// One segment's share of the outputs: its samples (`S`, or `S + 1` for a spline's last
 /// segment), `D` values each.
 struct SegmentOut<'a, T, const D: usize> {
@@ -306,14 +319,7 @@ fn drive<const D: usize, T>(
                 let (x, p, m) = (curves.knots(s), curves.points(s), curves.slopes(s));
                 let segments = x.len() - 1;
                 for k in 0..segments {
-                    let h = x[k + 1] - x[k];
-                    let c = Control::<D> {
-                        p0: std::array::from_fn(|i| p[k * D + i]),
-                        m0: std::array::from_fn(|i| m[k * D + i]),
-                        m1: std::array::from_fn(|i| m[(k + 1) * D + i]),
-                        p1: std::array::from_fn(|i| p[(k + 1) * D + i]),
-                        h,
-                    };
+                    let c = Control::<D>::of(x, p, m, k);
                     let n = per + usize::from(k + 1 == segments);
                     let range = at..at + n;
                     segment(
@@ -328,28 +334,6 @@ fn drive<const D: usize, T>(
                 }
             }
         });
-}
-
-/// One segment's Hermite form: its points, its slopes times `h`, and `h`.
-struct Segment<const D: usize> {
-    p0: [f64; D],
-    d0: [f64; D],
-    d1: [f64; D],
-    p1: [f64; D],
-    h: f64,
-}
-
-impl<const D: usize> Segment<D> {
-    fn of(x: &[f64], p: &[f64], m: &[f64], k: usize) -> Self {
-        let h = x[k + 1] - x[k];
-        Segment {
-            p0: std::array::from_fn(|i| p[k * D + i]),
-            d0: std::array::from_fn(|i| h * m[k * D + i]),
-            d1: std::array::from_fn(|i| h * m[(k + 1) * D + i]),
-            p1: std::array::from_fn(|i| p[(k + 1) * D + i]),
-            h,
-        }
-    }
 }
 
 /// Splines `first..` at the parameters of `layout` (given or placed; `offsets` a window of
@@ -377,10 +361,10 @@ fn at<const D: usize, T>(
             let mut at = 0;
             // Sample `at` of the window at `u` (NaN outside the knots where asked for) on
             // segment `c`: only the orders asked for.
-            let mut emit = |c: &Segment<D>, u: f64| {
+            let mut emit = |c: &Control<D>, u: f64| {
                 let write = |array: &mut [T], w: [f64; 4], scale: f64| {
                     for i in 0..D {
-                        let v = combine(w, c.p0[i], c.d0[i], c.d1[i], c.p1[i]);
+                        let v = combine(w, c.p0[i], c.h * c.m0[i], c.h * c.m1[i], c.p1[i]);
                         array[at * D + i] = convert(if scale == 1.0 { v } else { v / scale });
                     }
                 };
@@ -402,7 +386,7 @@ fn at<const D: usize, T>(
                     let g = curves.node_offsets()[s] - s;
                     let starts = &placement.segments[g..=g + curves.segments(s)];
                     for (k, run) in starts.windows(2).enumerate() {
-                        let c = Segment::<D>::of(x, p, m, k);
+                        let c = Control::<D>::of(x, p, m, k);
                         let run = run[0] - layout.offsets[s]..run[1] - layout.offsets[s];
                         for &t in &ts[run] {
                             emit(&c, (t - x[k]) / c.h);
@@ -416,7 +400,7 @@ fn at<const D: usize, T>(
                         let k = segment_of(x, t);
                         (k, (t - x[k]) / (x[k + 1] - x[k]))
                     });
-                    emit(&Segment::of(x, p, m, k), u);
+                    emit(&Control::of(x, p, m, k), u);
                 }
             }
         });

@@ -573,11 +573,21 @@ mod tests {
             d0: [3.0, 3.0],
             d1: [3.0, -3.0],
         });
-        for t in [1e-1, 1e-3, 1e-5, 10.0] {
-            let (walked, buffers) = lanes::walk(&segments, t);
+        let all = segments.len();
+        for (t, n) in [
+            (1e-1, all),
+            (1e-3, all),
+            (1e-5, all),
+            (10.0, all),
+            (1e-3, 3),
+            (1e-3, 1),
+        ] {
+            // Fewer segments than lanes, too.
+            let segments = &segments[segments.len() - n..];
+            let (walked, buffers) = lanes::walk(segments, t);
             let mut one = Vec::new();
             let mut compared = 0;
-            for (i, (w, s)) in walked.iter().zip(&segments).enumerate() {
+            for (i, (w, s)) in walked.iter().zip(segments).enumerate() {
                 if s.place(t, &mut one).is_err() {
                     // Refused: the lanes stop there.
                     break;
@@ -590,7 +600,7 @@ mod tests {
                 );
                 compared += 1;
             }
-            assert!(compared > 20, "{t}: {compared} compared");
+            assert!(compared > 20.min(n - 1), "{t}: {compared} compared");
         }
     }
 

@@ -437,7 +437,7 @@ pub fn place(curves: &Curves, tolerance: f64) -> Result<Placement> {
     let spline_starts: Vec<usize> = (0..=curves.len())
         .map(|s| segment_starts[curves.node_offsets()[s] - s])
         .collect();
-    let mut t = vec![0.0; total];
+    let mut t = crate::samples::zeroed_vec(total);
     let mut pieces = Vec::with_capacity(runs.len());
     let mut rest = &mut t[..];
     for (ts, _) in &runs {

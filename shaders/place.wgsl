@@ -161,6 +161,13 @@ fn spread(la: f32, lb: f32) -> f32 {
     return (la + lb) * (1.0 / 16.0) + abs(lb - la) * SPREAD;
 }
 
+// The square of the full bound (P the identity) of a piece whose length squared is `k`,
+// formed only where it is used: most pieces take the normal bound.
+fn full_squared(a: End, b: End, k: f32) -> f32 {
+    let full = k * spread(sqrt(vdot(a.d2, a.d2)), sqrt(vdot(b.d2, b.d2)));
+    return full * full;
+}
+
 // The square of the bound on the distance between the piece [a, b] and its chord: the
 // bound of `bound_ratio` in src/sampling/tolerance.rs, formed here with divisions and
 // square roots (the forward check evaluates d · c' where d · c'' vanishes, where the CPU
@@ -168,14 +175,13 @@ fn spread(la: f32, lb: f32) -> f32 {
 fn bound_squared(l: Local, a: End, b: End) -> f32 {
     let delta = b.u - a.u;
     let k = delta * delta;
-    let full = k * spread(sqrt(vdot(a.d2, a.d2)), sqrt(vdot(b.d2, b.d2)));
     if DIM == 1u {
-        return full * full;
+        return full_squared(a, b, k);
     }
     let d = b.point - a.point;
     let dd = vdot(d, d);
     if !(dd > 0.0) {
-        return full * full;
+        return full_squared(a, b, k);
     }
     let ga = vdot(d, a.d2);
     let gb = vdot(d, b.d2);
@@ -184,7 +190,7 @@ fn bound_squared(l: Local, a: End, b: End) -> f32 {
         lowest = min(lowest, vdot(d, d1(l, a.u + delta * ga / (ga - gb))));
     }
     if lowest < 0.0 {
-        return full * full;
+        return full_squared(a, b, k);
     }
     let inverse = 1.0 / dd;
     let normal = k * spread(perp(a.d2, d, inverse, ga), perp(b.d2, d, inverse, gb));

@@ -76,7 +76,7 @@ struct PlaceCall<'a> {
 
 impl Placer<'_> {
     /// Samples `curves` within `tolerance` on the device and hands the result to `sink`. A
-    /// segment whose search is longer than one invocation may take (`LANE_WORK` in
+    /// segment whose walk is longer than one invocation may take (`LANE_WORK` in
     /// `shaders/place.wgsl`: thousands of samples in one segment) is placed and evaluated
     /// here, in f64, and its samples put in their place among the device's.
     pub(super) fn stream(
@@ -255,7 +255,7 @@ impl Placer<'_> {
         let deferred = self.read(&b.starts_readback, 4, |bytes| {
             bytemuck::cast_slice::<u8, u32>(bytes)[0]
         })?;
-        // Segments whose search is too long for one invocation: placed here, in f64, their
+        // Segments whose walk is too long for one invocation: placed here, in f64, their
         // counts written where the scan will read them.
         let host = if deferred == 0 {
             Vec::new()

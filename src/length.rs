@@ -4,17 +4,12 @@
 //!
 //! - in one dimension the length is the total variation of `p`, exact: `|Δp|` summed
 //!   between the zeros of `dp/du`;
-//! - in two, `dp/du` read as the complex number `x' + i y'` is a complex quadratic, so the
-//!   speed is `|a| |u − z1| |u − z2|` with its two roots `z1`, `z2`. The speed is analytic
-//!   but at those roots and their conjugates, and the error of the `n`-point Gauss–Legendre
-//!   rule on a piece is below `0.2 (4 / n)^1.5 ρ^-2n` of the piece's length, `ρ` the
-//!   largest Bernstein ellipse around the piece that leaves the roots outside (the bound
-//!   holds on every segment of the benchmark batch). Each piece takes the fewest nodes that
-//!   bring that bound under 1e-13, and a piece too near a root for 32 nodes is cut at the
-//!   root's real part, or a quarter in from the end nearer it: no trial evaluations;
+//! - in two, Gauss–Legendre rules sized by where the roots of `dp/du` lie (see [`planar`]);
 //! - in three and four, the 8-point rule on the pieces between the zeros of each
 //!   coordinate of `dp/du`, halved where the halves disagree with the whole by more than
 //!   1e-14 relative (looser, the halving can stop early beside a near-cusp).
+
+mod planar;
 
 use rayon::prelude::*;
 
@@ -25,214 +20,6 @@ use crate::curves::Curves;
 const RELATIVE: f64 = 1e-14;
 /// Halvings at most (a segment is then cut in 2^30 pieces where it needs it).
 const MAX_DEPTH: u32 = 30;
-/// Cuts at most toward a root in two dimensions (a root closer than 2^-40 of the segment
-/// to it is as good as on it: the speed there is as good as linear).
-const MAX_CUTS: u32 = 40;
-
-/// A Gauss–Legendre rule on [-1, 1]: its nodes ±x and their weights, the positive half.
-type Rule<const H: usize> = ([f64; H], [f64; H]);
-
-const GL4: Rule<2> = (
-    [0.33998104358485626, 0.8611363115940526],
-    [0.6521451548625464, 0.34785484513745357],
-);
-const GL6: Rule<3> = (
-    [0.2386191860831969, 0.6612093864662645, 0.9324695142031519],
-    [0.46791393457269104, 0.3607615730481387, 0.17132449237917027],
-);
-const GL8: Rule<4> = (
-    [
-        0.18343464249564978,
-        0.525532409916329,
-        0.7966664774136267,
-        0.9602898564975362,
-    ],
-    [
-        0.36268378337836166,
-        0.3137066458778869,
-        0.22238103445337443,
-        0.10122853629037706,
-    ],
-);
-const GL10: Rule<5> = (
-    [
-        0.14887433898163122,
-        0.4333953941292472,
-        0.6794095682990244,
-        0.8650633666889845,
-        0.9739065285171717,
-    ],
-    [
-        0.2955242247147528,
-        0.2692667193099965,
-        0.219086362515982,
-        0.1494513491505804,
-        0.06667134430868814,
-    ],
-);
-const GL12: Rule<6> = (
-    [
-        0.1252334085114689,
-        0.3678314989981802,
-        0.5873179542866175,
-        0.7699026741943047,
-        0.9041172563704748,
-        0.9815606342467192,
-    ],
-    [
-        0.2491470458134027,
-        0.2334925365383546,
-        0.20316742672306573,
-        0.16007832854334642,
-        0.10693932599531907,
-        0.04717533638651141,
-    ],
-);
-const GL16: Rule<8> = (
-    [
-        0.09501250983763744,
-        0.2816035507792589,
-        0.45801677765722737,
-        0.6178762444026438,
-        0.755404408355003,
-        0.8656312023878318,
-        0.9445750230732326,
-        0.9894009349916499,
-    ],
-    [
-        0.18945061045506864,
-        0.18260341504492364,
-        0.16915651939500265,
-        0.1495959888165767,
-        0.12462897125553407,
-        0.0951585116824926,
-        0.062253523938647456,
-        0.027152459411754176,
-    ],
-);
-const GL20: Rule<10> = (
-    [
-        0.07652652113349734,
-        0.22778585114164507,
-        0.37370608871541955,
-        0.5108670019508271,
-        0.636053680726515,
-        0.7463319064601508,
-        0.8391169718222188,
-        0.912234428251326,
-        0.9639719272779138,
-        0.993128599185095,
-    ],
-    [
-        0.15275338713072628,
-        0.14917298647260424,
-        0.1420961093183824,
-        0.1316886384491769,
-        0.1181945319615186,
-        0.1019301198172407,
-        0.08327674157670471,
-        0.06267204833410879,
-        0.040601429800386446,
-        0.017614007139150893,
-    ],
-);
-const GL24: Rule<12> = (
-    [
-        0.06405689286260563,
-        0.1911188674736163,
-        0.3150426796961634,
-        0.4337935076260451,
-        0.5454214713888396,
-        0.6480936519369755,
-        0.7401241915785544,
-        0.820001985973903,
-        0.8864155270044011,
-        0.9382745520027328,
-        0.9747285559713095,
-        0.9951872199970213,
-    ],
-    [
-        0.12793819534675202,
-        0.12583745634682825,
-        0.1216704729278033,
-        0.11550566805372552,
-        0.10744427011596556,
-        0.09761865210411393,
-        0.0861901615319532,
-        0.07334648141108016,
-        0.05929858491543636,
-        0.04427743881741941,
-        0.02853138862893356,
-        0.01234122979998869,
-    ],
-);
-const GL32: Rule<16> = (
-    [
-        0.048307665687738324,
-        0.1444719615827965,
-        0.23928736225213706,
-        0.33186860228212767,
-        0.42135127613063533,
-        0.5068999089322294,
-        0.5877157572407623,
-        0.6630442669302152,
-        0.7321821187402897,
-        0.7944837959679424,
-        0.84936761373257,
-        0.8963211557660521,
-        0.9349060759377397,
-        0.9647622555875064,
-        0.9856115115452684,
-        0.9972638618494816,
-    ],
-    [
-        0.09654008851472766,
-        0.09563872007927471,
-        0.09384439908080451,
-        0.09117387869576378,
-        0.08765209300440378,
-        0.08331192422694671,
-        0.07819389578707023,
-        0.07234579410884834,
-        0.06582222277636168,
-        0.058684093478535565,
-        0.05099805926237609,
-        0.042835898022226836,
-        0.034273862913021765,
-        0.025392065309262024,
-        0.016274394730905743,
-        0.007018610009470506,
-    ],
-);
-
-/// The node counts of the rules, fewest first.
-const ORDERS: [usize; 9] = [4, 6, 8, 10, 12, 16, 20, 24, 32];
-
-/// For each rule of `ORDERS`, the `ρ` at which `0.2 (4 / n)^1.5 ρ^-2n` is 1e-13.
-const RHO: [f64; 9] = [
-    34.48488241248216,
-    10.071042427814312,
-    5.502915101886499,
-    3.84774248941456,
-    3.0389449856145,
-    2.270835240303935,
-    1.911236253259196,
-    1.705902602168988,
-    1.482645835671544,
-];
-
-/// For each `ρ` of `RHO`, its ellipse `x²/α² + y²/β² = 1` (foci ±1) as `(1/α², 1/β²)`.
-const ELLIPSES: [(f64, f64); 9] = {
-    let mut e = [(0.0, 0.0); 9];
-    let mut i = 0;
-    while i < 9 {
-        let (r, inv) = (RHO[i], 1.0 / RHO[i]);
-        let (a, b) = (0.5 * (r + inv), 0.5 * (r - inv));
-        e[i] = (1.0 / (a * a), 1.0 / (b * b));
-        i += 1;
-    }
-    e
-};
 
 /// One segment in its own parameter `u` in [0, 1]: `p(u) = H0 p0 + H1 d0 + H2 d1 + H3 p1`
 /// per coordinate, slopes scaled by the knot gap, so that `|dp/du| du = |p'(x)| dx`; kept
@@ -282,7 +69,7 @@ impl Segment {
     fn rule(&self, a: f64, b: f64) -> f64 {
         let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
         let mut sum = 0.0;
-        for (x, w) in GL8.0.iter().zip(GL8.1) {
+        for (x, w) in planar::rule8().nodes() {
             sum += w * (self.speed(mid - half * x) + self.speed(mid + half * x));
         }
         sum * half
@@ -331,6 +118,11 @@ impl Segment {
         (roots, n)
     }
 
+    /// The two coordinates' quadratics (two dimensions).
+    fn planar(&self) -> planar::Quadratics {
+        [self.q[0], self.q[1]]
+    }
+
     /// The length over [0, u].
     fn length_to(&self, u: f64) -> f64 {
         if u <= 0.0 {
@@ -339,13 +131,14 @@ impl Segment {
         match self.d {
             1 => self.variation(u),
             2 => {
-                let (roots, n) = self.roots();
-                let roots = &roots[..n];
-                if roots
-                    .iter()
-                    .all(|&(re, im)| re.is_finite() && im.is_finite())
-                {
-                    self.guided(roots, 0.0, u, 0)
+                let q = self.planar();
+                let roots = planar::roots(&q);
+                if planar::finite(&roots) {
+                    let mut sum = 0.0;
+                    planar::plan(&roots, 0.0, u, &mut |mid, half, rule| {
+                        sum += planar::piece(&q, mid, half, rule);
+                    });
+                    sum
                 } else {
                     self.refined(u)
                 }
@@ -367,125 +160,6 @@ impl Segment {
             prev = here;
         }
         sum
-    }
-
-    /// In two dimensions, the roots in `u` of `x' + i y'` (a complex quadratic) as
-    /// `(re, im)`: none where the speed is constant.
-    fn roots(&self) -> ([(f64, f64); 2], usize) {
-        let none = [(0.0, 0.0); 2];
-        // The roots do not change with scale: coefficients of magnitude 1 keep their
-        // squares from overflowing or underflowing.
-        let scale = self.q[0]
-            .iter()
-            .chain(&self.q[1])
-            .fold(0.0, |m: f64, c| m.max(c.abs()));
-        if scale == 0.0 || !scale.is_finite() {
-            return (none, 0);
-        }
-        let inv = 1.0 / scale;
-        let [[ax, bx, ex], [ay, by, ey]] = if inv.is_finite() {
-            [0, 1].map(|k| self.q[k].map(|c| c * inv))
-        } else {
-            [0, 1].map(|k| self.q[k].map(|c| c / scale))
-        };
-        if ax.abs() + ay.abs() <= 1e-14 * (bx.abs() + by.abs() + ex.abs() + ey.abs()) {
-            // A linear x' + i y': one root, -e / b.
-            let bb = bx * bx + by * by;
-            if bb == 0.0 {
-                return (none, 0);
-            }
-            return (
-                [
-                    (-(ex * bx + ey * by) / bb, (ex * by - ey * bx) / bb),
-                    (0.0, 0.0),
-                ],
-                1,
-            );
-        }
-        // b² - 4ae and its square root, on the side that adds to b without cancelling.
-        let (dx, dy) = (
-            bx * bx - by * by - 4.0 * (ax * ex - ay * ey),
-            2.0 * bx * by - 4.0 * (ax * ey + ay * ex),
-        );
-        let m = (dx * dx + dy * dy).sqrt();
-        let (mut sx, mut sy) = ((0.5 * (m + dx)).sqrt(), (0.5 * (m - dx)).sqrt());
-        if dy < 0.0 {
-            sy = -sy;
-        }
-        if bx * sx + by * sy < 0.0 {
-            (sx, sy) = (-sx, -sy);
-        }
-        let (qx, qy) = (-0.5 * (bx + sx), -0.5 * (by + sy));
-        let div = |(nx, ny): (f64, f64), (dx, dy): (f64, f64)| {
-            let r = 1.0 / (dx * dx + dy * dy);
-            ((nx * dx + ny * dy) * r, (ny * dx - nx * dy) * r)
-        };
-        if qx == 0.0 && qy == 0.0 {
-            // b = 0 and ae = 0, with a ≠ 0: e = 0, a double root at 0.
-            return ([(0.0, 0.0); 2], 2);
-        }
-        ([div((qx, qy), (ax, ay)), div((ex, ey), (qx, qy))], 2)
-    }
-
-    /// In two dimensions, the length over [lo, hi], given the roots of `x' + i y'`: the
-    /// rule of fewest nodes whose bound (see the module's doc) is met, or the piece cut.
-    fn guided(&self, roots: &[(f64, f64)], lo: f64, hi: f64, cuts: u32) -> f64 {
-        let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
-        let inv = 1.0 / half;
-        // The rule each root allows, and the real part of the root that allows the least.
-        let (mut rule, mut nearest) = (0, mid);
-        for &(re, im) in roots {
-            let (x, y) = ((re - mid) * inv, im * inv);
-            // A root on the real line at or beyond an end leaves the speed linear through
-            // it: |u - z| is u - z or z - u over the whole piece.
-            if y.abs() <= 1e-8 && x.abs() >= 1.0 - 1e-9 {
-                continue;
-            }
-            let (x2, y2) = (x * x, y * y);
-            let mut i = 0;
-            while i < ELLIPSES.len() && x2 * ELLIPSES[i].0 + y2 * ELLIPSES[i].1 < 1.0 {
-                i += 1;
-            }
-            if i > rule {
-                (rule, nearest) = (i, re);
-            }
-        }
-        if rule < ORDERS.len() || cuts >= MAX_CUTS {
-            return half * self.gauss(mid, half, rule.min(ORDERS.len() - 1));
-        }
-        let width = hi - lo;
-        let cut = if nearest > lo + width / 16.0 && nearest < hi - width / 16.0 {
-            nearest
-        } else if nearest <= mid {
-            lo + width / 4.0
-        } else {
-            hi - width / 4.0
-        };
-        self.guided(roots, lo, cut, cuts + 1) + self.guided(roots, cut, hi, cuts + 1)
-    }
-
-    /// In two dimensions, rule `i` of `ORDERS` over [mid - half, mid + half], on [-1, 1].
-    fn gauss(&self, mid: f64, half: f64, i: usize) -> f64 {
-        // dp/du at mid + half v, as c0 + c1 v + c2 v² per coordinate.
-        let c = [0, 1].map(|k| {
-            let [a, b, e] = self.q[k];
-            [
-                (a * mid + b) * mid + e,
-                (2.0 * a * mid + b) * half,
-                a * half * half,
-            ]
-        });
-        match i {
-            0 => pairs(&c, &GL4),
-            1 => pairs(&c, &GL6),
-            2 => pairs(&c, &GL8),
-            3 => pairs(&c, &GL10),
-            4 => pairs(&c, &GL12),
-            5 => pairs(&c, &GL16),
-            6 => pairs(&c, &GL20),
-            7 => pairs(&c, &GL24),
-            _ => pairs(&c, &GL32),
-        }
     }
 
     /// In three and four dimensions, the length over [0, u]: the rule refined on each
@@ -514,52 +188,70 @@ impl Segment {
     }
 }
 
-/// A rule over [-1, 1] of the speed `|c0 + c1 v + c2 v²|` (two coordinates), its nodes
-/// taken in pairs ±x that share `c0 + c2 x²`.
-#[inline(always)]
-fn pairs<const H: usize>(c: &[[f64; 3]; 2], (x, w): &Rule<H>) -> f64 {
-    let mut sum = 0.0;
-    for j in 0..H {
-        let (mut plus, mut minus) = (0.0, 0.0);
-        for &[c0, c1, c2] in c {
-            let (even, odd) = (c0 + c2 * x[j] * x[j], c1 * x[j]);
-            plus += (even + odd) * (even + odd);
-            minus += (even - odd) * (even - odd);
+/// The lengths of every segment of splines `splines`, in order, into `out`.
+fn measure(curves: &Curves, splines: std::ops::Range<usize>, out: &mut [f64]) {
+    let mut gather = planar::Gather::default();
+    let mut to = 0;
+    for s in splines.clone() {
+        for k in 0..curves.segments(s) {
+            let seg = Segment::new(curves, s, k);
+            out[to] = 0.0;
+            if seg.d == 2 {
+                gather.segment(&seg.planar(), to, out);
+            } else {
+                out[to] = seg.length_to(1.0);
+            }
+            to += 1;
         }
-        sum += w[j] * (plus.sqrt() + minus.sqrt());
     }
-    sum
+    for &to in gather.finish(out) {
+        // Roots not finite (coefficients near overflow): found again and measured alone.
+        let (mut s, mut k) = (splines.start, to);
+        while k >= curves.segments(s) {
+            k -= curves.segments(s);
+            s += 1;
+        }
+        out[to] = Segment::new(curves, s, k).refined(1.0);
+    }
 }
 
-/// Length of segment `k` of spline `s`.
-fn segment_length(curves: &Curves, s: usize, k: usize) -> f64 {
-    Segment::new(curves, s, k).length_to(1.0)
-}
+/// Splines measured together by one task of [`Curves::lengths`].
+const SPLINES_PER_TASK: usize = 256;
 
 impl Curves {
     /// The arc length of spline `s`: `∫ |p'(x)| dx` from its first knot to its last (for a
     /// periodic spline the closed loop; in one dimension the total variation of `p`),
     /// accurate to about 1e-12 relative.
     pub fn length(&self, s: usize) -> f64 {
-        (0..self.segments(s))
-            .map(|k| segment_length(self, s, k))
-            .sum()
+        self.segment_lengths(s).iter().sum()
     }
 
     /// The arc length of every spline, in order (in parallel).
     pub fn lengths(&self) -> Vec<f64> {
-        (0..self.len())
-            .into_par_iter()
-            .with_min_len(64)
-            .map(|s| self.length(s))
-            .collect()
+        let mut lengths = vec![0.0; self.len()];
+        lengths
+            .par_chunks_mut(SPLINES_PER_TASK)
+            .enumerate()
+            .for_each_init(Vec::new, |segments, (task, lengths)| {
+                let first = task * SPLINES_PER_TASK;
+                let splines = first..first + lengths.len();
+                segments.resize(splines.clone().map(|s| self.segments(s)).sum(), 0.0);
+                measure(self, splines.clone(), segments);
+                let mut rest = &segments[..];
+                for (length, s) in lengths.iter_mut().zip(splines) {
+                    let (these, after) = rest.split_at(self.segments(s));
+                    *length = these.iter().sum();
+                    rest = after;
+                }
+            });
+        lengths
     }
 
     /// The lengths of the segments of spline `s`, in order.
     pub fn segment_lengths(&self, s: usize) -> Vec<f64> {
-        (0..self.segments(s))
-            .map(|k| segment_length(self, s, k))
-            .collect()
+        let mut out = vec![0.0; self.segments(s)];
+        measure(self, s..s + 1, &mut out);
+        out
     }
 
     /// The knot parameter at arc length `length` along spline `s` from its first knot:

@@ -29,6 +29,8 @@ struct Segment {
     q: [[f64; 3]; MAX_DIM],
     h: f64,
     d: usize,
+    /// In two dimensions, the roots of `x' + i y'`.
+    roots: planar::Roots,
 }
 
 impl Segment {
@@ -51,7 +53,12 @@ impl Segment {
                 d0,
             ];
         }
-        Segment { q, h, d }
+        let roots = if d == 2 {
+            planar::roots(&[q[0], q[1]])
+        } else {
+            Default::default()
+        };
+        Segment { q, h, d, roots }
     }
 
     /// `|dp/du|` at `u`.
@@ -125,25 +132,24 @@ impl Segment {
 
     /// The length over [0, u].
     fn length_to(&self, u: f64) -> f64 {
-        if u <= 0.0 {
+        self.between(0.0, u)
+    }
+
+    /// The length over [lo, hi] (`lo` ≤ `hi`).
+    fn between(&self, lo: f64, hi: f64) -> f64 {
+        if hi <= lo {
             return 0.0;
         }
         match self.d {
-            1 => self.variation(u),
-            2 => {
-                let q = self.planar();
-                let roots = planar::roots(&q);
-                if planar::finite(&roots) {
-                    let mut sum = 0.0;
-                    planar::plan(&roots, 0.0, u, &mut |mid, half, rule| {
-                        sum += planar::piece(&q, mid, half, rule);
-                    });
-                    sum
-                } else {
-                    self.refined(u)
-                }
+            1 => self.variation(hi) - self.variation(lo),
+            2 if planar::finite(&self.roots) => {
+                let (q, mut sum) = (self.planar(), 0.0);
+                planar::plan(&self.roots, lo, hi, &mut |mid, half, rule| {
+                    sum += planar::piece(&q, mid, half, rule);
+                });
+                sum
             }
-            _ => self.refined(u),
+            _ => self.refined(lo, hi),
         }
     }
 
@@ -162,20 +168,24 @@ impl Segment {
         sum
     }
 
-    /// In three and four dimensions, the length over [0, u]: the rule refined on each
-    /// piece between the turns.
-    fn refined(&self, u: f64) -> f64 {
-        let whole = self.rule(0.0, u);
+    /// In three and four dimensions (and in two where the roots overflow), the length over
+    /// [lo, hi]: the rule refined on each piece between the turns.
+    fn refined(&self, lo: f64, hi: f64) -> f64 {
+        let whole = self.rule(lo, hi);
         // The scale is the piece's own rough length; a piece of no length needs no refining.
         if whole == 0.0 {
             return 0.0;
         }
         let (turns, n) = self.turns();
-        let mut a = 0.0;
+        let mut a = lo;
         let mut sum = 0.0;
-        for &b in turns[..n].iter().filter(|&&t| t < u).chain([&u]) {
+        for &b in turns[..n]
+            .iter()
+            .filter(|&&t| t > lo && t < hi)
+            .chain([&hi])
+        {
             if b > a {
-                let rough = if a == 0.0 && b == u {
+                let rough = if a == lo && b == hi {
                     whole
                 } else {
                     self.rule(a, b)
@@ -211,7 +221,7 @@ fn measure(curves: &Curves, splines: std::ops::Range<usize>, out: &mut [f64]) {
             k -= curves.segments(s);
             s += 1;
         }
-        out[to] = Segment::new(curves, s, k).refined(1.0);
+        out[to] = Segment::new(curves, s, k).refined(0.0, 1.0);
     }
 }
 
@@ -264,6 +274,22 @@ impl Curves {
     /// [`Curves::parameter_at_length`] with the spline's [`Curves::segment_lengths`] already
     /// computed (the work of placing many lengths along one spline).
     pub fn parameter_at_length_in(&self, s: usize, length: f64, segments: &[f64]) -> f64 {
+        self.parameter_walked(&mut Walk::new(self, s, segments), length)
+    }
+
+    /// [`Curves::parameter_at_length`] at each of `lengths` along spline `s`, given its
+    /// [`Curves::segment_lengths`]: where the lengths ascend (as samples spaced along a
+    /// curve do), each is found from the one before, measuring only the way between.
+    pub fn parameters_at_lengths(&self, s: usize, lengths: &[f64], segments: &[f64]) -> Vec<f64> {
+        let mut walk = Walk::new(self, s, segments);
+        lengths
+            .iter()
+            .map(|&l| self.parameter_walked(&mut walk, l))
+            .collect()
+    }
+
+    fn parameter_walked(&self, walk: &mut Walk, length: f64) -> f64 {
+        let (s, segments) = (walk.s, walk.segments);
         let x = self.knots(s);
         let (first, last) = (x[0], x[x.len() - 1]);
         let total: f64 = segments.iter().sum();
@@ -281,30 +307,42 @@ impl Curves {
         if rest >= total {
             return last;
         }
-        let mut k = 0;
+        // The segment, from the one walked where the length is beyond its start.
+        let (mut k, mut start) = if rest >= walk.start {
+            (walk.k, walk.start)
+        } else {
+            (0, 0.0)
+        };
+        rest -= start;
         while k + 1 < segments.len() && rest > segments[k] {
             rest -= segments[k];
+            start += segments[k];
             k += 1;
         }
         let rest = rest.min(segments[k]);
-        let seg = Segment::new(self, s, k);
-        let u = invert(&seg, rest, segments[k]);
-        if u >= 1.0 { x[k + 1] } else { x[k] + u * seg.h }
+        let u = walk.to(k, start, rest);
+        if u >= 1.0 {
+            x[k + 1]
+        } else {
+            x[k] + u * walk.seg.h
+        }
     }
 }
 
-/// The `u` in [0, 1] where the segment's length from 0 is `target` (of `total`): Newton's
-/// steps kept inside a bracket that bisection narrows where a step leaves it.
-fn invert(seg: &Segment, target: f64, total: f64) -> f64 {
-    if target <= 0.0 || total <= 0.0 {
-        return 0.0;
+/// The `u` in [from, 1] where the segment's length from 0 is `target` (of `total`), given
+/// `before`, its length up to `from`, and that length at `u`: Newton's steps from `from`,
+/// kept inside a bracket that bisection narrows where a step leaves it, each step's length
+/// measured from the last (so that the steps after the first measure little).
+fn invert(seg: &Segment, (from, before): (f64, f64), target: f64, total: f64) -> (f64, f64) {
+    if target <= before || total <= 0.0 {
+        return (from, before);
     }
-    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
-    let mut u = target / total;
+    let (mut u, mut length) = (from, before);
+    let (mut lo, mut hi) = (from, 1.0_f64);
     for _ in 0..100 {
-        let f = seg.length_to(u) - target;
+        let f = length - target;
         if f.abs() <= 1e-14 * total {
-            return u;
+            break;
         }
         if f < 0.0 {
             lo = u;
@@ -312,17 +350,65 @@ fn invert(seg: &Segment, target: f64, total: f64) -> f64 {
             hi = u;
         }
         let speed = seg.speed(u);
-        let next = u - f / speed;
-        u = if speed > 0.0 && next > lo && next < hi {
-            next
+        let step = u - f / speed;
+        let next = if speed > 0.0 && step > lo && step < hi {
+            step
         } else {
             0.5 * (lo + hi)
         };
+        length = if next > u {
+            length + seg.between(u, next)
+        } else {
+            length - seg.between(next, u)
+        };
+        u = next;
         if hi - lo <= 4.0 * f64::EPSILON {
-            return u;
+            break;
         }
     }
-    u
+    (u, length)
+}
+
+/// The parameters at ascending lengths along one spline, each found from the one before:
+/// within a segment, a length is measured from the last parameter found, not from the
+/// segment's start (the work of `--spacing`, whose steps are short).
+struct Walk<'a> {
+    curves: &'a Curves,
+    s: usize,
+    segments: &'a [f64],
+    /// The segment walked, its length's start along the spline, the last parameter found
+    /// in it and the length from the segment's start to there.
+    k: usize,
+    start: f64,
+    seg: Segment,
+    at: (f64, f64),
+}
+
+impl<'a> Walk<'a> {
+    fn new(curves: &'a Curves, s: usize, segments: &'a [f64]) -> Walk<'a> {
+        Walk {
+            curves,
+            s,
+            segments,
+            k: 0,
+            start: 0.0,
+            seg: Segment::new(curves, s, 0),
+            at: (0.0, 0.0),
+        }
+    }
+
+    /// The `u` of segment `self.k` at length `rest` from the segment's start, `rest` at
+    /// least the last one's.
+    fn to(&mut self, k: usize, start: f64, rest: f64) -> f64 {
+        if k != self.k || rest < self.at.1 {
+            if k != self.k {
+                self.seg = Segment::new(self.curves, self.s, k);
+            }
+            (self.k, self.start, self.at) = (k, start, (0.0, 0.0));
+        }
+        self.at = invert(&self.seg, self.at, rest, self.segments[k]);
+        self.at.0
+    }
 }
 
 #[cfg(test)]
@@ -423,5 +509,45 @@ mod tests {
         assert_eq!(c.parameter_at_length(0, -1.0), x[0]);
         assert_eq!(c.parameter_at_length(0, 2.0 * total), x[x.len() - 1]);
         assert!(c.parameter_at_length(0, f64::NAN).is_nan());
+    }
+
+    /// Walking ascending lengths (and some going back, and past either end) along curves
+    /// in one, two and three dimensions, open and closed, lands where each length alone
+    /// lands, to 1e-12 of the spline's length.
+    #[test]
+    fn walked_lengths_land_where_each_alone_lands() {
+        let xy = [0.0, 0.0, 1.0, 2.0, 3.0, 3.0, 6.0, 3.0, 8.0, 0.0, 7.0, -2.0];
+        for (dim, end) in [
+            (1, End::Natural),
+            (2, End::Natural),
+            (2, End::Periodic),
+            (3, End::NotAKnot),
+        ] {
+            let mut b = Batch::new(dim).unwrap();
+            let points: Vec<f64> = xy
+                .chunks(2)
+                .flat_map(|p| [p[0], p[1], p[0] * p[1] / 8.0][..dim].to_vec())
+                .collect();
+            b.push(&points, end.clone(), &Knots::Uniform).unwrap();
+            let c = crate::solve(b);
+            let (segments, total) = (c.segment_lengths(0), c.length(0));
+            let mut lengths: Vec<f64> = (0..=200).map(|j| total * j as f64 / 200.0).collect();
+            lengths.extend([0.3 * total, 0.1 * total, -1.0, 1.7 * total, 0.9 * total]);
+            let walked = c.parameters_at_lengths(0, &lengths, &segments);
+            for (&l, &t) in lengths.iter().zip(&walked) {
+                let alone = c.parameter_at_length_in(0, l, &segments);
+                let along = |t: f64| {
+                    let x = c.knots(0);
+                    let k = crate::sampling::segment_of(x, t);
+                    let seg = super::Segment::new(&c, 0, k);
+                    segments[..k].iter().sum::<f64>() + seg.length_to((t - x[k]) / seg.h)
+                };
+                let (a, b) = (along(t), along(alone));
+                assert!(
+                    (a - b).abs() <= 1e-12 * total,
+                    "{dim}-D {end:?} at {l}: {a} vs {b}"
+                );
+            }
+        }
     }
 }

@@ -123,14 +123,14 @@ pub fn spacing_parameters(curves: &Curves, spacing: f64) -> Result<Parameters> {
         .map(|(s, lengths)| {
             let length: f64 = lengths.iter().sum();
             let x = curves.knots(s);
-            let mut t = Vec::with_capacity(count(length) as usize);
-            t.push(x[0]);
-            let mut j = 1.0;
             // A step within 1e-9 D of the end is the end (the length's own rounding).
-            while length - j * spacing > 1e-9 * spacing {
-                t.push(curves.parameter_at_length_in(s, j * spacing, lengths));
-                j += 1.0;
-            }
+            let steps: Vec<f64> = (1..)
+                .map(|j| j as f64 * spacing)
+                .take_while(|&l| length - l > 1e-9 * spacing)
+                .collect();
+            let mut t = Vec::with_capacity(steps.len() + 2);
+            t.push(x[0]);
+            t.extend(curves.parameters_at_lengths(s, &steps, lengths));
             t.push(x[x.len() - 1]);
             t
         })

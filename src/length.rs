@@ -35,6 +35,16 @@ struct Segment {
 
 impl Segment {
     fn new(curves: &Curves, s: usize, k: usize) -> Segment {
+        let mut seg = Segment::unsolved(curves, s, k);
+        if seg.d == 2 {
+            seg.roots = planar::roots(&seg.planar());
+        }
+        seg
+    }
+
+    /// [`Segment::new`] without the roots, for a segment whose length is found otherwise (in
+    /// two dimensions, by [`planar::Gather`]) or that has none (not in two).
+    fn unsolved(curves: &Curves, s: usize, k: usize) -> Segment {
         let (x, p, m, d) = (
             curves.knots(s),
             curves.points(s),
@@ -53,12 +63,12 @@ impl Segment {
                 d0,
             ];
         }
-        let roots = if d == 2 {
-            planar::roots(&[q[0], q[1]])
-        } else {
-            Default::default()
-        };
-        Segment { q, h, d, roots }
+        Segment {
+            q,
+            h,
+            d,
+            roots: Default::default(),
+        }
     }
 
     /// `|dp/du|` at `u`.
@@ -204,7 +214,7 @@ fn measure(curves: &Curves, splines: std::ops::Range<usize>, out: &mut [f64]) {
     let mut to = 0;
     for s in splines.clone() {
         for k in 0..curves.segments(s) {
-            let seg = Segment::new(curves, s, k);
+            let seg = Segment::unsolved(curves, s, k);
             out[to] = 0.0;
             if seg.d == 2 {
                 gather.segment(&seg.planar(), to, out);

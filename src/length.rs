@@ -82,6 +82,18 @@ impl Segment {
         sum.sqrt()
     }
 
+    /// `|dp/du|` at `u`, and `dp/du · d²p/du²` there (the speed's slope times the speed).
+    #[inline]
+    fn speed_and_turn(&self, u: f64) -> (f64, f64) {
+        let (mut vv, mut va) = (0.0, 0.0);
+        for &[a, b, e] in &self.q[..self.d] {
+            let (v, dv) = ((a * u + b) * u + e, 2.0 * a * u + b);
+            vv += v * v;
+            va += v * dv;
+        }
+        (vv.sqrt(), va)
+    }
+
     /// The 8-point rule over [a, b] (three and four dimensions).
     fn rule(&self, a: f64, b: f64) -> f64 {
         let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
@@ -299,10 +311,9 @@ impl Curves {
     }
 
     fn parameter_walked(&self, walk: &mut Walk, length: f64) -> f64 {
-        let (s, segments) = (walk.s, walk.segments);
+        let (s, segments, total) = (walk.s, walk.segments, walk.total);
         let x = self.knots(s);
         let (first, last) = (x[0], x[x.len() - 1]);
-        let total: f64 = segments.iter().sum();
         if length.is_nan() {
             return f64::NAN;
         }
@@ -340,9 +351,9 @@ impl Curves {
 }
 
 /// The `u` in [from, 1] where the segment's length from 0 is `target` (of `total`), given
-/// `before`, its length up to `from`, and that length at `u`: Newton's steps from `from`,
-/// kept inside a bracket that bisection narrows where a step leaves it, each step's length
-/// measured from the last (so that the steps after the first measure little).
+/// `before`, its length up to `from`, and that length at `u`: steps of Newton's kind from
+/// `from`, kept inside a bracket that bisection narrows where a step leaves it, each step's
+/// length measured from the last (so that the steps after the first measure little).
 fn invert(seg: &Segment, (from, before): (f64, f64), target: f64, total: f64) -> (f64, f64) {
     if target <= before || total <= 0.0 {
         return (from, before);
@@ -359,8 +370,12 @@ fn invert(seg: &Segment, (from, before): (f64, f64), target: f64, total: f64) ->
         } else {
             hi = u;
         }
-        let speed = seg.speed(u);
-        let step = u - f / speed;
+        // Newton's step, with the speed's slope taken in (Halley's: the error then falls
+        // with its cube, and a sample spaced from the last is found in two measures).
+        let (speed, turn) = seg.speed_and_turn(u);
+        let inv = 1.0 / speed;
+        let newton = -f * inv;
+        let step = u + newton - 0.5 * turn * (newton * inv) * (newton * inv);
         let next = if speed > 0.0 && step > lo && step < hi {
             step
         } else {
@@ -392,6 +407,8 @@ struct Walk<'a> {
     start: f64,
     seg: Segment,
     at: (f64, f64),
+    /// The spline's length.
+    total: f64,
 }
 
 impl<'a> Walk<'a> {
@@ -404,6 +421,7 @@ impl<'a> Walk<'a> {
             start: 0.0,
             seg: Segment::new(curves, s, 0),
             at: (0.0, 0.0),
+            total: segments.iter().sum(),
         }
     }
 

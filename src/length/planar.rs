@@ -277,11 +277,19 @@ impl Open {
 }
 
 /// The rule that [lo, hi] needs (as an index of [`TABLE`]; `RULES` where none is enough),
-/// and the real part of the root that asks the most. No branches: planning many pieces in a
-/// row, the processor goes on to the next while this one's arithmetic finishes.
+/// and, where no rule is enough, the real part of the root that asks the most.
 #[inline(always)]
 fn need(roots: &Roots, lo: f64, hi: f64) -> (usize, f64) {
     let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+    // A root `z` (on [-1, 1]) has `α ≥ |z|`: roots that far off need the fewest nodes, known
+    // without a square root (most of the short pieces that `--spacing` measures).
+    let far = TABLE.a2[0] * half * half;
+    if roots
+        .iter()
+        .all(|&(re, im)| (re - mid) * (re - mid) + im * im >= far)
+    {
+        return (0, mid);
+    }
     let inv = 1.0 / half;
     // The smallest ellipse through a root (its α²), and that root's real part.
     let (mut level, mut nearest) = (f64::INFINITY, mid);
@@ -303,7 +311,9 @@ fn need(roots: &Roots, lo: f64, hi: f64) -> (usize, f64) {
     (rule, nearest)
 }
 
-/// [`need`] of four pieces at once, by the same arithmetic.
+/// [`need`] of four pieces at once, by the same arithmetic but for its shortcut; no
+/// branches: planning many pieces in a row, the processor goes on to the next while this
+/// one's arithmetic finishes.
 fn need4(roots: [&Roots; 4], open: [Open; 4]) -> [(usize, f64); 4] {
     let (lo, hi) = (
         f64x4::from(open.map(|o| o.lo)),
@@ -574,7 +584,7 @@ mod tests {
     }
 
     /// Four segments' roots in lanes are what each segment's alone are, bit for bit, and so
-    /// is what four pieces need; the first piece of every plan is where [`plan`] starts.
+    /// is what four pieces need (the rule, and where to cut when none is enough).
     #[test]
     fn lanes_find_what_one_finds() {
         let bits = |r: &Roots| r.map(|(re, im)| (re.to_bits(), im.to_bits()));
@@ -594,10 +604,10 @@ mod tests {
                 let alone = roots(&four[l]);
                 assert_eq!(bits(&lanes[l]), bits(&alone), "{:?}", four[l]);
                 let (rule, nearest) = need(&alone, opens[l].lo, opens[l].hi);
-                assert_eq!(
-                    (needs[l].0, needs[l].1.to_bits()),
-                    (rule, nearest.to_bits())
-                );
+                assert_eq!(needs[l].0, rule);
+                if rule == RULES {
+                    assert_eq!(needs[l].1.to_bits(), nearest.to_bits());
+                }
             }
         }
     }

@@ -3,8 +3,9 @@
 //! roots `z1`, `z2`. The speed is analytic but at those roots and their conjugates, and the
 //! error of the `n`-point Gauss–Legendre rule on a piece is below `0.2 (4 / n)^1.5 ρ^-2n` of
 //! the piece's length, `ρ` the largest Bernstein ellipse around the piece that leaves the
-//! roots outside (the bound holds on every piece of the benchmark batch, checked by
-//! `the_bound_holds_on_the_benchmark_pieces`). Each piece takes the fewest nodes of 4, 6, …,
+//! roots outside (an empirical constant: `the_bound_holds_on_the_benchmark_pieces` finds
+//! every piece of 30 000 segments of the benchmark batch within it, the worst at 0.65 of
+//! it). Each piece takes the fewest nodes of 4, 6, …,
 //! 32 that bring that bound under [`TARGET`], and a piece too near a root for 32 nodes is cut
 //! at the root's real part, or a little in from the end nearer it: no trial evaluations.
 //!

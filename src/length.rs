@@ -164,13 +164,7 @@ impl Segment {
         }
         match self.d {
             1 => self.variation(hi) - self.variation(lo),
-            2 if planar::finite(&self.roots) => {
-                let (q, mut sum) = (self.planar(), 0.0);
-                planar::plan(&self.roots, lo, hi, &mut |mid, half, rule| {
-                    sum += planar::piece(&q, mid, half, rule);
-                });
-                sum
-            }
+            2 if planar::finite(&self.roots) => planar::length(&self.planar(), &self.roots, lo, hi),
             _ => self.refined(lo, hi),
         }
     }

@@ -224,6 +224,31 @@ pub(super) fn finite(roots: &Roots) -> bool {
         .all(|&(re, im)| re.is_finite() && im.is_finite())
 }
 
+/// The length over [lo, hi] alone: [`plan`]'s pieces, each by [`piece`].
+pub(super) fn length(q: &Quadratics, roots: &Roots, lo: f64, hi: f64) -> f64 {
+    let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+    if far(roots, mid, half) {
+        // What `plan` would find, without its steps (most of `--spacing`'s measures).
+        return piece(q, mid, half, &TABLE.rules[0]);
+    }
+    let mut sum = 0.0;
+    plan(roots, lo, hi, &mut |mid, half, rule| {
+        sum += piece(q, mid, half, rule)
+    });
+    sum
+}
+
+/// Whether every root `z` of `mid ± half` (on [-1, 1]) lies beyond the fewest nodes'
+/// ellipse, as it does where `|z|² ≥ α²` of that ellipse (since `α ≥ |z|`): known without a
+/// square root.
+#[inline(always)]
+fn far(roots: &Roots, mid: f64, half: f64) -> bool {
+    let far = TABLE.a2[0] * half * half;
+    roots
+        .iter()
+        .all(|&(re, im)| (re - mid) * (re - mid) + im * im >= far)
+}
+
 /// The pieces of [lo, hi], given the roots of `x' + i y'`: each `(mid, half, rule)` handed
 /// to `take` in order, with the rule of fewest nodes whose bound is met, cut where none is.
 pub(super) fn plan(roots: &Roots, lo: f64, hi: f64, take: &mut impl FnMut(f64, f64, &Rule)) {
@@ -282,13 +307,7 @@ impl Open {
 #[inline(always)]
 fn need(roots: &Roots, lo: f64, hi: f64) -> (usize, f64) {
     let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
-    // A root `z` (on [-1, 1]) has `α ≥ |z|`: roots that far off need the fewest nodes, known
-    // without a square root (most of the short pieces that `--spacing` measures).
-    let far = TABLE.a2[0] * half * half;
-    if roots
-        .iter()
-        .all(|&(re, im)| (re - mid) * (re - mid) + im * im >= far)
-    {
+    if far(roots, mid, half) {
         return (0, mid);
     }
     let inv = 1.0 / half;

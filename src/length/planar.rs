@@ -186,7 +186,8 @@ fn special(q: &Quadratics) -> Roots {
     if scale == 0.0 || !scale.is_finite() {
         return [NONE; 2];
     }
-    let [[ax, bx, ex], [ay, by, ey]] = q.map(|q| q.map(|c| c / scale));
+    let normal = q.map(|q| q.map(|c| c / scale));
+    let [[ax, bx, ex], [ay, by, ey]] = normal;
     if ax.abs() + ay.abs() <= 1e-14 * (bx.abs() + by.abs() + ex.abs() + ey.abs()) {
         // A linear x' + i y': one root, -e / b.
         let bb = bx * bx + by * by;
@@ -195,26 +196,14 @@ fn special(q: &Quadratics) -> Roots {
         }
         return [(-(ex * bx + ey * by) / bb, (ex * by - ey * bx) / bb), NONE];
     }
-    let (dx, dy) = (
-        bx * bx - by * by - 4.0 * (ax * ex - ay * ey),
-        2.0 * bx * by - 4.0 * (ax * ey + ay * ex),
-    );
-    let m = (dx * dx + dy * dy).sqrt();
-    let (sx, sy) = (
-        (0.5 * (m + dx)).sqrt(),
-        (0.5 * (m - dx)).sqrt().copysign(dy),
-    );
-    let side = 1.0_f64.copysign(bx * sx + by * sy);
-    let (qx, qy) = (-0.5 * (bx + side * sx), -0.5 * (by + side * sy));
-    if qx == 0.0 && qy == 0.0 {
-        // b = 0 and ae = 0, with a ≠ 0: e = 0, a double root at 0.
-        return [(0.0, 0.0); 2];
+    // Of scale 1 now and of degree two: the general case, but where `q` vanishes (b = 0 and
+    // ae = 0 with a ≠ 0: e = 0, a double root at 0).
+    let (found, general) = general(normal.map(|q| q.map(f64x4::splat)));
+    if general.to_bitmask() & 1 != 0 {
+        found.map(|(re, im)| (re.to_array()[0], im.to_array()[0]))
+    } else {
+        [(0.0, 0.0); 2]
     }
-    let div = |(nx, ny): (f64, f64), (dx, dy): (f64, f64)| {
-        let r = 1.0 / (dx * dx + dy * dy);
-        ((nx * dx + ny * dy) * r, (ny * dx - nx * dy) * r)
-    };
-    [div((qx, qy), (ax, ay)), div((ex, ey), (qx, qy))]
 }
 
 /// Whether both roots are finite (else the caller measures another way).
@@ -310,30 +299,13 @@ fn need(roots: &Roots, lo: f64, hi: f64) -> (usize, f64) {
     if far(roots, mid, half) {
         return (0, mid);
     }
-    let inv = 1.0 / half;
-    // The smallest ellipse through a root (its α²), and that root's real part.
-    let (mut level, mut nearest) = (f64::INFINITY, mid);
-    for &(re, im) in roots {
-        let (x, y) = ((re - mid) * inv, im * inv);
-        // x²/α² + y²/(α² − 1) = 1, a quadratic in α².
-        let (x2, sum) = (x * x, x * x + y * y + 1.0);
-        let a2 = 0.5 * (sum + (sum * sum - 4.0 * x2).max(0.0).sqrt());
-        // A root on the real line at or beyond an end leaves the speed linear through
-        // it: |u - z| is u - z or z - u over the whole piece.
-        let beyond = y.abs() <= 1e-8 && x.abs() >= 1.0 - 1e-9;
-        let closer = a2 < level && !beyond;
-        level = pick(closer, a2, level);
-        nearest = pick(closer, re, nearest);
-    }
-    // The ellipses are nested, largest (fewest nodes) first: those around the root belong
-    // to rules too few for it.
-    let rule = TABLE.a2.iter().map(|&a2| usize::from(level < a2)).sum();
-    (rule, nearest)
+    need4([roots; 4], [Open { lo, hi, cuts: 0 }; 4])[0]
 }
 
-/// [`need`] of four pieces at once, by the same arithmetic but for its shortcut; no
-/// branches: planning many pieces in a row, the processor goes on to the next while this
-/// one's arithmetic finishes.
+/// [`need`] of four pieces at once, without its shortcut and without branches: planning
+/// many pieces in a row, the processor goes on to the next while this one's arithmetic
+/// finishes.
+#[inline(always)]
 fn need4(roots: [&Roots; 4], open: [Open; 4]) -> [(usize, f64); 4] {
     let (lo, hi) = (
         f64x4::from(open.map(|o| o.lo)),
@@ -342,6 +314,7 @@ fn need4(roots: [&Roots; 4], open: [Open; 4]) -> [(usize, f64); 4] {
     let (one, half) = (f64x4::splat(1.0), f64x4::splat(0.5));
     let (mid, width) = (half * (lo + hi), half * (hi - lo));
     let inv = one / width;
+    // The smallest ellipse through a root (its α²), and that root's real part.
     let (mut level, mut nearest) = (f64x4::splat(f64::INFINITY), mid);
     for r in 0..2 {
         let (re, im) = (
@@ -349,18 +322,23 @@ fn need4(roots: [&Roots; 4], open: [Open; 4]) -> [(usize, f64); 4] {
             f64x4::from(roots.map(|x| x[r].1)),
         );
         let (x, y) = ((re - mid) * inv, im * inv);
+        // x²/α² + y²/(α² − 1) = 1, a quadratic in α².
         let (x2, sum) = (x * x, x * x + y * y + one);
         let a2 = half
             * (sum
                 + (sum * sum - f64x4::splat(4.0) * x2)
                     .max(f64x4::splat(0.0))
                     .sqrt());
+        // A root on the real line at or beyond an end leaves the speed linear through
+        // it: |u - z| is u - z or z - u over the whole piece.
         let beyond =
             y.abs().simd_le(f64x4::splat(1e-8)) & x.abs().simd_ge(f64x4::splat(1.0 - 1e-9));
         let closer = a2.simd_lt(level) & !beyond;
         level = closer.select(a2, level);
         nearest = closer.select(re, nearest);
     }
+    // The ellipses are nested, largest (fewest nodes) first: those around the root belong
+    // to rules too few for it.
     let rule = TABLE
         .a2
         .iter()
@@ -370,13 +348,6 @@ fn need4(roots: [&Roots; 4], open: [Open; 4]) -> [(usize, f64); 4] {
         .to_array();
     let nearest = nearest.to_array();
     std::array::from_fn(|l| (rule[l] as usize, nearest[l]))
-}
-
-/// `a` where `yes`, else `b`, by masks rather than a branch.
-#[inline(always)]
-fn pick(yes: bool, a: f64, b: f64) -> f64 {
-    let mask = u64::from(yes).wrapping_neg();
-    f64::from_bits((a.to_bits() & mask) | (b.to_bits() & !mask))
 }
 
 /// `dp/du` at `mid + half v` as `c0 + c1 v + c2 v²` per coordinate: `[c0, c1, c2]`.
@@ -403,12 +374,17 @@ fn pair(c: [[f64; 3]; 2], x: f64, x2: f64) -> f64 {
 
 /// The length of the piece `mid ± half` by `rule`, alone.
 pub(super) fn piece(q: &Quadratics, mid: f64, half: f64, rule: &Rule) -> f64 {
-    let c = local(q, mid, half);
+    half * weighed(local(q, mid, half), rule)
+}
+
+/// The rule's weighted sum of the speed `|c0 + c1 v + c2 v²|` over its nodes (on [-1, 1]).
+#[inline(always)]
+fn weighed(c: [[f64; 3]; 2], rule: &Rule) -> f64 {
     let mut sum = 0.0;
     for (x, w) in rule.nodes() {
         sum += w * pair(c, x, x * x);
     }
-    half * sum
+    sum
 }
 
 /// A piece waiting for its rule: `dp/du` on it as [`local`] gives it (flattened), its half
@@ -503,9 +479,8 @@ impl Gather {
                 match open.step(need) {
                     Ok((mid, half, rule)) => {
                         let (q, to) = &self.waiting[i];
-                        let c = local(q, mid, half);
                         self.pieces[rule.pairs - 2].push(Piece {
-                            c: [c[0][0], c[0][1], c[0][2], c[1][0], c[1][1], c[1][2]],
+                            c: *local(q, mid, half).as_flattened().as_array().expect("six"),
                             half,
                             to: *to,
                         });
@@ -569,11 +544,7 @@ fn evaluate_lanes(rule: &Rule, pieces: &[Piece], out: &mut [f64]) {
     }
     for p in fours.remainder() {
         let c = [[p.c[0], p.c[1], p.c[2]], [p.c[3], p.c[4], p.c[5]]];
-        let mut sum = 0.0;
-        for (x, w) in rule.nodes() {
-            sum += w * pair(c, x, x * x);
-        }
-        out[p.to] += p.half * sum;
+        out[p.to] += p.half * weighed(c, rule);
     }
 }
 

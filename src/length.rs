@@ -237,7 +237,7 @@ fn measure(curves: &Curves, splines: std::ops::Range<usize>, out: &mut [f64]) {
             k -= curves.segments(s);
             s += 1;
         }
-        out[to] = Segment::new(curves, s, k).refined(0.0, 1.0);
+        out[to] = Segment::unsolved(curves, s, k).refined(0.0, 1.0);
     }
 }
 

@@ -17,10 +17,36 @@ pub const CHUNK_SAMPLES: usize = 1 << 22;
 /// Samples every spline of `curves` with the fast f32 path.
 pub fn evaluate(curves: &Curves, sampling: &Sampling, derivatives: Derivatives) -> Result<Samples> {
     curves.check_f32()?;
+    if let Some((layout, points)) = placed_points(curves, sampling, derivatives)? {
+        return Ok(Samples {
+            layout,
+            points,
+            derivatives: None,
+            second_derivatives: None,
+        });
+    }
     filled(
         Layout::new(curves, sampling, derivatives)?,
         |layout, out| evaluate_window(curves, layout, 0, &layout.offsets, out),
     )
+}
+
+/// For positions alone within a tolerance, the layout and the positions the placement
+/// formed as it walked (in f64 and rounded, as the fast path forms them at placed
+/// parameters), so that nothing is evaluated twice; `None` for any other sampling.
+fn placed_points(
+    curves: &Curves,
+    sampling: &Sampling,
+    derivatives: Derivatives,
+) -> Result<Option<(Layout, Vec<f32>)>> {
+    let (Sampling::Tolerance(t), Derivatives::None) = (sampling, derivatives) else {
+        return Ok(None);
+    };
+    let (placement, points) = crate::tolerance::place_evaluated(curves, *t)?;
+    Ok(Some((
+        Layout::placed(curves, *t, derivatives, placement),
+        points,
+    )))
 }
 
 /// The fast f32 path into memory the caller owns, laid out by `layout` (made for these
@@ -181,7 +207,10 @@ pub fn stream(
     sink: &mut (impl Sink + ?Sized),
 ) -> Result<()> {
     curves.check_f32()?;
-    let layout = Layout::new(curves, sampling, derivatives)?;
+    let (layout, placed) = match placed_points(curves, sampling, derivatives)? {
+        Some((layout, points)) => (layout, Some(points)),
+        None => (Layout::new(curves, sampling, derivatives)?, None),
+    };
     sink.begin(&layout)?;
     let (offsets, dim) = (&layout.offsets, layout.dim);
     let (first_order, second_order) = (derivatives.first(), derivatives.second());
@@ -192,6 +221,16 @@ pub fn stream(
             .partition_point(|&o| o - offsets[first] <= CHUNK_SAMPLES)
             .max(1)
             + first;
+        if let Some(points) = &placed {
+            sink.chunk(&ChunkOut {
+                samples: offsets[first]..offsets[end],
+                points: &points[offsets[first] * dim..offsets[end] * dim],
+                derivatives: None,
+                second_derivatives: None,
+            })?;
+            first = end;
+            continue;
+        }
         let len = (offsets[end] - offsets[first]) * dim;
         ensure_fits(
             "a chunk of samples",

@@ -217,3 +217,31 @@ fn tolerance_bound_holds_everywhere() {
         }
     }
 }
+
+/// Positions within a tolerance come from the walk that placed them (no second
+/// evaluation); they are the fast path's positions at the placed parameters, as the path
+/// that also forms derivatives evaluates them, to f32 rounding, in dims 1 to 4.
+#[test]
+fn placed_positions_are_the_curves_at_the_placed_parameters() {
+    for (what, batch, tolerances) in common::tolerance_cases() {
+        let curves = hermite::solve(batch);
+        let t = tolerances[tolerances.len() / 2];
+        let sampling = Sampling::Tolerance(t);
+        let placed = hermite::cpu::evaluate(&curves, &sampling, Derivatives::None).unwrap();
+        let evaluated = hermite::cpu::evaluate(&curves, &sampling, Derivatives::First).unwrap();
+        assert_eq!(placed.layout.offsets, evaluated.layout.offsets, "{what}");
+        assert_eq!(placed.points.len(), evaluated.points.len(), "{what}");
+        for s in 0..curves.len() {
+            let size = curves
+                .points(s)
+                .iter()
+                .fold(0f32, |m, &v| m.max(v.abs() as f32));
+            for (a, b) in placed.spline(s).iter().zip(evaluated.spline(s)) {
+                assert!(
+                    (a - b).abs() <= 4.0 * f32::EPSILON * size,
+                    "{what}, T = {t:e}, spline {s}: {a} against {b}"
+                );
+            }
+        }
+    }
+}

@@ -53,13 +53,7 @@ impl Layout {
             }
             Sampling::Tolerance(t) => {
                 let placement = tolerance::place(curves, *t)?;
-                return Ok(Layout {
-                    sampling: sampling.clone(),
-                    derivatives,
-                    dim: curves.dim(),
-                    offsets: placement.parameters.offsets().to_vec(),
-                    placement: Some(Arc::new(placement)),
-                });
+                return Ok(Layout::placed(curves, *t, derivatives, placement));
             }
         };
         let s = u128::from(per);
@@ -84,6 +78,22 @@ impl Layout {
             offsets,
             placement: None,
         })
+    }
+
+    /// The layout of `curves` sampled within `tolerance`, where `placement` placed them.
+    pub(crate) fn placed(
+        curves: &Curves,
+        tolerance: f64,
+        derivatives: Derivatives,
+        placement: Placement,
+    ) -> Self {
+        Layout {
+            sampling: Sampling::Tolerance(tolerance),
+            derivatives,
+            dim: curves.dim(),
+            offsets: placement.parameters.offsets().to_vec(),
+            placement: Some(Arc::new(placement)),
+        }
     }
 
     /// Total samples.

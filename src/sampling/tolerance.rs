@@ -44,8 +44,10 @@
 //! against the tangent `c'`; `|c''|` for dim 1) is its value at 0 throughout. Each sample
 //! takes one evaluation where the step's guess is right (1.3 tries a sample on the
 //! benchmark batch at `T = 1e-3`, its count 3 % over kurbo's), and a walk's tries depend on
-//! nothing else, so in dim 2 four walk at once in SIMD lanes (`tolerance/lanes.rs`, the
-//! same arithmetic). The device walks alike in f32 (`shaders/place.wgsl`) and decides as
+//! nothing else, so in dim 2 eight walk at once in SIMD lanes (`tolerance/lanes.rs`, the
+//! same arithmetic). Each try forms the curve's point at its end, so the walk's points are
+//! kept as the samples' positions ([`place_evaluated`]): nothing is evaluated twice. The
+//! device walks alike in f32 (`shaders/place.wgsl`) and decides as
 //! here but where a piece's bound ties the threshold. After [`MAX_TRIES`] tries it falls
 //! back to uniform steps by the full bound, `n = ceil(sqrt(max |c''| / (8 T)))`, which
 //! always passes. More than [`MAX_PER_SEGMENT`] samples in one segment is an error.
@@ -376,60 +378,149 @@ const SPLINES_PER_TASK: usize = 256;
 
 /// Places the samples of every segment of `curves` within `tolerance`, in parallel.
 pub fn place(curves: &Curves, tolerance: f64) -> Result<Placement> {
+    walk_batch(curves, tolerance, false).map(|(placement, _)| placement)
+}
+
+/// [`place`], and every sample's position in f32 (`dim` a sample), formed in f64 by the
+/// walk that placed it: the fast path's positions at placed parameters without
+/// evaluating the curves again.
+pub fn place_evaluated(curves: &Curves, tolerance: f64) -> Result<(Placement, Vec<f32>)> {
+    walk_batch(curves, tolerance, true)
+}
+
+/// One run of splines' share of a placement: its samples' knot parameters, their
+/// positions where asked for, and each segment's count.
+#[derive(Default)]
+struct Run {
+    t: Vec<f64>,
+    points: Vec<f32>,
+    counts: Vec<usize>,
+}
+
+impl Run {
+    /// A run of `samples` samples in `segments` segments, with room for positions of
+    /// `dim` coordinates where given.
+    fn with_capacity(samples: usize, segments: usize, dim: Option<usize>) -> Self {
+        Run {
+            t: Vec::with_capacity(samples),
+            points: Vec::with_capacity(dim.map_or(0, |d| d * samples)),
+            counts: Vec::with_capacity(segments),
+        }
+    }
+
+    /// Segment `k` of spline `s`: the knot parameters of its samples at local parameters
+    /// `u`, and, where `points`, their positions from `at` (sample `j` at `u[j]`); the
+    /// spline's last segment also holds its final knot and point.
+    fn emit<const D: usize>(
+        &mut self,
+        curves: &Curves,
+        (s, k): (usize, usize),
+        u: impl ExactSizeIterator<Item = f64>,
+        points: Option<impl Iterator<Item = [f64; D]>>,
+    ) {
+        let x = curves.knots(s);
+        let h = x[k + 1] - x[k];
+        let n = u.len();
+        self.t.extend(u.map(|u| x[k] + u * h));
+        let last = k + 1 == curves.segments(s);
+        if let Some(points) = points {
+            self.points.extend(points.flat_map(|p| p.map(|v| v as f32)));
+            if last {
+                let p = curves.points(s);
+                self.points
+                    .extend(p[p.len() - D..].iter().map(|&v| v as f32));
+            }
+        }
+        if last {
+            self.t.push(x[k + 1]);
+        }
+        self.counts.push(n + usize::from(last));
+    }
+}
+
+/// Places (and, where `points`, evaluates) every segment of `curves`, in parallel: per
+/// run of splines its samples and counts, the local parameters of a segment going
+/// through a buffer kept per task; then each run's share copied into place, in parallel.
+fn walk_batch(curves: &Curves, tolerance: f64, points: bool) -> Result<(Placement, Vec<f32>)> {
     use rayon::prelude::*;
     validate(tolerance)?;
-    // Per run of splines its samples' knot parameters and each segment's count, the local
-    // parameters of a segment going through a buffer kept per task; then each run's
-    // parameters copied into place, in parallel.
+    let dim = curves.dim();
     let firsts: Vec<usize> = (0..curves.len()).step_by(SPLINES_PER_TASK).collect();
-    let runs: Vec<Result<(Vec<f64>, Vec<usize>)>> = firsts
+    let runs: Vec<Result<Run>> = firsts
         .par_iter()
-        .map(|&first| {
-            let (mut t, mut counts) = (Vec::new(), Vec::new());
+        .map_init(lanes::Buffers::default, |buffers, &first| {
             let splines = first..(first + SPLINES_PER_TASK).min(curves.len());
             let owners: Vec<(usize, usize)> = splines
                 .flat_map(|s| (0..curves.segments(s)).map(move |k| (s, k)))
                 .collect();
-            let mut emit = |s: usize, k: usize, u: &[f64]| {
-                let x = curves.knots(s);
-                let h = x[k + 1] - x[k];
-                t.extend(u.iter().map(|u| x[k] + u * h));
-                let last = k + 1 == curves.segments(s);
-                if last {
-                    t.push(x[k + 1]);
-                }
-                counts.push(u.len() + usize::from(last));
-            };
             let mut u = Vec::new();
-            if curves.dim() == 2 {
-                let locals: Vec<Local<2>> =
-                    owners.iter().map(|&(s, k)| Local::of(curves, s, k)).collect();
-                let (walked, buffers) = lanes::walk(&locals, tolerance);
-                for ((w, &(s, k)), local) in walked.iter().zip(&owners).zip(&locals) {
-                    match w.len {
-                        Some(len) => emit(s, k, &buffers[w.lane][w.start..w.start + len]),
-                        None => {
-                            local.place(tolerance, &mut u).map_err(|_| too_many(s, k, tolerance))?;
-                            emit(s, k, &u);
-                        }
-                    }
-                }
-            } else {
+            if dim != 2 {
+                let mut run = Run::default();
                 for &(s, k) in &owners {
-                    crate::with_dim!(curves.dim(), D => Local::<D>::of(curves, s, k).place(tolerance, &mut u))
+                    crate::with_dim!(dim, D => {
+                        let local = Local::<D>::of(curves, s, k);
+                        local.place(tolerance, &mut u).map_err(|_| too_many(s, k, tolerance))?;
+                        let at = u.iter().map(|&u| local.at(u));
+                        run.emit(curves, (s, k), u.iter().copied(), points.then_some(at));
+                    });
+                }
+                return Ok(run);
+            }
+            let locals: Vec<Local<2>> = owners
+                .iter()
+                .map(|&(s, k)| Local::of(curves, s, k))
+                .collect();
+            let walked = lanes::walk(&locals, tolerance, buffers);
+            // Walks the lanes left unfinished, one segment at a time; then the run's
+            // exact size, so that its arrays are allocated once.
+            let mut alone = Vec::new();
+            for (i, w) in walked.iter().enumerate() {
+                if w.len.is_none() {
+                    let (s, k) = owners[i];
+                    locals[i]
+                        .place(tolerance, &mut u)
                         .map_err(|_| too_many(s, k, tolerance))?;
-                    emit(s, k, &u);
+                    alone.push(std::mem::take(&mut u));
                 }
             }
-            Ok((t, counts))
+            let samples = walked.iter().map(|w| w.len.unwrap_or(0)).sum::<usize>()
+                + alone.iter().map(Vec::len).sum::<usize>()
+                + (first..first + SPLINES_PER_TASK)
+                    .take_while(|&s| s < curves.len())
+                    .count();
+            let mut run = Run::with_capacity(samples, owners.len(), points.then_some(2));
+            let mut alone = alone.iter();
+            // The walk's points are `(c(u) - p0) scale`.
+            let unscale = checked_against(tolerance).max(1.0);
+            for ((w, &owner), local) in walked.iter().zip(&owners).zip(&locals) {
+                match buffers.placed(w) {
+                    Some(placed) => {
+                        let at = placed
+                            .iter()
+                            .map(|q| [0, 1].map(|c| local.p0[c] + q[1 + c] * unscale));
+                        run.emit(
+                            curves,
+                            owner,
+                            placed.iter().map(|q| q[0]),
+                            points.then_some(at),
+                        );
+                    }
+                    None => {
+                        let u = alone.next().expect("walked alone");
+                        let at = u.iter().map(|&u| local.at(u));
+                        run.emit(curves, owner, u.iter().copied(), points.then_some(at));
+                    }
+                }
+            }
+            Ok(run)
         })
         .collect();
     let runs = runs.into_iter().collect::<Result<Vec<_>>>()?;
     let mut segment_starts = Vec::with_capacity(curves.total_segments() + 1);
     segment_starts.push(0);
     let mut total = 0;
-    for (_, counts) in &runs {
-        for c in counts {
+    for run in &runs {
+        for c in &run.counts {
             total += c;
             segment_starts.push(total);
         }
@@ -437,21 +528,39 @@ pub fn place(curves: &Curves, tolerance: f64) -> Result<Placement> {
     let spline_starts: Vec<usize> = (0..=curves.len())
         .map(|s| segment_starts[curves.node_offsets()[s] - s])
         .collect();
-    let mut t = crate::samples::zeroed_vec(total);
+    let t = gathered(&runs, total, |run| &run.t);
+    let positions = if points {
+        crate::samples::ensure_fits("the samples", total as u128 * dim as u128 * 4)?;
+        gathered(&runs, total * dim, |run| &run.points)
+    } else {
+        Vec::new()
+    };
+    let placement = Placement {
+        parameters: Parameters::new(t, spline_starts)?,
+        segments: segment_starts,
+    };
+    Ok((placement, positions))
+}
+
+/// The runs' shares of one array (`len` values in all) copied into place, in parallel.
+fn gathered<T: Copy + Default + Send + Sync>(
+    runs: &[Run],
+    len: usize,
+    share: impl Fn(&Run) -> &Vec<T> + Sync,
+) -> Vec<T> {
+    use rayon::prelude::*;
+    let mut all = crate::samples::zeroed_vec(len);
     let mut pieces = Vec::with_capacity(runs.len());
-    let mut rest = &mut t[..];
-    for (ts, _) in &runs {
-        let (head, tail) = std::mem::take(&mut rest).split_at_mut(ts.len());
-        pieces.push((head, ts));
+    let mut rest = &mut all[..];
+    for run in runs {
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(share(run).len());
+        pieces.push((head, run));
         rest = tail;
     }
     pieces
         .into_par_iter()
-        .for_each(|(to, from)| to.copy_from_slice(from));
-    Ok(Placement {
-        parameters: Parameters::new(t, spline_starts)?,
-        segments: segment_starts,
-    })
+        .for_each(|(to, run)| to.copy_from_slice(share(run)));
+    all
 }
 
 #[cfg(test)]
@@ -541,7 +650,8 @@ mod tests {
         assert!(mean < 0.9, "on average {mean} of the earlier bound");
     }
 
-    /// The four-lane walk places every segment as the one-segment walk does, bit for bit:
+    /// The eight-lane walk places every segment as the one-segment walk does, bit for bit,
+    /// and its points are the curve's at the placed parameters:
     /// random segments (some straight, some with a cusp or loop), tolerances over and
     /// under 1, and lanes refilled as their segments end.
     #[test]
@@ -584,7 +694,11 @@ mod tests {
         ] {
             // Fewer segments than lanes, too.
             let segments = &segments[segments.len() - n..];
-            let (walked, buffers) = lanes::walk(segments, t);
+            let mut buffers = lanes::Buffers::default();
+            // Twice, the second time into the buffers the first left.
+            let _ = lanes::walk(segments, t, &mut buffers);
+            let walked = lanes::walk(segments, t, &mut buffers);
+            let unscale = checked_against(t).max(1.0);
             let mut one = Vec::new();
             let mut compared = 0;
             for (i, (w, s)) in walked.iter().zip(segments).enumerate() {
@@ -592,12 +706,26 @@ mod tests {
                     // Refused: the lanes stop there.
                     break;
                 }
-                let len = w.len.expect("every walk before a refusal finished");
-                assert_eq!(
-                    &buffers[w.lane][w.start..w.start + len],
-                    &one[..],
-                    "{t}: {i}"
-                );
+                let placed = buffers
+                    .placed(w)
+                    .expect("every walk before a refusal finished");
+                let u: Vec<f64> = placed.iter().map(|q| q[0]).collect();
+                assert_eq!(u, one, "{t}: {i}");
+                // Each sample's point, as the curve's at its parameter.
+                let size = [s.p0, s.dp, s.d0, s.d1]
+                    .iter()
+                    .flatten()
+                    .fold(0f64, |m, v| m.max(v.abs()));
+                for (q, &u) in placed.iter().zip(&one) {
+                    let exact = s.at(u);
+                    for c in 0..2 {
+                        let p = s.p0[c] + q[1 + c] * unscale;
+                        assert!(
+                            (p - exact[c]).abs() <= 1e-14 * size,
+                            "{t}: {i} at {u}: {p} against {exact:?}"
+                        );
+                    }
+                }
                 compared += 1;
             }
             assert!(compared > 20.min(n - 1), "{t}: {compared} compared");

@@ -71,71 +71,111 @@ fn walk_lanes(segments: &[Local<2>], tolerance: f64, buffers: &mut Buffers) -> V
     let scale = (1.0 / tolerance).min(1.0);
     let unit = tolerance * scale;
     let squared = f64x8::splat(unit * unit);
-    let mut walked = vec![Walked::default(); segments.len()];
     let Buffers {
         samples: buffers,
         lens,
     } = buffers;
     *lens = [0; LANES];
-    let mut state = State::default();
-    // Per lane: its segment, where that segment's parameters start, its tries.
-    let mut owner = [usize::MAX; LANES];
-    let mut tried = [0usize; LANES];
-    let mut next = 0;
-    let mut live = 0;
+    let mut lanes = Lanes {
+        segments,
+        scale,
+        unit,
+        walked: vec![Walked::default(); segments.len()],
+        state: State::default(),
+        owner: [usize::MAX; LANES],
+        began: [0; LANES],
+        next: 0,
+        live: 0,
+    };
     for l in 0..LANES {
-        if next < segments.len() {
-            state.load(l, &segments[next], scale, unit);
-            owner[l] = next;
-            walked[next] = begin(l, &mut buffers[l], &mut lens[l]);
-            next += 1;
-            live += 1;
-        }
+        lanes.take_next(l, &mut buffers[l], &mut lens[l], 0);
     }
-    'rounds: while live > 0 {
-        let tried_now = state.try_pieces(squared);
-        let (keep, ended) = (tried_now.keep, tried_now.ended);
-        let (u, x, y) = (
-            tried_now.u.to_array(),
-            tried_now.point[0].to_array(),
-            tried_now.point[1].to_array(),
-        );
-        for l in 0..LANES {
-            if owner[l] == usize::MAX {
-                continue;
-            }
-            let buffer = &mut buffers[l];
-            if lens[l] == buffer.len() {
-                buffer.resize(2 * lens[l] + 64, [0.0; 3]);
-            }
-            buffer[lens[l]] = [u[l], x[l], y[l]];
-            lens[l] += usize::from(keep & (1 << l) != 0);
-            tried[l] += 1;
-            let w = &mut walked[owner[l]];
-            let placed = lens[l] - w.start;
-            let done = ended & (1 << l) != 0;
-            if placed > MAX_PER_SEGMENT {
-                // Refused: by `Local::place` when it walks this one again, which ends
-                // the task; the other lanes' segments, unfinished, are walked there too.
-                break 'rounds;
-            }
-            if done || tried[l] >= MAX_TRIES {
-                w.len = done.then_some(placed);
-                tried[l] = 0;
-                if next < segments.len() {
-                    state.load(l, &segments[next], scale, unit);
-                    owner[l] = next;
-                    walked[next] = begin(l, buffer, &mut lens[l]);
-                    next += 1;
-                } else {
-                    owner[l] = usize::MAX;
-                    state.park(l);
-                    live -= 1;
+    let mut round = 0;
+    while lanes.live != 0 {
+        // Every CHECK rounds: room in every buffer for what the next CHECK rounds may
+        // write (a sample a round, and one for each walk begun), and the walks past
+        // MAX_TRIES stopped unfinished, for `Local::place` to decide.
+        if round % CHECK == 0 {
+            for l in 0..LANES {
+                let room = lens[l] + 2 * CHECK + 1;
+                if buffers[l].len() < room {
+                    buffers[l].resize(2 * room, [0.0; 3]);
+                }
+                if lanes.live & (1 << l) != 0 && round - lanes.began[l] >= MAX_TRIES {
+                    lanes.walked[lanes.owner[l]].len = None;
+                    lanes.take_next(l, &mut buffers[l], &mut lens[l], round);
                 }
             }
         }
+        let tried = lanes.state.try_pieces(squared);
+        let (keep, ended) = (tried.keep, tried.ended & lanes.live);
+        let (u, x, y) = (
+            tried.u.to_array(),
+            tried.point[0].to_array(),
+            tried.point[1].to_array(),
+        );
+        // Every lane writes its try where its next sample goes, and keeps it where it
+        // passed short of the end (a parked lane ends at once, so keeps nothing).
+        for l in 0..LANES {
+            buffers[l][lens[l]] = [u[l], x[l], y[l]];
+            lens[l] += usize::from(keep & (1 << l) != 0);
+        }
+        round += 1;
+        if ended == 0 {
+            continue;
+        }
+        for l in 0..LANES {
+            if ended & (1 << l) != 0 {
+                // Past MAX_PER_SEGMENT samples or MAX_TRIES tries a walk is left to
+                // `Local::place`, which refuses it or falls back as a walk alone does.
+                let w = &mut lanes.walked[lanes.owner[l]];
+                let placed = lens[l] - w.start;
+                w.len = (placed <= MAX_PER_SEGMENT && round - lanes.began[l] <= MAX_TRIES)
+                    .then_some(placed);
+                lanes.take_next(l, &mut buffers[l], &mut lens[l], round);
+            }
+        }
     }
-    walked
+    lanes.walked
+}
+
+/// Rounds between checks of the lanes' room and tries.
+const CHECK: usize = 64;
+
+/// The walks in progress: which segment each lane walks, since which round, and the
+/// records of all.
+struct Lanes<'a> {
+    segments: &'a [Local<2>],
+    scale: f64,
+    unit: f64,
+    walked: Vec<Walked>,
+    state: State,
+    owner: [usize; LANES],
+    began: [usize; LANES],
+    /// The next segment to walk.
+    next: usize,
+    /// A bit per lane walking.
+    live: u32,
+}
+
+impl Lanes<'_> {
+    /// Lane `l` (its buffer and its length) takes the next segment in round `round`, or
+    /// parks where none is left.
+    fn take_next(&mut self, l: usize, buffer: &mut Vec<Sample>, len: &mut usize, round: usize) {
+        if self.next < self.segments.len() {
+            self.state
+                .load(l, &self.segments[self.next], self.scale, self.unit);
+            self.owner[l] = self.next;
+            self.began[l] = round;
+            self.walked[self.next] = begin(l, buffer, len);
+            self.next += 1;
+            self.live |= 1 << l;
+        } else {
+            self.owner[l] = usize::MAX;
+            self.state.park(l);
+            self.live &= !(1 << l);
+        }
+    }
 }
 
 /// A segment's record as its walk begins in lane `l`, its first parameter 0 written.

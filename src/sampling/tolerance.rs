@@ -694,41 +694,44 @@ mod tests {
         ] {
             // Fewer segments than lanes, too.
             let segments = &segments[segments.len() - n..];
-            let mut buffers = lanes::Buffers::default();
-            // Twice, the second time into the buffers the first left.
-            let _ = lanes::walk(segments, t, &mut buffers);
-            let walked = lanes::walk(segments, t, &mut buffers);
-            let unscale = checked_against(t).max(1.0);
-            let mut one = Vec::new();
-            let mut compared = 0;
-            for (i, (w, s)) in walked.iter().zip(segments).enumerate() {
-                if s.place(t, &mut one).is_err() {
-                    // Refused: the lanes stop there.
-                    break;
-                }
-                let placed = buffers
-                    .placed(w)
-                    .expect("every walk before a refusal finished");
-                let u: Vec<f64> = placed.iter().map(|q| q[0]).collect();
-                assert_eq!(u, one, "{t}: {i}");
-                // Each sample's point, as the curve's at its parameter.
-                let size = [s.p0, s.dp, s.d0, s.d1]
-                    .iter()
-                    .flatten()
-                    .fold(0f64, |m, v| m.max(v.abs()));
-                for (q, &u) in placed.iter().zip(&one) {
-                    let exact = s.at(u);
-                    for c in 0..2 {
-                        let p = s.p0[c] + q[1 + c] * unscale;
-                        assert!(
-                            (p - exact[c]).abs() <= 1e-14 * size,
-                            "{t}: {i} at {u}: {p} against {exact:?}"
-                        );
+            // As the processor's walk (AVX2 where it has it) and as the portable one,
+            // each twice, the second time into the buffers the first left.
+            for walk in [lanes::walk, lanes::walk_portable] {
+                let mut buffers = lanes::Buffers::default();
+                let _ = walk(segments, t, &mut buffers);
+                let walked = walk(segments, t, &mut buffers);
+                let unscale = checked_against(t).max(1.0);
+                let mut one = Vec::new();
+                let mut compared = 0;
+                for (i, (w, s)) in walked.iter().zip(segments).enumerate() {
+                    if s.place(t, &mut one).is_err() {
+                        // Refused: the lanes stop there.
+                        break;
                     }
+                    let placed = buffers
+                        .placed(w)
+                        .expect("every walk before a refusal finished");
+                    let u: Vec<f64> = placed.iter().map(|q| q[0]).collect();
+                    assert_eq!(u, one, "{t}: {i}");
+                    // Each sample's point, as the curve's at its parameter.
+                    let size = [s.p0, s.dp, s.d0, s.d1]
+                        .iter()
+                        .flatten()
+                        .fold(0f64, |m, v| m.max(v.abs()));
+                    for (q, &u) in placed.iter().zip(&one) {
+                        let exact = s.at(u);
+                        for c in 0..2 {
+                            let p = s.p0[c] + q[1 + c] * unscale;
+                            assert!(
+                                (p - exact[c]).abs() <= 1e-14 * size,
+                                "{t}: {i} at {u}: {p} against {exact:?}"
+                            );
+                        }
+                    }
+                    compared += 1;
                 }
-                compared += 1;
+                assert!(compared > 20.min(n - 1), "{t}: {compared} compared");
             }
-            assert!(compared > 20.min(n - 1), "{t}: {compared} compared");
         }
     }
 

@@ -4,9 +4,16 @@
 //! comes from the last piece's bound), so one walk alone leaves the processor mostly
 //! waiting; eight in lanes (two vectors of four, whose operations interleave), with no
 //! branch on any piece's outcome, keep it busy. A lane whose segment ends takes the next
-//! one. Where the processor has AVX2 the walk is compiled for it (chosen at run time).
+//! one. The arithmetic is written once, over the [`Vector`] trait: `wide`'s vectors on any
+//! processor, and AVX registers where the processor has AVX2 (`lanes/avx.rs`, chosen at
+//! run time).
+
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
 
 use wide::{f32x8, f64x8};
+
+#[cfg(target_arch = "x86_64")]
+mod avx;
 
 use super::{
     AIM_ROOT, GROWTH, Local, MAX_PER_SEGMENT, MAX_TRIES, Poly, SHRINK, SPREAD, checked_against,
@@ -51,26 +58,32 @@ impl Buffers {
 /// `buffers`.
 pub(super) fn walk(segments: &[Local<2>], tolerance: f64, buffers: &mut Buffers) -> Vec<Walked> {
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        #[allow(unsafe_code)]
-        // SAFETY: the CPU has AVX2, the one feature `walk_avx2` is compiled for.
-        return unsafe { walk_avx2(segments, tolerance, buffers) };
+    if let Some(walk) = avx::walk() {
+        return walk(segments, tolerance, buffers);
     }
-    walk_lanes(segments, tolerance, buffers)
+    walk_portable(segments, tolerance, buffers)
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn walk_avx2(segments: &[Local<2>], tolerance: f64, buffers: &mut Buffers) -> Vec<Walked> {
-    walk_lanes(segments, tolerance, buffers)
+/// [`walk`] in `wide`'s vectors, for any processor.
+pub(super) fn walk_portable(
+    segments: &[Local<2>],
+    tolerance: f64,
+    buffers: &mut Buffers,
+) -> Vec<Walked> {
+    walk_lanes::<f64x8>(segments, tolerance, buffers)
 }
 
+/// The walk in lanes of `V`.
 #[inline(always)]
-fn walk_lanes(segments: &[Local<2>], tolerance: f64, buffers: &mut Buffers) -> Vec<Walked> {
+fn walk_lanes<V: Vector>(
+    segments: &[Local<2>],
+    tolerance: f64,
+    buffers: &mut Buffers,
+) -> Vec<Walked> {
     let tolerance = checked_against(tolerance);
     let scale = (1.0 / tolerance).min(1.0);
     let unit = tolerance * scale;
-    let squared = f64x8::splat(unit * unit);
+    let squared = V::splat(unit * unit);
     let Buffers {
         samples: buffers,
         lens,
@@ -81,7 +94,7 @@ fn walk_lanes(segments: &[Local<2>], tolerance: f64, buffers: &mut Buffers) -> V
         scale,
         unit,
         walked: vec![Walked::default(); segments.len()],
-        state: State::default(),
+        state: State::<V>::default(),
         owner: [usize::MAX; LANES],
         began: [0; LANES],
         next: 0,
@@ -144,12 +157,12 @@ const CHECK: usize = 64;
 
 /// The walks in progress: which segment each lane walks, since which round, and the
 /// records of all.
-struct Lanes<'a> {
+struct Lanes<'a, V> {
     segments: &'a [Local<2>],
     scale: f64,
     unit: f64,
     walked: Vec<Walked>,
-    state: State,
+    state: State<V>,
     owner: [usize; LANES],
     began: [usize; LANES],
     /// The next segment to walk.
@@ -158,7 +171,7 @@ struct Lanes<'a> {
     live: u32,
 }
 
-impl Lanes<'_> {
+impl<V: Vector> Lanes<'_, V> {
     /// Lane `l` (its buffer and its length) takes the next segment in round `round`, or
     /// parks where none is left.
     fn take_next(&mut self, l: usize, buffer: &mut Vec<Sample>, len: &mut usize, round: usize) {
@@ -195,32 +208,32 @@ fn begin(l: usize, buffer: &mut Vec<Sample>, len: &mut usize) -> Walked {
 /// Eight segments in the power basis (`Poly`) and each one's last sample (`Ends`), lane by
 /// lane.
 #[derive(Default)]
-struct State {
-    c1: [f64x8; 2],
-    c2: [f64x8; 2],
-    c3: [f64x8; 2],
-    u: f64x8,
-    point: [f64x8; 2],
-    d1: [f64x8; 2],
-    d2: [f64x8; 2],
-    d2_squared: f64x8,
-    step: f64x8,
+struct State<V> {
+    c1: [V; 2],
+    c2: [V; 2],
+    c3: [V; 2],
+    u: V,
+    point: [V; 2],
+    d1: [V; 2],
+    d2: [V; 2],
+    d2_squared: V,
+    step: V,
 }
 
 /// One round's outcome: each lane's tried parameter, and as bit masks the lanes whose
 /// piece passed short of the segment's end (a sample) and those whose last piece passed.
-struct Tried {
-    u: f64x8,
-    point: [f64x8; 2],
+struct Tried<V> {
+    u: V,
+    point: [V; 2],
     keep: u32,
     ended: u32,
 }
 
-fn set(v: &mut f64x8, l: usize, x: f64) {
-    v.as_mut_array()[l] = x;
+fn set<V: Vector>(v: &mut V, l: usize, x: f64) {
+    v.lanes_mut()[l] = x;
 }
 
-impl State {
+impl<V: Vector> State<V> {
     /// Lane `l` at the start of `segment`.
     fn load(&mut self, l: usize, segment: &Local<2>, scale: f64, unit: f64) {
         let poly = Poly::of(segment, scale);
@@ -251,38 +264,32 @@ impl State {
     /// One piece tried in every lane: [`Local::place`]'s try, and its
     /// `Poly::bound_ratio` for dim 2, each operation as there.
     #[inline(always)]
-    fn try_pieces(&mut self, squared: f64x8) -> Tried {
-        let one = f64x8::splat(1.0);
-        let zero = f64x8::splat(0.0);
-        let u = self
-            .step
-            .simd_ge(one - self.u)
-            .select(one, self.u + self.step);
+    fn try_pieces(&mut self, squared: V) -> Tried<V> {
+        let one = V::splat(1.0);
+        let zero = V::splat(0.0);
+        let u = self.step.ge(one - self.u).select(one, self.u + self.step);
         // Poly::ends(u).
-        let point: [f64x8; 2] =
+        let point: [V; 2] =
             std::array::from_fn(|c| ((self.c3[c] * u + self.c2[c]) * u + self.c1[c]) * u);
-        let d1: [f64x8; 2] = std::array::from_fn(|c| {
-            (f64x8::splat(3.0) * self.c3[c] * u + f64x8::splat(2.0) * self.c2[c]) * u + self.c1[c]
+        let d1: [V; 2] = std::array::from_fn(|c| {
+            (V::splat(3.0) * self.c3[c] * u + V::splat(2.0) * self.c2[c]) * u + self.c1[c]
         });
-        let d2: [f64x8; 2] = std::array::from_fn(|c| {
-            f64x8::splat(6.0) * self.c3[c] * u + f64x8::splat(2.0) * self.c2[c]
-        });
+        let d2: [V; 2] =
+            std::array::from_fn(|c| V::splat(6.0) * self.c3[c] * u + V::splat(2.0) * self.c2[c]);
         let d2_squared = d2[0] * d2[0] + d2[1] * d2[1];
         // Poly::bound_ratio(a, b).
         let delta = u - self.u;
         let k = delta * delta;
         let d = [point[0] - self.point[0], point[1] - self.point[1]];
         let dd = d[0] * d[0] + d[1] * d[1];
-        let dot = |v: [f64x8; 2]| d[0] * v[0] + d[1] * v[1];
+        let dot = |v: [V; 2]| d[0] * v[0] + d[1] * v[1];
         let (ga, gb) = (dot(self.d2), dot(d2));
         let (qa, qb) = (dot(self.d1), dot(d1));
-        let turns = qa.simd_lt(zero)
-            | qb.simd_lt(zero)
-            | (ga.simd_lt(zero)
-                & gb.simd_gt(zero)
-                & (f64x8::splat(2.0) * qa * (gb - ga)).simd_lt(delta * ga * ga));
-        let use_full = dd.is_nan() | dd.simd_le(zero) | turns;
-        let cross = |v: [f64x8; 2]| (v[0] * d[1] - v[1] * d[0]).abs();
+        let turns = qa.lt(zero)
+            | qb.lt(zero)
+            | (ga.lt(zero) & gb.gt(zero) & (V::splat(2.0) * qa * (gb - ga)).lt(delta * ga * ga));
+        let use_full = dd.is_nan() | dd.le(zero) | turns;
+        let cross = |v: [V; 2]| (v[0] * d[1] - v[1] * d[0]).abs();
         let normal = k * spread(cross(self.d2), cross(d2));
         let normal = normal * normal;
         let (num, den) = if use_full.any() {
@@ -294,15 +301,9 @@ impl State {
         } else {
             (normal, dd)
         };
-        let passes = num.simd_le(squared * den);
-        // next_step(num / (squared den)).
-        let ratio = (num / (squared * den)).to_array().map(|r| r as f32);
-        let factor = f32x8::splat(AIM_ROOT) / f32x8::new(ratio).sqrt().sqrt();
-        let (shrink, growth) = (f32x8::splat(SHRINK), f32x8::splat(GROWTH));
-        let factor = factor.simd_ge(shrink).select(factor, shrink);
-        let factor = factor.simd_ge(growth).select(growth, factor);
-        self.step = delta * f64x8::new(factor.to_array().map(f64::from));
-        let at_end = u.simd_eq(one);
+        let passes = num.le(squared * den);
+        self.step = delta * (num / (squared * den)).next_step();
+        let at_end = u.eq(one);
         let keep = passes & !at_end;
         let ended = (passes & at_end).to_bitmask();
         self.u = keep.select(u, self.u);
@@ -323,6 +324,111 @@ impl State {
 
 /// `spread` of tolerance.rs, lane by lane.
 #[inline(always)]
-fn spread(la: f64x8, lb: f64x8) -> f64x8 {
-    (la + lb) * f64x8::splat(1.0 / 16.0) + (lb - la).abs() * f64x8::splat(SPREAD)
+fn spread<V: Vector>(la: V, lb: V) -> V {
+    (la + lb) * V::splat(1.0 / 16.0) + (lb - la).abs() * V::splat(SPREAD)
+}
+
+/// Eight f64 lanes, and the operations the walk takes on them, each rounding as the scalar
+/// operation does: `wide`'s vectors everywhere, AVX2's where the processor has it
+/// (`avx.rs`). A comparison gives a mask of the same type (lanes all ones or all zeros).
+trait Vector:
+    Copy
+    + Default
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + BitAnd<Output = Self>
+    + BitOr<Output = Self>
+    + Not<Output = Self>
+{
+    fn splat(v: f64) -> Self;
+    fn lanes_mut(&mut self) -> &mut [f64; LANES];
+    fn to_array(self) -> [f64; LANES];
+    fn abs(self) -> Self;
+    fn sqrt(self) -> Self;
+    fn is_nan(self) -> Self;
+    fn lt(self, o: Self) -> Self;
+    fn gt(self, o: Self) -> Self;
+    fn le(self, o: Self) -> Self;
+    fn ge(self, o: Self) -> Self;
+    fn eq(self, o: Self) -> Self;
+    /// `a` in the lanes of the mask `self`, `b` in the others.
+    fn select(self, a: Self, b: Self) -> Self;
+    /// Bit `l` set where lane `l` of the mask is.
+    fn to_bitmask(self) -> u32;
+    fn any(self) -> bool {
+        self.to_bitmask() != 0
+    }
+    /// [`next_step`](super::next_step) lane by lane: in f32, `AIM_ROOT / sqrt(sqrt(r))`,
+    /// at least `SHRINK` (also where it is NaN), at most `GROWTH`.
+    fn next_step(self) -> Self;
+}
+
+impl Vector for f64x8 {
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        f64x8::splat(v)
+    }
+    #[inline(always)]
+    fn lanes_mut(&mut self) -> &mut [f64; LANES] {
+        self.as_mut_array()
+    }
+    #[inline(always)]
+    fn to_array(self) -> [f64; LANES] {
+        f64x8::to_array(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64x8::abs(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64x8::sqrt(self)
+    }
+    #[inline(always)]
+    fn is_nan(self) -> Self {
+        f64x8::is_nan(self)
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> Self {
+        self.simd_lt(o)
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> Self {
+        self.simd_gt(o)
+    }
+    #[inline(always)]
+    fn le(self, o: Self) -> Self {
+        self.simd_le(o)
+    }
+    #[inline(always)]
+    fn ge(self, o: Self) -> Self {
+        self.simd_ge(o)
+    }
+    #[inline(always)]
+    fn eq(self, o: Self) -> Self {
+        self.simd_eq(o)
+    }
+    #[inline(always)]
+    fn select(self, a: Self, b: Self) -> Self {
+        f64x8::select(self, a, b)
+    }
+    #[inline(always)]
+    fn to_bitmask(self) -> u32 {
+        f64x8::to_bitmask(self)
+    }
+    #[inline(always)]
+    fn any(self) -> bool {
+        f64x8::any(self)
+    }
+    #[inline(always)]
+    fn next_step(self) -> Self {
+        let r = f32x8::new(self.to_array().map(|r| r as f32));
+        let factor = f32x8::splat(AIM_ROOT) / r.sqrt().sqrt();
+        let (shrink, growth) = (f32x8::splat(SHRINK), f32x8::splat(GROWTH));
+        let factor = factor.simd_ge(shrink).select(factor, shrink);
+        let factor = factor.simd_ge(growth).select(growth, factor);
+        f64x8::new(factor.to_array().map(f64::from))
+    }
 }

@@ -5,7 +5,9 @@
 //! solve included on every side, rayon over splines on every side, median of interleaved
 //! runs), and the largest distance of each polyline from the curve on a sample of
 //! splines; at the end, per tolerance, hermite's time over lyon_geom's and its points
-//! over kurbo's.
+//! over kurbo's. lyon_geom's row writes each spline's points into one reused buffer
+//! (nothing kept); a second row keeps them, all in one array of f32 pairs, as hermite
+//! keeps its samples.
 //!
 //! `cargo bench --bench flatten`; `FLATTEN_T` (default `1e-2,1e-3,1e-4`: a list, each
 //! measured in the same run) and `FLATTEN_SPLINES` (default 100 000) override the
@@ -111,6 +113,42 @@ fn lyon_flatten(curves: &Curves, t: f64) -> usize {
             buf.len()
         })
         .sum()
+}
+
+/// lyon_geom, its points kept as hermite keeps its samples: each spline flattened into a
+/// vector of its own, then all of them copied into one array of f32 pairs. Returns the
+/// points.
+fn lyon_flatten_kept(curves: &Curves, t: f64) -> usize {
+    let splines: Vec<Vec<[f32; 2]>> = (0..curves.len())
+        .into_par_iter()
+        .map(|s| {
+            let mut points = Vec::new();
+            for k in 0..curves.segments(s) {
+                let c = lyon_segment(bezier(curves, s, k));
+                if k == 0 {
+                    points.push([c.from.x as f32, c.from.y as f32]);
+                }
+                c.for_each_flattened(t, &mut |line: &lyon_geom::LineSegment<f64>| {
+                    points.push([line.to.x as f32, line.to.y as f32])
+                });
+            }
+            points
+        })
+        .collect();
+    let total = splines.iter().map(Vec::len).sum();
+    let mut all = vec![[0f32; 2]; total];
+    let mut rest = &mut all[..];
+    let mut pieces = Vec::with_capacity(splines.len());
+    for s in &splines {
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(s.len());
+        pieces.push((head, s));
+        rest = tail;
+    }
+    pieces
+        .into_par_iter()
+        .for_each(|(to, from)| to.copy_from_slice(from));
+    black_box(&all);
+    total
 }
 
 /// The uniform bound's count for one segment.
@@ -385,10 +423,11 @@ fn main() {
             });
             println!("{json}");
         }
-        let [kurbo, lyon, hermite] = [&rows[0], &rows[1], &rows[2]];
+        let [kurbo, lyon, kept, hermite] = [&rows[0], &rows[1], &rows[2], &rows[3]];
         summary.push((
             t,
             hermite.seconds.unwrap() / lyon.seconds.unwrap(),
+            hermite.seconds.unwrap() / kept.seconds.unwrap(),
             per_segment(hermite.points) / per_segment(kurbo.points),
         ));
         assert!(
@@ -398,16 +437,19 @@ fn main() {
         );
     }
     println!(
-        "{:<12} {:>22} {:>24}",
-        "tolerance", "hermite s / lyon_geom s", "hermite points / kurbo's"
+        "{:<12} {:>22} {:>30} {:>24}",
+        "tolerance",
+        "hermite s / lyon_geom s",
+        "hermite s / lyon_geom kept s",
+        "hermite points / kurbo's"
     );
-    for (t, time, points) in summary {
-        println!("{t:<12e} {time:>22.3} {points:>24.3}");
+    for (t, time, kept, points) in summary {
+        println!("{t:<12e} {time:>22.3} {kept:>30.3} {points:>24.3}");
     }
 }
 
 /// Counts, distances and timings of every method at tolerance `t`.
-fn measure(batch: &hermite::Batch, curves: &Curves, t: f64) -> [Row; 5] {
+fn measure(batch: &hermite::Batch, curves: &Curves, t: f64) -> [Row; 6] {
     let splines = curves.len();
     let sampling = Sampling::Tolerance(t);
 
@@ -435,7 +477,7 @@ fn measure(batch: &hermite::Batch, curves: &Curves, t: f64) -> [Row; 5] {
     );
 
     // Timings, interleaved run by run.
-    let mut times: [Vec<f64>; 5] = Default::default();
+    let mut times: [Vec<f64>; 6] = Default::default();
     for _ in 0..RUNS {
         let input = batch.clone();
         let start = Instant::now();
@@ -472,8 +514,16 @@ fn measure(batch: &hermite::Batch, curves: &Curves, t: f64) -> [Row; 5] {
         let c = hermite::solve(input);
         times[4].push(start.elapsed().as_secs_f64());
         drop(c);
+
+        let input = batch.clone();
+        let start = Instant::now();
+        let c = hermite::solve(input);
+        let n = lyon_flatten_kept(&c, t);
+        times[5].push(start.elapsed().as_secs_f64());
+        assert_eq!(n, lyon_points);
+        drop(c);
     }
-    let [kurbo_t, lyon_t, hermite_t, place_t, solve_t] = times.map(median);
+    let [kurbo_t, lyon_t, hermite_t, place_t, solve_t, lyon_kept_t] = times.map(median);
     println!("solve alone at {t:e}: {solve_t:.4} s (median)");
     [
         Row {
@@ -487,6 +537,12 @@ fn measure(batch: &hermite::Batch, curves: &Curves, t: f64) -> [Row; 5] {
             points: lyon_points,
             max_distance: lyon_max,
             seconds: Some(lyon_t),
+        },
+        Row {
+            method: "lyon_geom, points kept",
+            points: lyon_points,
+            max_distance: lyon_max,
+            seconds: Some(lyon_kept_t),
         },
         Row {
             method: "hermite",

@@ -199,7 +199,10 @@ pub fn stream_reference(
 }
 
 /// The fast f32 path in pieces of whole splines of about [`CHUNK_SAMPLES`] samples (at
-/// least one spline), each handed to `sink` in order: memory stays bounded by the piece.
+/// least one spline), each handed to `sink` in order: memory stays bounded by the piece,
+/// but for positions alone within a tolerance, which the placement forms as it walks and
+/// holds for the whole batch (with each sample's knot parameter, which every placement
+/// holds).
 pub fn stream(
     curves: &Curves,
     sampling: &Sampling,

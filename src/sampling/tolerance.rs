@@ -450,6 +450,8 @@ fn walk_batch(curves: &Curves, tolerance: f64, points: bool) -> Result<(Placemen
         .par_iter()
         .map_init(lanes::Buffers::default, |buffers, &first| {
             let splines = first..(first + SPLINES_PER_TASK).min(curves.len());
+            // Each spline's last segment also holds its final knot.
+            let finals = splines.len();
             let owners: Vec<(usize, usize)> = splines
                 .flat_map(|s| (0..curves.segments(s)).map(move |k| (s, k)))
                 .collect();
@@ -483,11 +485,9 @@ fn walk_batch(curves: &Curves, tolerance: f64, points: bool) -> Result<(Placemen
                     alone.push(std::mem::take(&mut u));
                 }
             }
-            let samples = walked.iter().map(|w| w.len.unwrap_or(0)).sum::<usize>()
+            let samples = walked.iter().filter_map(|w| w.len).sum::<usize>()
                 + alone.iter().map(Vec::len).sum::<usize>()
-                + (first..first + SPLINES_PER_TASK)
-                    .take_while(|&s| s < curves.len())
-                    .count();
+                + finals;
             let mut run = Run::with_capacity(samples, owners.len(), points.then_some(2));
             let mut alone = alone.iter();
             // The walk's points are `(c(u) - p0) scale`.

@@ -12,7 +12,9 @@ use super::measure::{gpu, medians, store_loop, stream_into};
 use super::options::{Backends, Options};
 
 /// `hermite bench --tolerance T`: per backend, the placement, the evaluation of the placed
-/// samples and the whole (solve + place + evaluate into touched memory), interleaved with
+/// samples and the whole (solve + place + evaluate: on the CPU as `eval` does, the
+/// positions the placement formed in memory of their own; on the device into touched
+/// memory), interleaved with
 /// the store ceiling of the same output and with the same backend's whole at `--samples`
 /// per segment (the rate a tolerance's is held to), and the points per segment against
 /// the uniform bound `ceil(sqrt(max |c''| / 8T))`.
@@ -54,9 +56,15 @@ pub(super) fn tolerance(o: &Options, t: f64) -> Result<ExitCode> {
         }
         None => 0,
     };
-    // Each backend's whole: solve, sample, evaluate into touched memory.
+    // Each backend's whole: solve, sample, evaluate into touched memory; on the CPU within
+    // a tolerance as `eval` samples, the positions the placement formed as it walked, in
+    // memory of their own.
     let cpu_whole = |sampling: &Sampling, out: &mut Vec<f32>| -> Result<()> {
         let c = hermite::solve(batch.clone());
+        if let Sampling::Tolerance(_) = sampling {
+            std::hint::black_box(hermite::cpu::evaluate(&c, sampling, Derivatives::None)?);
+            return Ok(());
+        }
         let l = Layout::new(&c, sampling, Derivatives::None)?;
         hermite::cpu::evaluate_into(&c, &l, out, None, None)
     };

@@ -122,6 +122,7 @@ pub(super) fn roots(q: &Quadratics) -> Roots {
 }
 
 /// [`roots`] of four segments at once.
+#[inline(always)]
 fn roots4(q: [&Quadratics; 4]) -> [Roots; 4] {
     let lanes: Lanes<f64x4> =
         std::array::from_fn(|i| std::array::from_fn(|k| f64x4::from(q.map(|q| q[i][k]))));
@@ -433,7 +434,28 @@ impl Gather {
         &self.left
     }
 
+    /// Roots and plans of the segments waiting, compiled for AVX2 where the CPU has it.
     fn plan(&mut self) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            #[allow(unsafe_code)]
+            // SAFETY: the CPU has AVX2, the one feature `plan_avx2` is compiled for.
+            unsafe {
+                self.plan_avx2()
+            };
+            return;
+        }
+        self.plan_lanes();
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn plan_avx2(&mut self) {
+        self.plan_lanes();
+    }
+
+    #[inline(always)]
+    fn plan_lanes(&mut self) {
         if self.pieces.is_empty() {
             self.pieces.resize_with(RULES, Vec::new);
         }

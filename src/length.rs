@@ -74,12 +74,7 @@ impl Segment {
     /// `|dp/du|` at `u`.
     #[inline]
     fn speed(&self, u: f64) -> f64 {
-        let mut sum = 0.0;
-        for &[a, b, e] in &self.q[..self.d] {
-            let v = (a * u + b) * u + e;
-            sum += v * v;
-        }
-        sum.sqrt()
+        self.speed_and_turn(u).0
     }
 
     /// `|dp/du|` at `u`, and `dp/du · d²p/du²` there (the speed's slope times the speed).

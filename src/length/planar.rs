@@ -114,11 +114,14 @@ const NONE: (f64, f64) = (0.0, 1e300);
 /// The roots in `u` of `x' + i y'` (a complex quadratic) as `(re, im)`: none where the
 /// speed is constant.
 pub(super) fn roots(q: &Quadratics) -> Roots {
+    general_one(q).unwrap_or_else(|| special(q))
+}
+
+/// [`general`] of one segment: its roots where its case is the general one.
+fn general_one(q: &Quadratics) -> Option<Roots> {
     let (found, general) = general(q.map(|q| q.map(f64x4::splat)));
-    if general.to_bitmask() & 1 != 0 {
-        return found.map(|(re, im)| (re.to_array()[0], im.to_array()[0]));
-    }
-    special(q)
+    (general.to_bitmask() & 1 != 0)
+        .then(|| found.map(|(re, im)| (re.to_array()[0], im.to_array()[0])))
 }
 
 /// [`roots`] of four segments at once.
@@ -199,12 +202,7 @@ fn special(q: &Quadratics) -> Roots {
     }
     // Of scale 1 now and of degree two: the general case, but where `q` vanishes (b = 0 and
     // ae = 0 with a ≠ 0: e = 0, a double root at 0).
-    let (found, general) = general(normal.map(|q| q.map(f64x4::splat)));
-    if general.to_bitmask() & 1 != 0 {
-        found.map(|(re, im)| (re.to_array()[0], im.to_array()[0]))
-    } else {
-        [(0.0, 0.0); 2]
-    }
+    general_one(&normal).unwrap_or([(0.0, 0.0); 2])
 }
 
 /// Whether both roots are finite (else the caller measures another way).

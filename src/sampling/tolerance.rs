@@ -436,11 +436,25 @@ impl Run {
         }
         self.counts.push(n + usize::from(last));
     }
+
+    /// [`Run::emit`] of segment `owner` placed one segment at a time, at local parameters
+    /// `u`, its positions (where `points`) from its `local` form.
+    fn emit_alone<const D: usize>(
+        &mut self,
+        curves: &Curves,
+        owner: (usize, usize),
+        local: &Local<D>,
+        u: &[f64],
+        points: bool,
+    ) {
+        let at = u.iter().map(|&u| local.at(u));
+        self.emit(curves, owner, u.iter().copied(), points.then_some(at));
+    }
 }
 
 /// Places (and, where `points`, evaluates) every segment of `curves`, in parallel: per
-/// run of splines its samples and counts, the local parameters of a segment going
-/// through a buffer kept per task; then each run's share copied into place, in parallel.
+/// run of splines its samples and counts, walked through lane buffers kept per thread;
+/// then each run's share copied into place, in parallel.
 fn walk_batch(curves: &Curves, tolerance: f64, points: bool) -> Result<(Placement, Vec<f32>)> {
     use rayon::prelude::*;
     validate(tolerance)?;
@@ -462,8 +476,7 @@ fn walk_batch(curves: &Curves, tolerance: f64, points: bool) -> Result<(Placemen
                     crate::with_dim!(dim, D => {
                         let local = Local::<D>::of(curves, s, k);
                         local.place(tolerance, &mut u).map_err(|_| too_many(s, k, tolerance))?;
-                        let at = u.iter().map(|&u| local.at(u));
-                        run.emit(curves, (s, k), u.iter().copied(), points.then_some(at));
+                        run.emit_alone(curves, (s, k), &local, &u, points);
                     });
                 }
                 return Ok(run);
@@ -507,8 +520,7 @@ fn walk_batch(curves: &Curves, tolerance: f64, points: bool) -> Result<(Placemen
                     }
                     None => {
                         let u = alone.next().expect("walked alone");
-                        let at = u.iter().map(|&u| local.at(u));
-                        run.emit(curves, owner, u.iter().copied(), points.then_some(at));
+                        run.emit_alone(curves, owner, local, u, points);
                     }
                 }
             }

@@ -1,9 +1,10 @@
 //! Criterion benchmark: the arc length of every spline of the benchmark batch (100 000
 //! natural 2-D splines × 16 points, solved once beforehand), `Curves::lengths` against
-//! kurbo's `arclen` at accuracy 1e-9 on the same Béziers (`Curves::bezier_xy`), both with
-//! rayon over splines. Before timing, the two are compared (largest relative difference),
-//! and timed in turn seven times each, interleaved (medians and their ratio: the figure
-//! that a busy machine's load shifts least), then by criterion.
+//! kurbo's `arclen` on the same Béziers (`Curves::bezier_xy`), both with rayon over
+//! splines: kurbo at accuracy 1e-9 (the issue's figure) and at 1e-12 (the accuracy
+//! `Curves::lengths` keeps). Before timing, they are compared (largest relative
+//! difference), and timed in turn seven times each, interleaved (medians and their ratios:
+//! the figures that a busy machine's load shifts least), then by criterion.
 //! `cargo bench --bench lengths`.
 
 #![expect(
@@ -23,8 +24,10 @@ use hermite::testing::random;
 const SPLINES: usize = 100_000;
 const POINTS: usize = 16;
 const ACCURACY: f64 = 1e-9;
+/// `Curves::lengths`' own accuracy, relative.
+const OURS: f64 = 1e-12;
 
-fn kurbo_lengths(curves: &Curves) -> Vec<f64> {
+fn kurbo_lengths(curves: &Curves, accuracy: f64) -> Vec<f64> {
     (0..curves.len())
         .into_par_iter()
         .with_min_len(64)
@@ -32,7 +35,7 @@ fn kurbo_lengths(curves: &Curves) -> Vec<f64> {
             (0..curves.segments(s))
                 .map(|k| {
                     let b = curves.bezier_xy(s, k).map(|p| Point::new(p[0], p[1]));
-                    CubicBez::new(b[0], b[1], b[2], b[3]).arclen(ACCURACY)
+                    CubicBez::new(b[0], b[1], b[2], b[3]).arclen(accuracy)
                 })
                 .sum()
         })
@@ -41,35 +44,44 @@ fn kurbo_lengths(curves: &Curves) -> Vec<f64> {
 
 fn lengths(c: &mut Criterion) {
     let curves = hermite::solve(random::uniform(2, SPLINES, POINTS, 1));
-    let (ours, theirs) = (curves.lengths(), kurbo_lengths(&curves));
-    let worst = ours
-        .iter()
-        .zip(&theirs)
-        .map(|(a, b)| ((a - b) / a).abs())
-        .fold(0.0, f64::max);
-    eprintln!("largest relative difference, hermite vs kurbo arclen({ACCURACY:e}): {worst:.2e}");
-    let (mut ours, mut theirs, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    let ours = curves.lengths();
+    for accuracy in [ACCURACY, OURS] {
+        let worst = ours
+            .iter()
+            .zip(&kurbo_lengths(&curves, accuracy))
+            .map(|(a, b)| ((a - b) / a).abs())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "largest relative difference, hermite vs kurbo arclen({accuracy:e}): {worst:.2e}"
+        );
+    }
+    // Per run: hermite's time, then kurbo's at each accuracy.
+    let mut times: [Vec<f64>; 3] = Default::default();
+    let mut ratios: [Vec<f64>; 2] = Default::default();
     for _ in 0..7 {
         let t = Instant::now();
         black_box(curves.lengths());
-        let a = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        black_box(kurbo_lengths(&curves));
-        let b = t.elapsed().as_secs_f64();
-        ours.push(a);
-        theirs.push(b);
-        ratios.push(b / a);
+        let ours = t.elapsed().as_secs_f64();
+        times[0].push(ours);
+        for (i, accuracy) in [ACCURACY, OURS].into_iter().enumerate() {
+            let t = Instant::now();
+            black_box(kurbo_lengths(&curves, accuracy));
+            let theirs = t.elapsed().as_secs_f64();
+            times[1 + i].push(theirs);
+            ratios[i].push(theirs / ours);
+        }
     }
-    let median = |v: &mut Vec<f64>| {
+    let median = |mut v: Vec<f64>| {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
+    let [ours, at_issue, at_ours] = times.map(median);
+    let [ratio_issue, ratio_ours] = ratios.map(median);
     eprintln!(
-        "interleaved, {} threads: hermite {:.3} s, kurbo {:.3} s (medians of 7), kurbo / hermite {:.2}",
+        "interleaved, {} threads, medians of 7: hermite {ours:.3} s; kurbo arclen({ACCURACY:e}) \
+         {at_issue:.3} s, kurbo / hermite {ratio_issue:.2}; kurbo arclen({OURS:e}) \
+         {at_ours:.3} s, kurbo / hermite {ratio_ours:.2}",
         rayon::current_num_threads(),
-        median(&mut ours),
-        median(&mut theirs),
-        median(&mut ratios)
     );
     let mut g = c.benchmark_group("lengths");
     g.sample_size(10);
@@ -77,7 +89,7 @@ fn lengths(c: &mut Criterion) {
         b.iter(|| black_box(curves.lengths()));
     });
     g.bench_function("kurbo arclen(1e-9), 100k x 16 natural 2d", |b| {
-        b.iter(|| black_box(kurbo_lengths(&curves)));
+        b.iter(|| black_box(kurbo_lengths(&curves, ACCURACY)));
     });
     g.finish();
 }

@@ -1,10 +1,10 @@
 //! Criterion benchmark: the arc length of every spline of the benchmark batch (100 000
 //! natural 2-D splines × 16 points, solved once beforehand), `Curves::lengths` against
 //! kurbo's `arclen` on the same Béziers (`Curves::bezier_xy`), both with rayon over
-//! splines: kurbo at accuracy 1e-9 (the figure) and at 1e-12 (the accuracy
-//! `Curves::lengths` keeps). Before timing, they are compared (largest relative
-//! difference), and timed in turn seven times each, interleaved (medians and their ratios:
-//! the figures that a busy machine's load shifts least), then by criterion.
+//! splines: kurbo at accuracy 1e-9 and at 1e-12 (the accuracy `Curves::lengths` keeps).
+//! Before timing, they are compared (largest relative difference), and timed in turn seven
+//! times each, interleaved (medians and their ratios: the figures that a busy machine's
+//! load shifts least), then by criterion.
 //! `cargo bench --bench lengths`.
 
 #![expect(
@@ -26,6 +26,8 @@ const POINTS: usize = 16;
 const ACCURACY: f64 = 1e-9;
 /// `Curves::lengths`' own accuracy, relative.
 const OURS: f64 = 1e-12;
+/// kurbo's accuracies, each compared and timed.
+const KURBO: [f64; 2] = [ACCURACY, OURS];
 
 fn kurbo_lengths(curves: &Curves, accuracy: f64) -> Vec<f64> {
     (0..curves.len())
@@ -45,7 +47,7 @@ fn kurbo_lengths(curves: &Curves, accuracy: f64) -> Vec<f64> {
 fn lengths(c: &mut Criterion) {
     let curves = hermite::solve(random::uniform(2, SPLINES, POINTS, 1));
     let ours = curves.lengths();
-    for accuracy in [ACCURACY, OURS] {
+    for accuracy in KURBO {
         let worst = ours
             .iter()
             .zip(&kurbo_lengths(&curves, accuracy))
@@ -63,7 +65,7 @@ fn lengths(c: &mut Criterion) {
         black_box(curves.lengths());
         let ours = t.elapsed().as_secs_f64();
         times[0].push(ours);
-        for (i, accuracy) in [ACCURACY, OURS].into_iter().enumerate() {
+        for (i, accuracy) in KURBO.into_iter().enumerate() {
             let t = Instant::now();
             black_box(kurbo_lengths(&curves, accuracy));
             let theirs = t.elapsed().as_secs_f64();

@@ -7,7 +7,8 @@ use wide::f32x4;
 use crate::basis::{bases, bases_d1, bases_d2, combine, table};
 use crate::curves::Curves;
 use crate::error::Result;
-use crate::samples::{ChunkOut, Samples, Sink, ensure_fits};
+use crate::memory::ensure_fits;
+use crate::samples::{ChunkOut, Samples, Sink};
 use crate::sampling::{Derivatives, Layout, Sampling, segment_of};
 use crate::solve::split_runs;
 

@@ -43,6 +43,7 @@ pub mod gpu;
 pub mod io;
 mod knots;
 mod length;
+mod memory;
 mod samples;
 mod sampling;
 mod solve;

@@ -542,7 +542,7 @@ fn walk_batch(curves: &Curves, tolerance: f64, points: bool) -> Result<(Placemen
         .collect();
     let t = gathered(&runs, total, |run| &run.t);
     let positions = if points {
-        crate::samples::ensure_fits("the samples", total as u128 * dim as u128 * 4)?;
+        crate::memory::ensure_fits("the samples", total as u128 * dim as u128 * 4)?;
         gathered(&runs, total * dim, |run| &run.points)
     } else {
         Vec::new()
@@ -561,7 +561,7 @@ fn gathered<T: Copy + Default + Send + Sync>(
     share: impl Fn(&Run) -> &Vec<T> + Sync,
 ) -> Vec<T> {
     use rayon::prelude::*;
-    let mut all = crate::samples::zeroed_vec(len);
+    let mut all = crate::memory::zeroed_vec(len);
     let mut pieces = Vec::with_capacity(runs.len());
     let mut rest = &mut all[..];
     for run in runs {

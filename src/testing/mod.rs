@@ -9,7 +9,7 @@ pub mod random;
 pub mod skia;
 
 pub use crate::error::shortest;
-pub use crate::samples::{ensure_fits, parallel_copy};
+pub use crate::memory::{ensure_fits, parallel_copy};
 
 /// The GPU path's internals that the kernel benchmarks drive directly: the eval kernel's
 /// source for a dim, its Pod twins and packing, and the layout-entry builder.

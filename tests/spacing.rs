@@ -9,59 +9,7 @@ use std::path::Path;
 
 use common::{assert_success, hermite, mixed_knots, random, stderr_lines, temp_dir, write_input};
 use hermite::Curves;
-
-/// Arc length of spline `s` between parameters `a < b`, by its own quadrature: 8-point
-/// Gauss–Legendre on each knot span the interval crosses, halved until the halves agree
-/// with the whole to 1e-13 of the span's length (near-cusps need many halvings).
-fn along(curves: &Curves, s: usize, a: f64, b: f64) -> f64 {
-    const X: [f64; 4] = [
-        0.183_434_642_495_649_8,
-        0.525_532_409_916_329,
-        0.796_666_477_413_626_7,
-        0.960_289_856_497_536_3,
-    ];
-    const W: [f64; 4] = [
-        0.362_683_783_378_362,
-        0.313_706_645_877_887_3,
-        0.222_381_034_453_374_5,
-        0.101_228_536_290_376_3,
-    ];
-    let speed = |t: f64| {
-        let d1 = curves.eval(s, t).d1;
-        (0..curves.dim()).map(|c| d1[c] * d1[c]).sum::<f64>().sqrt()
-    };
-    let rule = |a: f64, b: f64| {
-        let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
-        X.iter()
-            .zip(W)
-            .map(|(x, w)| w * h * (speed(m - h * x) + speed(m + h * x)))
-            .sum::<f64>()
-    };
-    fn adapt(
-        rule: &dyn Fn(f64, f64) -> f64,
-        a: f64,
-        b: f64,
-        whole: f64,
-        tol: f64,
-        depth: u32,
-    ) -> f64 {
-        let m = 0.5 * (a + b);
-        let (l, r) = (rule(a, m), rule(m, b));
-        if (l + r - whole).abs() <= tol || depth > 40 {
-            return l + r;
-        }
-        adapt(rule, a, m, l, tol, depth + 1) + adapt(rule, m, b, r, tol, depth + 1)
-    }
-    let mut cuts = vec![a];
-    cuts.extend(curves.knots(s).iter().copied().filter(|&x| x > a && x < b));
-    cuts.push(b);
-    cuts.windows(2)
-        .map(|w| {
-            let whole = rule(w[0], w[1]);
-            adapt(&rule, w[0], w[1], whole, 1e-13 * whole, 0)
-        })
-        .sum()
-}
+use hermite::testing::check::arc;
 
 /// Runs `eval --spacing` into JSON and checks the gaps to `tolerance` of D, and the points
 /// against the f64 curve to `points` relative to each spline's size.
@@ -108,7 +56,7 @@ fn check_spacing(
         );
         let n = t.len() - 1;
         for i in 0..n {
-            let gap = along(curves, s, t[i], t[i + 1]);
+            let gap = arc(curves, s, t[i], t[i + 1]);
             if i + 1 < n {
                 assert!(
                     (gap - spacing).abs() <= tolerance * spacing,

@@ -18,7 +18,7 @@ use hermite::Extrapolate;
 use hermite::check::F32_TOLERANCE;
 use hermite::gpu::{Gpu, GpuOptions};
 use hermite::io::{Defaults, Format};
-use hermite::testing::{random, skia};
+use hermite::testing::{random, skia, spacing};
 use hermite::{Curves, Derivatives, End, Error, Knots, Result, Samples, Sampling, Sink};
 
 /// Evaluate millions of cubic splines at once on the GPU, checked against an f64 CPU reference.
@@ -290,7 +290,7 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
         return Err(Error::Invalid("--extrapolate applies to --at only".into()));
     }
     if let Some(d) = args.spacing {
-        lengths::validate_spacing(d)?;
+        spacing::validate(d)?;
     }
     // With --spacing the parameters are found once the curves are solved; until then an
     // empty list stands in, which writes the same files.
@@ -343,7 +343,7 @@ fn eval(args: &EvalArgs) -> Result<ExitCode> {
             "placing samples {} apart",
             hermite::testing::shortest(d)
         ));
-        sampling = Sampling::at(lengths::spacing_parameters(&curves, d)?, Extrapolate::Clamp);
+        sampling = Sampling::at(spacing::parameters(&curves, d)?, Extrapolate::Clamp);
     }
     drop(step);
     if format == Format::Svg {

@@ -1,12 +1,18 @@
-//! What the command, the tests and the benchmarks share besides the library: reproducible
-//! random batches ([`random`]); with the `cli` feature, the independent CPU picture drawn
-//! by tiny-skia ([`skia`]); the GPU internals the kernel benchmarks drive ([`gpu`]); and
-//! the copy, the size check and the shortest number format the command shares with the
-//! library. Hidden from the documentation: not part of the API.
+//! What the command, the Python package, the tests and the benchmarks share besides the
+//! library: reproducible random batches ([`random`]); what reports say about where they ran
+//! and `info --json`'s object ([`report`]); `--spacing D`'s parameters ([`spacing`]);
+//! `hermite check`'s run and `check --json`'s object ([`check`]), which the command prints
+//! and Python's `hermite.check()` returns; with the `cli` feature, the independent CPU
+//! picture drawn by tiny-skia ([`skia`]); the GPU internals the kernel benchmarks drive
+//! ([`gpu`]); and the copy, the size check and the shortest number format the command
+//! shares with the library. Hidden from the documentation: not part of the API.
 
+pub mod check;
 pub mod random;
+pub mod report;
 #[cfg(feature = "cli")]
 pub mod skia;
+pub mod spacing;
 
 pub use crate::error::shortest;
 pub use crate::memory::{ensure_fits, parallel_copy};

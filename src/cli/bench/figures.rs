@@ -7,7 +7,7 @@ use hermite::gpu::Kernel;
 use hermite::{ChunkOut, Curves, Derivatives, Layout, Result, Sampling};
 
 use crate::cli::random;
-use crate::cli::report::{Adapter, Host, VERSION};
+use hermite::testing::report::{Adapter, Host, VERSION};
 
 use super::measure::{Ratio, gpu, interleaved, median, middle, store_loop, time};
 use super::options::{Backends, Options};

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use hermite::{Derivatives, Error, Layout, Result, Sampling};
 
 use crate::cli::random;
-use crate::cli::report::{Adapter, Host, VERSION};
+use hermite::testing::report::{Adapter, Host, VERSION};
 
 use super::measure::{Ratio, gpu, interleaved, middle, store_loop};
 use super::options::Options;

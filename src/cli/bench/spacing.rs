@@ -5,9 +5,8 @@ use std::time::{Duration, Instant};
 
 use hermite::{Curves, Derivatives, Extrapolate, Layout, Result, Sampling};
 
-use crate::cli::lengths::spacing_parameters;
 use crate::cli::random;
-use crate::cli::report::{Adapter, Host, VERSION};
+use hermite::testing::report::{Adapter, Host, VERSION};
 
 use super::measure::{gpu, medians, store_loop, stream_into};
 use super::options::{Backends, Options};
@@ -17,11 +16,14 @@ use super::options::{Backends, Options};
 /// evaluate into touched memory), interleaved with the store ceiling of the same output
 /// and with the same backend's whole at `--samples` per segment.
 pub(super) fn spacing(o: &Options, d: f64) -> Result<ExitCode> {
-    crate::cli::lengths::validate_spacing(d)?;
+    hermite::testing::spacing::validate(d)?;
     let batch = random::uniform(o.dim, o.splines, o.points, 1);
     let curves = hermite::solve(batch.clone());
     let place = |c: &Curves| -> Result<Sampling> {
-        Ok(Sampling::at(spacing_parameters(c, d)?, Extrapolate::Clamp))
+        Ok(Sampling::at(
+            hermite::testing::spacing::parameters(c, d)?,
+            Extrapolate::Clamp,
+        ))
     };
     let sampling = place(&curves)?;
     let layout = Layout::new(&curves, &sampling, Derivatives::None)?;

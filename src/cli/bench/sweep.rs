@@ -6,7 +6,7 @@ use std::time::Instant;
 use hermite::{ChunkOut, Derivatives, Layout, Result, Sampling};
 
 use crate::cli::random;
-use crate::cli::report::{Adapter, Host, VERSION};
+use hermite::testing::report::{Adapter, Host, VERSION};
 
 use super::measure::{gpu, median};
 use super::options::{Backends, Options};

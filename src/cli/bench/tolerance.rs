@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use hermite::{Derivatives, Layout, Result, Sampling};
 
 use crate::cli::random;
-use crate::cli::report::{Adapter, Host, VERSION};
+use hermite::testing::report::{Adapter, Host, VERSION};
 
 use super::measure::{gpu, medians, store_loop, stream_into};
 use super::options::{Backends, Options};

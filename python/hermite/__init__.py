@@ -21,10 +21,14 @@ you own.
 
 import json
 import numbers
+from importlib.metadata import version as _version
 
 import numpy as np
 
 from . import _hermite
+
+#: This package's version, from its installed metadata (``pyproject.toml``).
+__version__ = _version("hermite")
 
 __all__ = [
     "CubicSpline",

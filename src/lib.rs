@@ -5,7 +5,8 @@
 //! ([`solve()`]) → [`Curves`] → sampled as a [`Sampling`] asks, with the [`Derivatives`]
 //! asked for, by the CPU ([`cpu`]) or the GPU ([`gpu`]), using the Hermite bases
 //! ([`basis`]) → [`Samples`] with their [`Layout`], or streamed to a [`Sink`] → written out
-//! ([`io`]), compared with the f64 reference ([`check`]), or drawn ([`gpu::render`]).
+//! ([`io`]), compared with the f64 reference ([`check`]), or drawn ([`gpu::render`], or
+//! on the CPU by [`render::cpu`]).
 //!
 //! The types are at the crate root; the modules that remain are families of functions
 //! (`cpu::evaluate`, `check::compare`, `io::json::parse`, ...), the GPU and its renderer,
@@ -43,6 +44,7 @@ pub mod gpu;
 pub mod io;
 mod knots;
 mod length;
+pub mod render;
 mod samples;
 mod sampling;
 mod solve;

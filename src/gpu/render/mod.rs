@@ -9,8 +9,9 @@
 //! within a quarter pixel, evaluation on the device, drawing, one readback) for
 //! `hermite render`.
 //!
-//! The files, each using only those before it: `view.rs` ([`View`], [`Style`],
-//! [`Palette`]: the CPU twin of `shaders/shared/palette.wgsl`) ← `spans.rs` ([`Spans`]) ←
+//! What it shares with the CPU renderer ([`Picture`], [`Style`], [`View`], [`Image`], ...)
+//! is in [`crate::render`]. The files, each using only those before it: `view.rs`
+//! (`ViewStyle`, the shaders' twin of a view and a style) ← `spans.rs` ([`Spans`]) ←
 //! `draw.rs` ([`Draw`], one draw's context) ← `triangles.rs` (`shaders/render.wgsl`),
 //! `tiles.rs` (`shaders/raster.wgsl`, `shaders/resolve.wgsl`) ← `target.rs` ([`Target`],
 //! [`Image`]) ← this file ([`Renderer`] and its choice, [`Canvas`], [`render`]).
@@ -24,43 +25,20 @@ mod view;
 
 pub use draw::Draw;
 pub use spans::Spans;
-pub use target::{FORMAT, Image, Target, check_size};
-pub use view::{LINE_WIDTH, Palette, Style, View};
+pub use target::{FORMAT, Target, check_size};
+
+// What both renderers share, where they have always been named.
+pub use crate::render::{
+    DENSE, Image, LINE_WIDTH, MARGIN, Method, Palette, Picture, Style, TOLERANCE_PX, View,
+    sampling_for, view_of,
+};
 
 use super::Gpu;
 use crate::curves::Curves;
 use crate::error::{Error, Result};
-use crate::sampling::{Derivatives, Layout, Sampling};
+use crate::sampling::{Derivatives, Layout};
 use tiles::Tiles;
 use triangles::Triangles;
-
-/// The margin [`render`] leaves around the batch's bounding box, on each side, as a
-/// fraction of the picture's size.
-pub const MARGIN: f64 = 0.05;
-
-/// The polyline's largest distance from the curve, in pixels, when [`render`] chooses the
-/// sampling.
-pub const TOLERANCE_PX: f64 = 0.25;
-
-/// How [`Renderer::draw`] rasterises.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Method {
-    /// [`Method::Tiles`] where the strokes cover the picture [`DENSE`] times over or more
-    /// ([`Spans::cover`]), else [`Method::Triangles`].
-    #[default]
-    Auto,
-    /// Two triangles per polyline segment, blended back to front by the GPU's rasteriser:
-    /// the cost grows with the pixels the strokes cover, each time they cover them.
-    Triangles,
-    /// A compute rasteriser: the segments binned into tiles in order, each pixel
-    /// composited front to back until it is opaque, so that strokes hidden behind others
-    /// cost (almost) nothing.
-    Tiles,
-}
-
-/// How many times over the strokes must cover the picture for [`Method::Auto`] to draw
-/// with tiles (measured on lavapipe with `hermite bench --render`).
-pub const DENSE: f64 = 40.0;
 
 /// How a [`Renderer`] draws: [`RendererOptions::DEFAULT`], changed by the `with_*`
 /// methods; [`Renderer::new`] refuses what its device cannot draw.
@@ -150,95 +128,6 @@ impl Renderer {
             self.triangles.draw(encoder, draw)
         }
     }
-}
-
-/// What [`render`] draws: [`Picture::DEFAULT`], changed by the `with_*` methods, which
-/// refuse what cannot be drawn on any device.
-#[derive(Debug, Clone, PartialEq)]
-#[non_exhaustive]
-pub struct Picture {
-    size: [u32; 2],
-    style: Style,
-    /// `None` samples within [`TOLERANCE_PX`] of the curve, in pixels.
-    sampling: Option<Sampling>,
-    method: Method,
-}
-
-impl Default for Picture {
-    fn default() -> Self {
-        Picture::DEFAULT
-    }
-}
-
-impl Picture {
-    /// 1024 × 1024 pixels, [`Style::DEFAULT`], samples within [`TOLERANCE_PX`],
-    /// [`Method::Auto`].
-    pub const DEFAULT: Picture = Picture {
-        size: [1024, 1024],
-        style: Style::DEFAULT,
-        sampling: None,
-        method: Method::Auto,
-    };
-
-    /// This picture at `size` pixels, refusing a side of 0 (a device refuses sides past
-    /// its `max_texture_dimension_2d` when drawing).
-    pub fn with_size(self, size: [u32; 2]) -> Result<Self> {
-        if size.contains(&0) {
-            return Err(Error::Invalid(format!(
-                "picture size {}x{}: each side must be at least 1 pixel",
-                size[0], size[1]
-            )));
-        }
-        Ok(Picture { size, ..self })
-    }
-
-    /// This picture with `style`.
-    pub fn with_style(self, style: Style) -> Self {
-        Picture { style, ..self }
-    }
-
-    /// This picture sampled by `sampling` rather than within [`TOLERANCE_PX`], refusing a
-    /// sampling that gives no samples.
-    pub fn with_sampling(self, sampling: Sampling) -> Result<Self> {
-        sampling.validate()?;
-        Ok(Picture {
-            sampling: Some(sampling),
-            ..self
-        })
-    }
-
-    /// This picture drawn by `method`.
-    pub fn with_method(self, method: Method) -> Self {
-        Picture { method, ..self }
-    }
-
-    /// Width and height in pixels.
-    pub fn size(&self) -> [u32; 2] {
-        self.size
-    }
-
-    /// How the strokes look.
-    pub fn style(&self) -> &Style {
-        &self.style
-    }
-
-    /// The sampling asked for; `None` samples within [`TOLERANCE_PX`] of the curve.
-    pub fn sampling(&self) -> Option<&Sampling> {
-        self.sampling.as_ref()
-    }
-}
-
-/// The view [`render`] uses for `curves` at `size`: their exact bounding box
-/// ([`Curves::bounds_xy`]) fitted with [`MARGIN`] on each side.
-pub fn view_of(curves: &Curves, size: [u32; 2]) -> View {
-    let (lo, hi) = curves.bounds_xy();
-    View::fit(lo, hi, size, MARGIN)
-}
-
-/// The sampling [`render`] uses by default: within [`TOLERANCE_PX`] of the curve at
-/// `view`'s scale.
-pub fn sampling_for(view: &View) -> Sampling {
-    Sampling::Tolerance(TOLERANCE_PX / view.scale)
 }
 
 /// Draws `curves` as [`Picture`] says, on a white background: evaluated on the device

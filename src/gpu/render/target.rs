@@ -2,6 +2,7 @@
 
 use crate::error::{Error, Result};
 use crate::gpu::Gpu;
+use crate::render::Image;
 
 /// The texture format [`render`](super::render()) draws into and [`Target`] makes.
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
@@ -104,15 +105,4 @@ pub fn check_size(size: [u32; 2], limits: &wgpu::Limits) -> Result<()> {
         )));
     }
     Ok(())
-}
-
-/// A picture read back: RGBA8, straight alpha, rows top to bottom.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Image {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// `width * height * 4` bytes.
-    pub rgba: Vec<u8>,
 }

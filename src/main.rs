@@ -13,7 +13,11 @@ fn main() -> std::process::ExitCode {
         eprintln!("hermite: interrupted; no output written");
         std::process::exit(130);
     });
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    // Without RUST_LOG: warnings, but not the Vulkan loader's "Found no drivers!" (three
+    // lines wgpu logs as errors) on a machine with no driver, where the command says in one
+    // line what it does instead.
+    let filter = "warn,wgpu_hal::vulkan::instance=off";
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(filter)).init();
     cli::run(cli::Cli::parse())
 }
 

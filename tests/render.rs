@@ -1,8 +1,10 @@
-//! `hermite render` and `gpu::render`: the GPU's picture against an independent one —
-//! tiny-skia stroking the splines' exact Bézier segments at the same size, width and
-//! colours — for the five-point example, closed periodic curves, near-degenerate and very small
-//! curves, 1-D graphs and thick lines; no golden file made by the code under test. And
-//! the command's errors: one line, exit 2, no output file.
+//! `hermite render`, `gpu::render` and `render::cpu`: the GPU's and the CPU renderer's
+//! pictures against an independent one — tiny-skia stroking the splines' exact Bézier
+//! segments at the same size, width and colours — and against each other, for the
+//! five-point example, closed periodic curves, near-degenerate and very small curves, 1-D
+//! graphs and thick lines; no golden file made by the code under test. And the command's
+//! errors: one line, exit 2, no output file, on either backend, and its pictures without
+//! an adapter.
 
 mod common;
 
@@ -12,7 +14,8 @@ use std::path::Path;
 
 use common::random::Rng;
 use hermite::gpu::Gpu;
-use hermite::gpu::render::{self, Image, Method, Picture, Style};
+use hermite::gpu::render::{self, Image, Method, Palette, Picture, Style};
+use hermite::render::cpu;
 use hermite::{Batch, Curves, End, Knots, Sampling};
 
 /// A pixel differs when a channel differs by more than this (of 255): a quarter of full
@@ -51,20 +54,72 @@ fn difference(gpu: &Image, reference: &tiny_skia::Pixmap) -> (usize, usize) {
     (bad, stroked)
 }
 
-/// Draws `curves` on the GPU as `picture` says, by triangles and by tiles, and with
-/// tiny-skia, and compares each GPU picture with tiny-skia's.
-fn compare(gpu: &Gpu, curves: &Curves, picture: &Picture, what: &str) {
+/// The CPU renderer's picture against the GPU's tiles', whose arithmetic it shares: at
+/// most [`SHARED_MOST`] of the stroked pixels may differ by more than [`SHARED`] levels in a
+/// channel (the f32 placement on the device and the CPU's f64 one, which round a few
+/// samples differently, and the device's fused multiply-adds).
+const SHARED: u8 = 2;
+const SHARED_MOST: f64 = 0.005;
+
+/// Pixels that differ by more than `threshold` in a channel, and pixels stroked in either.
+fn differ(a: &Image, b: &Image, threshold: u8) -> (usize, usize) {
+    assert_eq!((a.width, a.height), (b.width, b.height));
+    let ink = |p: &[u8]| p[..3].iter().any(|&c| c < 250);
+    let (mut bad, mut stroked) = (0, 0);
+    for (p, q) in a.rgba.chunks_exact(4).zip(b.rgba.chunks_exact(4)) {
+        stroked += usize::from(ink(p) || ink(q));
+        bad += usize::from(p.iter().zip(q).any(|(x, y)| x.abs_diff(*y) > threshold));
+    }
+    (bad, stroked)
+}
+
+/// Draws `curves` as `picture` says on the CPU, and on the GPU (where there is one) by
+/// triangles and by tiles, and with tiny-skia: each picture against tiny-skia's, and the
+/// CPU's against each GPU one (against tiles by the shared arithmetic's measure, against
+/// triangles, blended in 8 bits stroke after stroke, by tiny-skia's).
+fn compare(gpu: Option<&Gpu>, curves: &Curves, picture: &Picture, what: &str) {
+    let mine = cpu::render(curves, picture).unwrap_or_else(|e| panic!("{what}, CPU: {e}"));
+    against_skia(&mine, curves, picture, &format!("{what}, CPU"));
+    let Some(gpu) = gpu else { return };
     for method in [Method::Triangles, Method::Tiles] {
         let picture = picture.clone().with_method(method);
-        compare_one(gpu, curves, &picture, &format!("{what}, {method:?}"));
+        let what = format!("{what}, {method:?}");
+        let image = compare_one(gpu, curves, &picture, &what);
+        cpu_against_gpu(&mine, &image, method == Method::Tiles, &what);
     }
 }
 
-fn compare_one(gpu: &Gpu, curves: &Curves, picture: &Picture, what: &str) {
+/// The CPU's picture `mine` against the GPU's `image`, drawn by `method`.
+/// `shared`: by the tiles' shared arithmetic's measure; else by tiny-skia's (triangles, and
+/// tiles in chunks that cut splines, which composite a spline twice at the cut).
+fn cpu_against_gpu(mine: &Image, image: &Image, shared: bool, what: &str) {
+    let (threshold, most) = if shared {
+        (SHARED, SHARED_MOST)
+    } else {
+        (THRESHOLD, MOST)
+    };
+    let (bad, stroked) = differ(mine, image, threshold);
+    eprintln!(
+        "{what}: CPU against GPU, {bad} of {stroked} stroked pixels differ by more than {threshold}"
+    );
+    assert!(stroked > 0, "{what}: nothing drawn");
+    assert!(
+        (bad as f64) < most * stroked as f64,
+        "{what}: the CPU's and the GPU's pictures: {bad} of {stroked} stroked pixels differ by more than {threshold}"
+    );
+}
+
+/// The GPU's picture against tiny-skia's: the picture.
+fn compare_one(gpu: &Gpu, curves: &Curves, picture: &Picture, what: &str) -> Image {
     let image = render::render(gpu, curves, picture).unwrap_or_else(|e| panic!("{what}: {e}"));
+    against_skia(&image, curves, picture, what);
+    image
+}
+
+fn against_skia(image: &Image, curves: &Curves, picture: &Picture, what: &str) {
     let view = render::view_of(curves, picture.size());
     let reference = skia::draw(curves, &view, picture.style(), 1);
-    let (bad, stroked) = difference(&image, &reference);
+    let (bad, stroked) = difference(image, &reference);
     let ink = |d: &[u8]| d.iter().map(|&v| 255.0 - f64::from(v)).sum::<f64>();
     let ratio = ink(&image.rgba) / ink(reference.data());
     eprintln!("{what}: {bad} of {stroked} stroked pixels differ; ink ratio {ratio:.4}");
@@ -184,32 +239,40 @@ fn graphs() -> Curves {
 
 #[test]
 fn the_five_point_example_matches_tiny_skia() {
-    let Some(gpu) = common::gpu() else { return };
+    let gpu = common::gpu();
+    let gpu = gpu.as_ref();
     let picture = Picture::DEFAULT.with_size([400, 300]).unwrap();
-    compare(&gpu, &seed(), &picture, "seed, quarter-pixel tolerance");
+    compare(gpu, &seed(), &picture, "seed, quarter-pixel tolerance");
     let per_segment = picture.with_sampling(Sampling::per_segment(64)).unwrap();
-    compare(&gpu, &seed(), &per_segment, "seed, 64 samples per segment");
+    compare(gpu, &seed(), &per_segment, "seed, 64 samples per segment");
 }
 
 #[test]
 fn closed_small_degenerate_and_thick_curves_match_tiny_skia() {
-    let Some(gpu) = common::gpu() else { return };
+    let gpu = common::gpu();
+    let gpu = gpu.as_ref();
     let picture = Picture::DEFAULT.with_size([360, 400]).unwrap();
-    compare(&gpu, &periodic(), &picture, "periodic");
-    compare(&gpu, &degenerate(), &picture, "near-degenerate and small");
+    compare(gpu, &periodic(), &picture, "periodic");
+    compare(gpu, &degenerate(), &picture, "near-degenerate and small");
     let thick = picture
         .clone()
         .with_style(Style::DEFAULT.with_line_width(7.0).unwrap());
-    compare(&gpu, &periodic(), &thick, "periodic, 7 px");
-    let thin = picture.with_style(Style::DEFAULT.with_line_width(0.7).unwrap());
-    compare(&gpu, &periodic(), &thin, "periodic, 0.7 px");
+    compare(gpu, &periodic(), &thick, "periodic, 7 px");
+    let thin = picture
+        .clone()
+        .with_style(Style::DEFAULT.with_line_width(0.7).unwrap());
+    compare(gpu, &periodic(), &thin, "periodic, 0.7 px");
+    let solid = Palette::Solid([0.1, 0.3, 0.8, 0.6]);
+    let translucent = picture.with_style(Style::DEFAULT.with_palette(solid));
+    compare(gpu, &degenerate(), &translucent, "one translucent colour");
 }
 
 #[test]
 fn graphs_of_one_dimensional_splines_match_tiny_skia() {
-    let Some(gpu) = common::gpu() else { return };
+    let gpu = common::gpu();
+    let gpu = gpu.as_ref();
     let picture = Picture::DEFAULT.with_size([500, 320]).unwrap();
-    compare(&gpu, &graphs(), &picture, "1-D graphs");
+    compare(gpu, &graphs(), &picture, "1-D graphs");
 }
 
 /// A dense batch (about 30 strokes over each pixel) by tiles, with every binding capped
@@ -218,32 +281,46 @@ fn graphs_of_one_dimensional_splines_match_tiny_skia() {
 /// tiny-skia's.
 #[test]
 fn tiles_in_chunks_bands_and_slices_match_one_pass_and_tiny_skia() {
-    let Some(gpu) = common::gpu() else { return };
+    let gpu = common::gpu();
     let curves = hermite::solve(common::random::uniform(2, 800, 16, 7));
     let picture = Picture::DEFAULT
         .with_size([400, 400])
         .and_then(|p| p.with_sampling(Sampling::per_segment(16)))
         .unwrap()
         .with_method(Method::Tiles);
-    let whole = render::render(&gpu, &curves, &picture).unwrap();
-    let parts = render::render(&common::capped(&gpu, Some(1 << 20)), &curves, &picture).unwrap();
-    let differ = whole
-        .rgba
-        .chunks_exact(4)
-        .zip(parts.rgba.chunks_exact(4))
-        .filter(|(a, b)| a.iter().zip(*b).any(|(x, y)| x.abs_diff(*y) > THRESHOLD))
-        .count();
-    // Only where a spline is cut between chunks or slices is it composited twice.
-    assert!(
-        differ * 1000 < whole.rgba.len() / 4,
-        "{differ} pixels differ"
-    );
+    let mine = cpu::render(&curves, &picture).unwrap();
+    // The CPU renderer in chunks of about 1000 pieces and bands of one row of tiles: the
+    // same bytes (its chunks end at splines).
+    let samples = hermite::cpu::evaluate(
+        &curves,
+        &Sampling::per_segment(16),
+        hermite::Derivatives::None,
+    )
+    .unwrap();
+    let view = render::view_of(&curves, [400, 400]);
+    let style = Style::DEFAULT;
+    let cut = cpu::draw_in_parts(&curves, samples, &view, &style, 1000, 1).unwrap();
+    assert!(cut == mine, "the CPU's picture in chunks and bands differs");
     // The same picture sampled within a quarter pixel, as tiny-skia's is drawn.
     let skia = Picture::DEFAULT
         .with_size([400, 400])
         .unwrap()
         .with_method(Method::Tiles);
-    compare_one(&gpu, &curves, &skia, "800 splines");
+    let placed = cpu::render(&curves, &skia).unwrap();
+    against_skia(&placed, &curves, &skia, "800 splines, CPU");
+    let Some(gpu) = gpu else { return };
+    let whole = render::render(&gpu, &curves, &picture).unwrap();
+    let parts = render::render(&common::capped(&gpu, Some(1 << 20)), &curves, &picture).unwrap();
+    let (differ, _) = differ(&whole, &parts, THRESHOLD);
+    // Only where a spline is cut between chunks or slices is it composited twice.
+    assert!(
+        differ * 1000 < whole.rgba.len() / 4,
+        "{differ} pixels differ"
+    );
+    cpu_against_gpu(&mine, &whole, true, "800 splines, tiles in one pass");
+    cpu_against_gpu(&mine, &parts, false, "800 splines, tiles in parts");
+    let image = compare_one(&gpu, &curves, &skia, "800 splines");
+    cpu_against_gpu(&placed, &image, true, "800 splines within 1/4 px");
     let gpu = common::capped(&gpu, Some(1 << 20));
     compare_one(&gpu, &curves, &skia, "800 splines, 1 MiB bindings");
 }
@@ -255,7 +332,7 @@ fn tiles_in_chunks_bands_and_slices_match_one_pass_and_tiny_skia() {
 /// that the polyline is the curve, drawn 24 px wide.
 #[test]
 fn long_pieces_are_binned_again_and_match_tiny_skia() {
-    let Some(gpu) = common::gpu() else { return };
+    let gpu = common::gpu();
     let mut rng = Rng::new(11);
     let mut batch = Batch::new(2).unwrap();
     for _ in 0..6000 {
@@ -267,11 +344,14 @@ fn long_pieces_are_binned_again_and_match_tiny_skia() {
         .unwrap()
         .with_style(Style::DEFAULT.with_line_width(24.0).unwrap());
     let curves = hermite::solve(batch);
-    compare(&gpu, &curves, &picture, "6 000 long lines");
-    // Bindings of 512 KiB: 32 bands of rows.
-    let gpu = common::capped(&gpu, Some(512 << 10));
+    compare(gpu.as_ref(), &curves, &picture, "6 000 long lines");
     let tiles = picture.with_method(Method::Tiles);
-    compare_one(&gpu, &curves, &tiles, "6 000 long lines, 512 KiB bindings");
+    // Bindings of 512 KiB: 32 bands of rows.
+    let banded = gpu.as_ref().map(|gpu| {
+        let gpu = common::capped(gpu, Some(512 << 10));
+        compare_one(&gpu, &curves, &tiles, "6 000 long lines, 512 KiB bindings");
+        gpu
+    });
     // Lines 64 px wide in 1 MiB bindings: a chunk's lists overflow one binding and the
     // chunk is halved until they fit. (Three points on a line, equally spaced: a straight
     // spline of two segments.)
@@ -284,24 +364,26 @@ fn long_pieces_are_binned_again_and_match_tiny_skia() {
         let points = [a[0], a[1], 0.0, 0.5 * (a[1] + b[1]), b[0], b[1]];
         batch.push(&points, End::Natural, &Knots::Uniform).unwrap();
     }
-    let gpu = common::capped(&gpu, Some(1 << 20));
     let wide = tiles
         .with_size([256, 256])
         .unwrap()
         .with_style(Style::DEFAULT.with_line_width(64.0).unwrap());
-    compare_one(
-        &gpu,
-        &hermite::solve(batch),
-        &wide,
-        "30 000 lines 64 px wide, 1 MiB bindings",
-    );
+    let curves = hermite::solve(batch);
+    let mine = cpu::render(&curves, &wide).unwrap();
+    against_skia(&mine, &curves, &wide, "30 000 lines 64 px wide, CPU");
+    let Some(gpu) = banded else { return };
+    let gpu = common::capped(&gpu, Some(1 << 20));
+    let what = "30 000 lines 64 px wide, 1 MiB bindings";
+    let image = compare_one(&gpu, &curves, &wide, what);
+    cpu_against_gpu(&mine, &image, false, what);
 }
 
 /// Many splines in one draw: no segment joins the end of one spline to the start of the
 /// next (those would cross the picture), whatever the dimension's stride.
 #[test]
 fn no_segment_joins_two_splines() {
-    let Some(gpu) = common::gpu() else { return };
+    let gpu = common::gpu();
+    let gpu = gpu.as_ref();
     for dim in [2, 3, 4] {
         let mut rng = Rng::new(dim as u64);
         let mut batch = Batch::new(dim).unwrap();
@@ -322,7 +404,7 @@ fn no_segment_joins_two_splines() {
             .and_then(|p| p.with_sampling(Sampling::per_segment(8)))
             .unwrap();
         compare(
-            &gpu,
+            gpu,
             &hermite::solve(batch),
             &picture,
             &format!("200 splines, dim {dim}"),
@@ -401,6 +483,68 @@ fn the_command_writes_the_picture() {
     assert_eq!(left.len(), 2, "only the input and the picture: {left:?}");
 }
 
+/// No adapter: the Vulkan loader pointed at no driver.
+const NO_ADAPTER: &[(&str, &str)] = &[("VK_ICD_FILENAMES", "/nonexistent")];
+
+/// With no adapter, `render` says once that it draws on the CPU and writes the picture
+/// tiny-skia draws, the same bytes as `--backend cpu` where there is one; `demo` writes
+/// its picture.
+#[test]
+fn without_an_adapter_the_command_draws_on_the_cpu() {
+    let dir = common::temp_dir();
+    std::fs::write(dir.path().join("in.json"), SEED).unwrap();
+    let args = ["render", "in.json", "-o", "out.png", "--size", "320x200"];
+    let o = hermite(dir.path(), &args, NO_ADAPTER);
+    common::assert_success(&o, "render without an adapter");
+    let lines = common::stderr_lines(&o);
+    assert_eq!(lines.len(), 2, "a notice and the summary: {lines:?}");
+    assert!(
+        lines[0].contains("no GPU adapter") && lines[0].contains("drawing on the CPU"),
+        "{lines:?}"
+    );
+    assert!(lines[1].contains("on the CPU"), "{lines:?}");
+    let (width, height, rgba) = read_png(&dir.path().join("out.png"));
+    assert_eq!((width, height), (320, 200));
+    let image = Image {
+        width,
+        height,
+        rgba,
+    };
+    let picture = Picture::DEFAULT.with_size([320, 200]).unwrap();
+    against_skia(&image, &seed(), &picture, "render without an adapter");
+    // Asked for, with whatever adapter there is: the same picture, and no notice.
+    let cpu = [
+        "render",
+        "in.json",
+        "-o",
+        "cpu.png",
+        "--size",
+        "320x200",
+        "--backend",
+        "cpu",
+    ];
+    let o = hermite(dir.path(), &cpu, &[]);
+    common::assert_success(&o, "render --backend cpu");
+    assert_eq!(common::stderr_lines(&o).len(), 1, "the summary only");
+    assert!(read_png(&dir.path().join("cpu.png")).2 == image.rgba);
+    // The demo's picture, in the temporary folder it is given.
+    let o = hermite(
+        dir.path(),
+        &["demo"],
+        &[NO_ADAPTER, &[("TMPDIR", ".")]].concat(),
+    );
+    common::assert_success(&o, "demo without an adapter");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("3. The picture"), "{stdout}");
+    let (width, height, rgba) = read_png(&dir.path().join("hermite-demo.png"));
+    assert_eq!((width, height), (1024, 768));
+    let ink = rgba
+        .chunks_exact(4)
+        .filter(|p| p[..3].iter().any(|&c| c < 250))
+        .count();
+    assert!(ink > 5000, "the demo's picture has {ink} stroked pixels");
+}
+
 /// A bad use: extra arguments, environment, what the error says.
 type Case = (
     Vec<&'static str>,
@@ -425,20 +569,55 @@ fn bad_uses_are_one_line_errors_that_write_nothing() {
         (vec!["--samples", "0"], vec![], "samples"),
         (vec!["--tolerance", "-1"], vec![], "tolerance"),
         (
+            vec!["--size", "100000x100"],
             vec![],
+            "picture size 100000x100",
+        ),
+        (
+            vec!["--size", "100x100000"],
+            vec![],
+            "picture size 100x100000",
+        ),
+        (
+            vec!["--backend", "gpu"],
             vec![("WGPU_ADAPTER_NAME", "no-such-adapter")],
             "mesa-vulkan-drivers",
         ),
+        (
+            vec!["--backend", "gpu"],
+            NO_ADAPTER.to_vec(),
+            "mesa-vulkan-drivers",
+        ),
     ];
-    if gpu {
-        cases.push((vec!["--size", "100000x100"], vec![], "16384"));
+    // Each on the CPU too, asked for and for want of an adapter, but those asking for one.
+    let on_cpu: Vec<Case> = cases
+        .iter()
+        .filter(|(args, _, _)| !args.contains(&"gpu"))
+        .flat_map(|(args, envs, expect)| {
+            let mut cpu = args.clone();
+            cpu.extend(["--backend", "cpu"]);
+            [
+                (cpu, envs.clone(), *expect),
+                (args.clone(), NO_ADAPTER.to_vec(), *expect),
+            ]
+        })
+        .collect();
+    if !gpu {
+        // Without an adapter the first ones ran on the CPU already.
+        cases.retain(|(args, _, _)| args.contains(&"gpu"));
     }
+    cases.extend(on_cpu);
     for (args, envs, expect) in &cases {
         for out in ["new.png", "old.png"] {
             let mut all = vec!["render", "in.json", "-o", out];
             all.extend(args);
             let o = hermite(dir.path(), &all, envs);
-            let lines = common::stderr_lines(&o);
+            let mut lines = common::stderr_lines(&o);
+            // Without an adapter, the notice that the CPU draws comes first where the
+            // options were taken before the backend was chosen.
+            if envs == NO_ADAPTER && lines.len() == 2 && lines[0].contains("drawing on the CPU") {
+                lines.remove(0);
+            }
             assert_eq!(o.status.code(), Some(2), "{all:?}: {lines:?}");
             assert_eq!(lines.len(), 1, "{all:?}: {lines:?}");
             assert!(

@@ -45,8 +45,9 @@ enum Command {
     /// Compare the GPU with the f64 CPU reference on a random batch, sampled per segment and
     /// at random parameters inside and outside the knots; exit 1 on mismatch.
     Check(check::Options),
-    /// Draw the splines of INPUT on the GPU into a PNG: a colour per spline, anti-aliased
-    /// strokes, the batch's bounding box fitted with a 5 % margin.
+    /// Draw the splines of INPUT into a PNG, on the GPU (or the CPU where there is none): a
+    /// colour per spline, anti-aliased strokes, the batch's bounding box fitted with a 5 %
+    /// margin.
     Render(render::Options),
     /// Measure solve, upload, kernel, readback and end-to-end against this machine's ceilings.
     Bench(bench::Options),
@@ -461,33 +462,35 @@ fn demo() -> Result<ExitCode> {
         c.max_rel,
         c.failures
     );
-    if let Backend::Gpu(gpu) = &backend {
-        let path = std::env::temp_dir().join("hermite-demo.png");
-        let shown = 30;
-        let t = Instant::now();
-        let mut batch = five_points()?;
-        let generated = random::uniform(2, shown, points, 7);
-        for s in 0..shown {
-            // The generated splines, in [-1, 1]², moved and scaled under the example.
-            let p: Vec<f64> = generated.points(s).iter().map(|v| 4.0 + 3.0 * v).collect();
-            batch.push(&p, End::Natural, &Knots::Uniform)?;
-        }
-        let curves = hermite::solve(batch);
-        let picture = hermite::gpu::render::Picture::DEFAULT.with_size([1024, 768])?;
-        let image = hermite::gpu::render::render(gpu, &curves, &picture)?;
-        hermite::io::png::write(&path, image.width, image.height, &image.rgba)?;
-        println!(
-            "3. The picture: the five-point example and {shown} generated splines drawn on the GPU \
-             (samples within a quarter pixel, left on the device) in {:.1} ms -> {}",
-            t.elapsed().as_secs_f64() * 1e3,
-            path.display()
-        );
-    } else {
-        // The picture is drawn by the GPU renderer; say why there is none rather than nothing.
-        println!(
-            "3. No picture: drawing it needs a GPU adapter (`hermite info` lists them), and none opened"
-        );
+    let path = std::env::temp_dir().join("hermite-demo.png");
+    let shown = 30;
+    let t = Instant::now();
+    let mut batch = five_points()?;
+    let generated = random::uniform(2, shown, points, 7);
+    for s in 0..shown {
+        // The generated splines, in [-1, 1]², moved and scaled under the example.
+        let p: Vec<f64> = generated.points(s).iter().map(|v| 4.0 + 3.0 * v).collect();
+        batch.push(&p, End::Natural, &Knots::Uniform)?;
     }
+    let curves = hermite::solve(batch);
+    let picture = hermite::render::Picture::DEFAULT.with_size([1024, 768])?;
+    let (image, on) = match &backend {
+        Backend::Gpu(gpu) => (
+            hermite::gpu::render::render(gpu, &curves, &picture)?,
+            "on the GPU (samples within a quarter pixel, left on the device)",
+        ),
+        Backend::Cpu => (
+            hermite::render::cpu::render(&curves, &picture)?,
+            "on the CPU (samples within a quarter pixel, the GPU's tiles drawn by their CPU twin)",
+        ),
+    };
+    hermite::io::png::write(&path, image.width, image.height, &image.rgba)?;
+    println!(
+        "3. The picture: the five-point example and {shown} generated splines drawn {on} in \
+         {:.1} ms -> {}",
+        t.elapsed().as_secs_f64() * 1e3,
+        path.display()
+    );
     Ok(if c.passed() {
         ExitCode::SUCCESS
     } else {

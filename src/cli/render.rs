@@ -1,5 +1,6 @@
 //! `hermite render INPUT -o OUT.png`: the splines drawn on the GPU from samples that stay
-//! on the device, read back once and written as an RGBA8 PNG (DESIGN.md §3, Render).
+//! on the device, read back once, or by the CPU renderer where no adapter opens (or
+//! `--backend cpu`), and written as an RGBA8 PNG (DESIGN.md §3, Render).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -33,6 +34,21 @@ pub struct Options {
     /// triangles (auto); or either.
     #[arg(long, value_enum, default_value = "auto")]
     raster: Raster,
+    /// Where to draw: auto takes a GPU adapter (software ones included) and draws on the
+    /// CPU when none opens.
+    #[arg(long, value_enum, default_value = "auto")]
+    backend: Backend,
+}
+
+/// `--backend` of `render`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Backend {
+    /// A GPU adapter, software ones included, else the CPU renderer (with a notice).
+    Auto,
+    /// A GPU adapter; an error when there is none.
+    Gpu,
+    /// The CPU renderer, the tile rasteriser's twin.
+    Cpu,
 }
 
 /// `--raster`: [`render::Method`].
@@ -69,12 +85,13 @@ pub fn parse_size(text: &str) -> std::result::Result<[u32; 2], String> {
     Ok([side(w)?, side(h)?])
 }
 
-/// The GPU, or an error saying that render needs one and how to get a software one.
+/// The GPU, or an error saying that drawing on the GPU needs one and how to get a software
+/// one.
 pub fn open_gpu() -> Result<hermite::gpu::Gpu> {
     super::open_gpu().map_err(|e| match e {
         Error::NoAdapter(why) => Error::Invalid(format!(
-            "render draws on the GPU and no GPU adapter was found{why}; install a Vulkan \
-             driver (for a software one: apt-get install mesa-vulkan-drivers)"
+            "--backend gpu draws on the GPU and no GPU adapter was found{why}; install a \
+             Vulkan driver (for a software one: apt-get install mesa-vulkan-drivers)"
         )),
         e => e,
     })
@@ -103,10 +120,35 @@ pub fn run(o: &Options) -> Result<ExitCode> {
     let batch = hermite::io::read_input(&o.input, &Default::default())?;
     step.set_message(format!("solving {} splines", batch.len()));
     let curves = hermite::solve(batch);
-    step.set_message("opening the GPU");
-    let gpu = open_gpu()?;
+    let gpu = match o.backend {
+        Backend::Cpu => None,
+        Backend::Gpu => {
+            step.set_message("opening the GPU");
+            Some(open_gpu()?)
+        }
+        Backend::Auto => {
+            step.set_message("opening the GPU");
+            match super::open_gpu() {
+                Ok(gpu) => Some(gpu),
+                Err(e @ (Error::NoAdapter(_) | Error::Gpu { .. })) => {
+                    let why = match e {
+                        Error::NoAdapter(why) => format!("no GPU adapter{why}"),
+                        e => format!("no GPU ({e})"),
+                    };
+                    step.suspend(|| {
+                        eprintln!(
+                            "hermite: {why}; drawing on the CPU (--backend gpu makes this an error)"
+                        )
+                    });
+                    None
+                }
+                Err(e) => return Err(e),
+            }
+        }
+    };
     let most = hermite::gpu::CPU_ADAPTER_MAX_SAMPLES;
-    if let Some(&Sampling::PerSegment(per)) = picture.sampling()
+    if let Some(gpu) = &gpu
+        && let Some(&Sampling::PerSegment(per)) = picture.sampling()
         && per > most
         && gpu.info().device_type == wgpu::DeviceType::Cpu
     {
@@ -117,8 +159,20 @@ pub fn run(o: &Options) -> Result<ExitCode> {
             gpu.info().name
         )));
     }
-    step.set_message(format!("drawing {} splines on the GPU", curves.len()));
-    let image = render::render(&gpu, &curves, &picture)?;
+    let (image, on) = match &gpu {
+        Some(gpu) => {
+            step.set_message(format!("drawing {} splines on the GPU", curves.len()));
+            (render::render(gpu, &curves, &picture)?, gpu.describe())
+        }
+        None => {
+            step.set_message(format!("drawing {} splines on the CPU", curves.len()));
+            let image = hermite::render::cpu::render(&curves, &picture)?;
+            (
+                image,
+                format!("the CPU ({} threads)", rayon::current_num_threads()),
+            )
+        }
+    };
     step.set_message(format!("writing {}", o.output.display()));
     hermite::io::png::write_into(file, image.width, image.height, &image.rgba)?;
     drop(step);
@@ -130,7 +184,7 @@ pub fn run(o: &Options) -> Result<ExitCode> {
         curves.len(),
         image.width,
         image.height,
-        gpu.describe(),
+        on,
         started.elapsed().as_secs_f64(),
         o.output.display()
     );

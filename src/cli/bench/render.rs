@@ -16,7 +16,9 @@ use super::options::Options;
 /// read back), (1) a frame from device-resident samples (evaluate per segment into a
 /// [`hermite::gpu::Resident`], draw, read back), (2) the path a renderer takes without this
 /// crate (evaluate on the CPU, upload a vertex buffer, draw, read back), (3) tiny-skia
-/// stroking the exact Béziers on the CPU with rayon (one pixmap per thread, composited).
+/// stroking the exact Béziers on the CPU with rayon (one pixmap per thread, composited),
+/// (7) the CPU renderer end to end (solve, samples within a quarter pixel evaluated on the
+/// CPU, drawn by the tile rasteriser's twin on all cores).
 pub(super) fn render(o: &Options) -> Result<ExitCode> {
     use hermite::gpu::render::{
         self as draw, Canvas, FORMAT, Method, Picture, Renderer, RendererOptions, Style,
@@ -63,7 +65,7 @@ pub(super) fn render(o: &Options) -> Result<ExitCode> {
     });
     let mut host = vec![0f32; layout.floats()];
     store_loop(&mut host);
-    let mut ink = [0u64; 5];
+    let mut ink = [0u64; 6];
     let mut count = |i: usize, rgba: &[u8]| {
         ink[i] = rgba.iter().map(|&v| u64::from(255 - v)).sum();
     };
@@ -111,10 +113,15 @@ pub(super) fn render(o: &Options) -> Result<ExitCode> {
                     .poll(wgpu::PollType::wait_indefinitely())
                     .map_err(|e| Error::gpu_from("waiting for the upload", e))?;
             }
-            _ => {
+            6 => {
                 gpu.evaluate_resident_into(&curves, &held)?;
                 let image = canvas.draw(&gpu, &other_renderer, &held.points, &view, &style)?;
                 count(4, &image.rgba);
+            }
+            _ => {
+                let c = hermite::solve(batch.clone());
+                let image = hermite::render::cpu::render(&c, &picture)?;
+                count(5, &image.rgba);
             }
         }
         Ok(t.elapsed())
@@ -127,8 +134,10 @@ pub(super) fn render(o: &Options) -> Result<ExitCode> {
         resident_samples,
         uploaded_samples,
         resident_other,
+        cpu_render,
     ] = &times;
     let ratio = |a: &[Duration], b: &[Duration]| Ratio::of(a, b);
+    let (skia_vs_cpu, command_vs_cpu) = (ratio(skia, cpu_render), ratio(cpu_render, command));
     let (vs_upload, vs_skia, command_vs_skia, samples_vs_upload) = (
         ratio(uploaded, resident),
         ratio(skia, resident),
@@ -136,7 +145,7 @@ pub(super) fn render(o: &Options) -> Result<ExitCode> {
         ratio(uploaded_samples, resident_samples),
     );
     let ms = |t: &[Duration]| middle(t).as_secs_f64();
-    let f = serde_json::json!({
+    let mut f = serde_json::json!({
         "render": true, "hermite_version": VERSION, "host": Host::here(),
         "device": gpu.describe(), "adapter": Adapter::of(gpu.info()),
         "splines": o.splines, "points": o.points, "dim": o.dim,
@@ -164,6 +173,18 @@ pub(super) fn render(o: &Options) -> Result<ExitCode> {
         "other_raster_over_resident": ratio(resident_other, resident).median,
         "other_raster_over_resident_spread": ratio(resident_other, resident).spread,
     });
+    // The CPU renderer's row (a second object: one macro call this long passes its
+    // recursion limit).
+    let cpu = serde_json::json!({
+        "cpu_render_end_to_end_s": ms(cpu_render), "cpu_threads": threads,
+        "tiny_skia_over_cpu_render": skia_vs_cpu.median,
+        "tiny_skia_over_cpu_render_spread": skia_vs_cpu.spread,
+        "cpu_render_over_render_end_to_end": command_vs_cpu.median,
+        "cpu_render_over_render_end_to_end_spread": command_vs_cpu.spread,
+    });
+    if let (Some(f), serde_json::Value::Object(cpu)) = (f.as_object_mut(), cpu) {
+        f.extend(cpu);
+    }
     if o.json {
         println!("{f}");
         return Ok(ExitCode::SUCCESS);
@@ -218,6 +239,14 @@ pub(super) fn render(o: &Options) -> Result<ExitCode> {
         vs_skia.median,
         command_vs_skia.median,
         100.0 * command_vs_skia.spread
+    );
+    println!(
+        "CPU renderer, {threads} threads     {:9.1} ms  {:5.2}x hermite render end to end (±{:.0} %); tiny-skia takes {:.1}x its time (±{:.0} %)",
+        ms(cpu_render) * 1e3,
+        command_vs_cpu.median,
+        100.0 * command_vs_cpu.spread,
+        skia_vs_cpu.median,
+        100.0 * skia_vs_cpu.spread
     );
     Ok(ExitCode::SUCCESS)
 }

@@ -316,21 +316,6 @@ fn backend_auto_takes_a_hardware_gpu_or_the_cpu() {
     }
 }
 
-/// No adapter: `demo` still runs on the CPU, passes its check, and says in one line why it
-/// draws no picture instead of ending silently. (Needs no GPU.)
-#[test]
-fn demo_without_an_adapter_says_why_there_is_no_picture() {
-    let out = common::hermite(&["demo"], &[("WGPU_ADAPTER_NAME", "no-such-adapter")]);
-    common::assert_success(&out, "demo without an adapter");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let last = stdout.lines().last().unwrap_or_default();
-    assert!(
-        last.starts_with("3. No picture:") && last.contains("GPU adapter"),
-        "the demo's last line says why there is no picture: {stdout}"
-    );
-    assert!(!stdout.contains("3. The picture"), "{stdout}");
-}
-
 /// Drawing a picture past a 1 ns wait bound is a one-line error, not a hang: every wait of
 /// `render`, its picture's readback included, goes through the device's bounded read.
 #[test]

@@ -545,7 +545,7 @@ fn without_an_adapter_the_command_draws_on_the_cpu() {
     assert!(ink > 5000, "the demo's picture has {ink} stroked pixels");
 }
 
-/// A bad use: extra arguments, environment, what the error says.
+/// A bad use: the input and other arguments, environment, what the error says.
 type Case = (
     Vec<&'static str>,
     Vec<(&'static str, &'static str)>,
@@ -559,32 +559,34 @@ fn bad_uses_are_one_line_errors_that_write_nothing() {
     let dir = common::temp_dir();
     std::fs::write(dir.path().join("in.json"), SEED).unwrap();
     std::fs::write(dir.path().join("old.png"), "precious").unwrap();
+    std::fs::write(dir.path().join("empty.json"), r#"{"splines": []}"#).unwrap();
     let gpu = common::gpu().is_some();
     let mut cases: Vec<Case> = vec![
-        (vec!["--size", "0x100"], vec![], "size"),
-        (vec!["--size", "100x0"], vec![], "size"),
-        (vec!["--line-width", "0"], vec![], "line width"),
-        (vec!["--line-width", "-2"], vec![], "line width"),
-        (vec!["--line-width", "NaN"], vec![], "line width"),
-        (vec!["--samples", "0"], vec![], "samples"),
-        (vec!["--tolerance", "-1"], vec![], "tolerance"),
+        (vec!["in.json", "--size", "0x100"], vec![], "size"),
+        (vec!["in.json", "--size", "100x0"], vec![], "size"),
+        (vec!["in.json", "--line-width", "0"], vec![], "line width"),
+        (vec!["in.json", "--line-width", "-2"], vec![], "line width"),
+        (vec!["in.json", "--line-width", "NaN"], vec![], "line width"),
+        (vec!["in.json", "--samples", "0"], vec![], "samples"),
+        (vec!["in.json", "--tolerance", "-1"], vec![], "tolerance"),
         (
-            vec!["--size", "100000x100"],
+            vec!["in.json", "--size", "100000x100"],
             vec![],
             "picture size 100000x100",
         ),
         (
-            vec!["--size", "100x100000"],
+            vec!["in.json", "--size", "100x100000"],
             vec![],
             "picture size 100x100000",
         ),
+        (vec!["empty.json"], vec![], "empty.json: no splines to draw"),
         (
-            vec!["--backend", "gpu"],
+            vec!["in.json", "--backend", "gpu"],
             vec![("WGPU_ADAPTER_NAME", "no-such-adapter")],
             "mesa-vulkan-drivers",
         ),
         (
-            vec!["--backend", "gpu"],
+            vec!["in.json", "--backend", "gpu"],
             NO_ADAPTER.to_vec(),
             "mesa-vulkan-drivers",
         ),
@@ -609,7 +611,7 @@ fn bad_uses_are_one_line_errors_that_write_nothing() {
     cases.extend(on_cpu);
     for (args, envs, expect) in &cases {
         for out in ["new.png", "old.png"] {
-            let mut all = vec!["render", "in.json", "-o", out];
+            let mut all = vec!["render", "-o", out];
             all.extend(args);
             let o = hermite(dir.path(), &all, envs);
             let mut lines = common::stderr_lines(&o);
@@ -652,7 +654,11 @@ fn bad_uses_are_one_line_errors_that_write_nothing() {
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .collect();
     left.sort();
-    assert_eq!(left, ["in.json", "old.png"], "nothing else written");
+    assert_eq!(
+        left,
+        ["empty.json", "in.json", "old.png"],
+        "nothing else written"
+    );
 }
 
 /// Options that cannot work are refused when they are built, each with a one-line error:

@@ -118,6 +118,10 @@ pub fn run(o: &Options) -> Result<ExitCode> {
     // The draw is one call into the library: the spinner names the step and its time.
     let step = super::progress::spinner(format!("reading {}", o.input), true);
     let batch = hermite::io::read_input(&o.input, &Default::default())?;
+    if batch.is_empty() {
+        // A blank picture on either backend: most likely not what was meant.
+        return Err(Error::Invalid(format!("{}: no splines to draw", o.input)));
+    }
     step.set_message(format!("solving {} splines", batch.len()));
     let curves = hermite::solve(batch);
     let gpu = match o.backend {

@@ -18,7 +18,8 @@ use rayon::prelude::*;
 use super::{Image, Picture, Style, View, sampling_for, view_of};
 use crate::curves::Curves;
 use crate::error::{Error, Result};
-use crate::samples::{Samples, ensure_fits};
+use crate::memory::ensure_fits;
+use crate::samples::Samples;
 use crate::sampling::Derivatives;
 
 /// The largest side of a picture the CPU renderer draws, in pixels (what GPUs commonly

@@ -186,6 +186,7 @@ impl Error {
 
     /// A GPU fault while doing `what`, caused by wgpu's error `source` (kept as the source;
     /// its text, made one line, ends the message).
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn gpu_from(
         what: impl std::fmt::Display,
         source: impl std::error::Error + Send + Sync + 'static,
@@ -193,6 +194,17 @@ impl Error {
         Error::Gpu {
             message: format!("{what}: {}", one_line(&source)),
             source: Some(Box::new(source)),
+        }
+    }
+
+    /// A GPU fault while doing `what`, caused by wgpu's error `source`, whose text, made
+    /// one line, ends the message. On wasm32 wgpu's errors are neither `Send` nor `Sync`,
+    /// so their text is kept, not the error.
+    #[cfg(target_arch = "wasm32")]
+    pub fn gpu_from(what: impl std::fmt::Display, source: impl std::error::Error) -> Self {
+        Error::Gpu {
+            message: format!("{what}: {}", one_line(&source)),
+            source: None,
         }
     }
 

@@ -166,6 +166,40 @@ fn resident_samples_are_the_read_back_ones() {
     }
 }
 
+/// The async face (what the web page calls): `Gpu::open` and `Gpu::evaluate_async`, driven
+/// here by `pollster`, give the blocking `Gpu::evaluate`'s samples bit for bit, chunked or
+/// not, with both derivatives; `Gpu::done` then reports no fault.
+#[test]
+fn async_face_gives_the_blocking_samples() {
+    let Some(gpu) = common::gpu() else { return };
+    let opened = pollster::block_on(Gpu::open(&gpu.options())).unwrap();
+    assert_eq!(opened.info().name, gpu.info().name);
+    let curves = solve(mixed(3, 60, 901));
+    let sampling = Sampling::per_segment(7);
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<u32>>();
+    for chunk in [None, Some(4099)] {
+        let gpu = common::capped(&opened, chunk);
+        let want = gpu
+            .evaluate(&curves, &sampling, Derivatives::Second)
+            .unwrap();
+        let got = pollster::block_on(gpu.evaluate_async(&curves, &sampling, Derivatives::Second))
+            .unwrap();
+        assert_eq!(got.layout, want.layout, "chunks {chunk:?}");
+        assert_eq!(bits(&got.points), bits(&want.points), "chunks {chunk:?}");
+        for (g, w) in [
+            (&got.derivatives, &want.derivatives),
+            (&got.second_derivatives, &want.second_derivatives),
+        ] {
+            assert_eq!(
+                g.as_deref().map(bits),
+                w.as_deref().map(bits),
+                "chunks {chunk:?}"
+            );
+        }
+        pollster::block_on(gpu.done()).unwrap();
+    }
+}
+
 /// `evaluate_resident_into` evaluates moved curves into the buffers made for the first
 /// ones (a renderer's frames, with no allocation): the buffers then hold the moved
 /// curves' own samples, and curves that give another layout are refused.

@@ -3,7 +3,7 @@
 //! ways data crosses to the device and back ([`Transfer`]).
 
 use std::sync::{Mutex, mpsc};
-use std::time::Instant;
+use web_time::Instant;
 
 use super::device::Device;
 use super::layout::{

@@ -1,7 +1,10 @@
 //! The device: adapter choice, device and queue, wgpu's errors and device loss turned
 //! into [`Error`]s, and bounded waits. It knows nothing of the kernels.
 
+use std::future::Future;
+use std::pin::Pin;
 use std::sync::{Arc, Mutex};
+use std::task::{Context, Poll, Waker};
 use std::time::Duration;
 
 use crate::error::{Error, Result, one_line};
@@ -65,6 +68,7 @@ impl AdapterChoice {
 
     /// Every adapter on the chosen backends, best first (hardware before software), and
     /// the index of the one `Device::open` takes, if any.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn list(&self) -> (Vec<wgpu::AdapterInfo>, Option<usize>) {
         let found = self.survey();
         let chosen = found.iter().position(|a| self.accepts(&a.info));
@@ -72,8 +76,9 @@ impl AdapterChoice {
     }
 
     /// Every adapter on the chosen backends, best first, with what it offers.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn survey(&self) -> Vec<Found> {
-        self.enumerate()
+        block_on(self.adapters())
             .iter()
             .map(|a| Found {
                 info: a.get_info(),
@@ -99,11 +104,13 @@ impl AdapterChoice {
         None
     }
 
-    fn enumerate(&self) -> Vec<wgpu::Adapter> {
+    /// Every adapter on the chosen backends, best first (in a browser, the one
+    /// `requestAdapter()` gives).
+    async fn adapters(&self) -> Vec<wgpu::Adapter> {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.backends = self.backends;
         let instance = wgpu::Instance::new(desc);
-        let mut adapters = pollster::block_on(instance.enumerate_adapters(self.backends));
+        let mut adapters = instance.enumerate_adapters(self.backends).await;
         adapters.sort_by_key(|a| rank(&a.get_info()));
         adapters
     }
@@ -182,47 +189,107 @@ pub struct Device {
     /// Errors not caught by a scope, and the reason the device was lost, as they arrive
     /// (only on devices this crate opened: a caller's device keeps its own handlers).
     faults: Arc<Mutex<Vec<String>>>,
+    /// In a browser, the error scopes [`Device::scoped`] popped and [`Device::settle`]
+    /// awaits (a scope's error can only be awaited there).
+    #[cfg(target_arch = "wasm32")]
+    pending: std::rc::Rc<std::cell::RefCell<Vec<(String, Pending)>>>,
     pub(crate) wait_bound: Duration,
+}
+
+/// A popped error scope's error, to be awaited.
+#[cfg(target_arch = "wasm32")]
+type Pending = Pin<Box<dyn Future<Output = Option<wgpu::Error>>>>;
+
+/// Runs the async core to completion on this thread: the native blocking face.
+#[cfg(not(target_arch = "wasm32"))]
+pub(crate) fn block_on<F: Future>(future: F) -> F::Output {
+    pollster::block_on(future)
+}
+
+/// A value a wgpu callback (`map_async`) hands over, awaited as a future: woken from
+/// whichever thread's poll runs the callback natively, from the browser's event loop on
+/// the web.
+pub(crate) struct Signal<T>(Arc<Mutex<(Option<T>, Option<Waker>)>>);
+
+impl<T> Signal<T> {
+    pub(crate) fn new() -> Self {
+        Signal(Arc::default())
+    }
+
+    /// The sending half, for the callback.
+    pub(crate) fn sender(&self) -> impl FnOnce(T) + Send + 'static
+    where
+        T: Send + 'static,
+    {
+        let shared = Arc::clone(&self.0);
+        move |value| {
+            let waker = {
+                let mut s = lock(&shared);
+                s.0 = Some(value);
+                s.1.take()
+            };
+            if let Some(w) = waker {
+                w.wake();
+            }
+        }
+    }
+}
+
+impl<T> Future for Signal<T> {
+    type Output = T;
+    fn poll(self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<T> {
+        let mut s = lock(&self.0);
+        match s.0.take() {
+            Some(value) => Poll::Ready(value),
+            None => {
+                s.1 = Some(cx.waker().clone());
+                Poll::Pending
+            }
+        }
+    }
 }
 
 impl Device {
     /// Opens the best adapter `choice` accepts, with its full limits,
     /// `MAPPABLE_PRIMARY_BUFFERS` where the adapter shares memory with the host, and
     /// `TIMESTAMP_QUERY` where it offers it.
-    pub fn open(choice: &AdapterChoice) -> Result<Self> {
+    pub async fn open(choice: &AdapterChoice) -> Result<Self> {
         let adapter = choice
-            .enumerate()
+            .adapters()
+            .await
             .into_iter()
             .find(|a| choice.accepts(&a.get_info()))
             .ok_or_else(|| Error::NoAdapter(choice.refusal()))?;
-        Device::open_adapter(&adapter)
+        Device::open_adapter(&adapter).await
     }
 
     /// Opens every adapter `choice` accepts, best first: each with what [`Device::open`]
     /// would give, or why it could not be opened.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn open_each(choice: &AdapterChoice) -> Vec<(wgpu::AdapterInfo, Result<Self>)> {
-        choice
-            .enumerate()
+        block_on(choice.adapters())
             .into_iter()
             .filter(|a| choice.accepts(&a.get_info()))
-            .map(|a| (a.get_info(), Device::open_adapter(&a)))
+            .map(|a| (a.get_info(), block_on(Device::open_adapter(&a))))
             .collect()
     }
 
-    fn open_adapter(adapter: &wgpu::Adapter) -> Result<Self> {
+    async fn open_adapter(adapter: &wgpu::Adapter) -> Result<Self> {
         let info = adapter.get_info();
         let offered = adapter.features();
         let mut features = wgpu::Features::TIMESTAMP_QUERY & offered;
         if maps_storage(&info, offered) {
             features |= wgpu::Features::MAPPABLE_PRIMARY_BUFFERS;
         }
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("hermite"),
-            required_features: features,
-            required_limits: adapter.limits(),
-            ..Default::default()
-        }))
-        .map_err(|e| Error::gpu_from(format!("{}: cannot open the device", info.name), e))?;
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("hermite"),
+                required_features: features,
+                required_limits: adapter.limits(),
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| Error::gpu_from(format!("{}: cannot open the device", info.name), e))?;
         let faults: Arc<Mutex<Vec<String>>> = Arc::default();
         let sink = Arc::clone(&faults);
         device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
@@ -256,25 +323,57 @@ impl Device {
             info,
             mappable_storage,
             faults,
+            #[cfg(target_arch = "wasm32")]
+            pending: Default::default(),
             wait_bound: DEFAULT_WAIT_BOUND,
         }
     }
 
     /// Runs `f` inside validation and out-of-memory error scopes; any error they catch,
     /// or any uncaptured fault or device loss reported meanwhile, becomes [`Error::Gpu`].
+    /// In a browser the scopes' errors can only be awaited: they are kept for
+    /// [`Device::settle`], which every async call awaits before its result.
     pub(crate) fn scoped<T>(&self, what: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let result = f();
-        let errors = [
-            pollster::block_on(validation.pop()),
-            pollster::block_on(oom.pop()),
-        ];
-        if let Some(e) = errors.into_iter().flatten().next() {
+        let (validation, oom) = (validation.pop(), oom.pop());
+        let first = async move { validation.await.or(oom.await) };
+        #[cfg(not(target_arch = "wasm32"))]
+        if let Some(e) = block_on(first) {
             return Err(Error::gpu_from(what, e));
         }
+        #[cfg(target_arch = "wasm32")]
+        self.pending
+            .borrow_mut()
+            .push((what.to_owned(), Box::pin(first)));
         self.check_faults()?;
         result
+    }
+
+    /// Waits for the errors of every scope popped so far (natively they are known at once)
+    /// and reports the first, or any fault.
+    pub(crate) async fn settle(&self) -> Result<()> {
+        #[cfg(target_arch = "wasm32")]
+        {
+            let pending = std::mem::take(&mut *self.pending.borrow_mut());
+            for (what, error) in pending {
+                if let Some(e) = error.await {
+                    return Err(Error::gpu_from(what, e));
+                }
+            }
+        }
+        self.check_faults()
+    }
+
+    /// Awaits everything submitted so far and the errors it raised.
+    pub(crate) async fn done(&self) -> Result<()> {
+        let finished = Signal::new();
+        let send = finished.sender();
+        self.queue.on_submitted_work_done(move || send(()));
+        wait(&self.device, None, self.wait_bound)?;
+        finished.await;
+        self.settle().await
     }
 
     /// Reports faults that arrived outside any scope (device loss among them).
@@ -288,6 +387,19 @@ impl Device {
     /// Maps the first `bytes` of `buffer` (whose copies are submitted) for reading, waits
     /// for it within the bound, hands its bytes to `f` and unmaps; `what` names the buffer
     /// in errors. Faults reported meanwhile come first.
+    pub(crate) async fn read_async<T>(
+        &self,
+        buffer: &wgpu::Buffer,
+        bytes: u64,
+        what: &str,
+        f: impl FnOnce(&[u8]) -> T,
+    ) -> Result<T> {
+        let value = read_async(&self.device, self.wait_bound, buffer, bytes, what, f).await;
+        self.settle().await?;
+        value
+    }
+
+    /// [`Device::read_async`], blocking (see [`read`]).
     pub(crate) fn read<T>(
         &self,
         buffer: &wgpu::Buffer,
@@ -309,9 +421,11 @@ impl Device {
 }
 
 /// The one bounded readback, on any device (this crate's or a caller's): maps the first
-/// `bytes` of `buffer`, whose copies are submitted, for reading, waits for it at most
-/// `bound`, hands its bytes to `f` and unmaps; `what` names the buffer in errors.
-pub(crate) fn read<T>(
+/// `bytes` of `buffer`, whose copies are submitted, for reading, awaits the mapping
+/// (natively: waits for the device at most `bound`, which runs the callback; a browser
+/// runs it from its event loop), hands its bytes to `f` and unmaps; `what` names the
+/// buffer in errors.
+pub(crate) async fn read_async<T>(
     device: &wgpu::Device,
     bound: Duration,
     buffer: &wgpu::Buffer,
@@ -319,15 +433,11 @@ pub(crate) fn read<T>(
     what: &str,
     f: impl FnOnce(&[u8]) -> T,
 ) -> Result<T> {
-    let (tx, rx) = std::sync::mpsc::channel();
-    buffer.map_async(wgpu::MapMode::Read, ..bytes, move |r| {
-        let _ = tx.send(r);
-    });
+    let mapped = Signal::new();
+    buffer.map_async(wgpu::MapMode::Read, ..bytes, mapped.sender());
     wait(device, None, bound)?;
-    match rx.recv_timeout(bound) {
-        Ok(Ok(())) => {}
-        Ok(Err(e)) => return Err(Error::gpu_from(format!("mapping {what}"), e)),
-        Err(_) => return Err(Error::gpu(format!("{what}: the mapping never completed"))),
+    if let Err(e) = mapped.await {
+        return Err(Error::gpu_from(format!("mapping {what}"), e));
     }
     let value = {
         let view = buffer
@@ -339,8 +449,39 @@ pub(crate) fn read<T>(
     Ok(value)
 }
 
+/// [`read_async`], blocking.
+#[cfg(not(target_arch = "wasm32"))]
+pub(crate) fn read<T>(
+    device: &wgpu::Device,
+    bound: Duration,
+    buffer: &wgpu::Buffer,
+    bytes: u64,
+    what: &str,
+    f: impl FnOnce(&[u8]) -> T,
+) -> Result<T> {
+    block_on(read_async(device, bound, buffer, bytes, what, f))
+}
+
+/// In a browser nothing may block: a readback inside a synchronous call (the tile
+/// rasteriser's list sizes, sampling within a tolerance, kernel timing) is an error there;
+/// the async calls read back by [`read_async`].
+#[cfg(target_arch = "wasm32")]
+pub(crate) fn read<T>(
+    _device: &wgpu::Device,
+    _bound: Duration,
+    _buffer: &wgpu::Buffer,
+    _bytes: u64,
+    what: &str,
+    _f: impl FnOnce(&[u8]) -> T,
+) -> Result<T> {
+    Err(Error::gpu(format!(
+        "reading {what} back: a blocking readback cannot run in a browser; use the async calls"
+    )))
+}
+
 /// Waits at most `bound` for `submission` (`None`: everything submitted) to finish and its
-/// callbacks to run.
+/// callbacks to run. A browser's device polls itself: there this returns at once, and the
+/// queue's order keeps each write after the work submitted before it.
 fn wait(
     device: &wgpu::Device,
     submission: Option<wgpu::SubmissionIndex>,

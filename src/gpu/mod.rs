@@ -194,17 +194,26 @@ pub struct Gpu {
 
 impl Gpu {
     /// Opens the best adapter (hardware first, then software) with default options.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn new() -> Result<Self> {
         Gpu::with_options(&GpuOptions::DEFAULT)
     }
 
-    /// Opens the adapter `options` choose, used as they say.
+    /// Opens the adapter `options` choose, used as they say: [`Gpu::open`], blocking.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn with_options(options: &GpuOptions) -> Result<Self> {
-        Gpu::build(Device::open(&options.adapter)?, options, None)
+        device::block_on(Gpu::open(options))
+    }
+
+    /// The async face: opens the adapter `options` choose (in a browser, the one
+    /// `navigator.gpu.requestAdapter()` gives), used as they say.
+    pub async fn open(options: &GpuOptions) -> Result<Self> {
+        Gpu::build(Device::open(&options.adapter).await?, options, None)
     }
 
     /// Opens every adapter `options` accept, best first: each with its `Gpu`, or why it
     /// could not be opened.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn open_each(options: &GpuOptions) -> Vec<(wgpu::AdapterInfo, Result<Self>)> {
         Device::open_each(&options.adapter)
             .into_iter()
@@ -320,9 +329,30 @@ impl Gpu {
         Ok(out.into_samples())
     }
 
+    /// The async face of [`Gpu::evaluate`]: samples every spline of `curves` into buffers
+    /// on the device ([`Gpu::evaluate_resident`]) and reads them back, the mappings
+    /// awaited. What a browser calls; natively it gives what [`Gpu::evaluate`] gives.
+    pub async fn evaluate_async(
+        &self,
+        curves: &Curves,
+        sampling: &Sampling,
+        derivatives: Derivatives,
+    ) -> Result<Samples> {
+        let resident = self.evaluate_resident(curves, sampling, derivatives)?;
+        resident.read(self).await
+    }
+
+    /// Awaits everything submitted to the device so far and reports the errors it raised:
+    /// in a browser, where a synchronous call (evaluating into resident buffers, drawing)
+    /// only submits, the end of that work.
+    pub async fn done(&self) -> Result<()> {
+        self.device.done().await
+    }
+
     /// Samples every spline of `curves`, telling `sink` the layout and then handing it each
     /// chunk's results in order, so that memory stays bounded by the chunk size whatever
-    /// the total. Returns where the time went.
+    /// the total. Returns where the time went. Natively only: a browser reads back through
+    /// [`Gpu::evaluate_async`].
     pub fn stream(
         &self,
         curves: &Curves,
@@ -330,6 +360,11 @@ impl Gpu {
         derivatives: Derivatives,
         sink: &mut (impl Sink + ?Sized),
     ) -> Result<Timings> {
+        if cfg!(target_arch = "wasm32") {
+            return Err(Error::gpu(
+                "a blocking evaluation cannot run in a browser: use Gpu::evaluate_async",
+            ));
+        }
         // Within a tolerance the samples are placed on the device; the other rules, and
         // resident buffers within a tolerance, stream chunks of known size.
         match sampling {

@@ -12,7 +12,7 @@
 //! before handing it to the sink in one chunk.
 
 use std::sync::Arc;
-use std::time::Instant;
+use web_time::Instant;
 
 use rayon::prelude::*;
 

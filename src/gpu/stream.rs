@@ -4,7 +4,8 @@
 
 use std::ops::Range;
 use std::sync::{Arc, mpsc};
-use std::time::{Duration, Instant};
+use std::time::Duration;
+use web_time::Instant;
 
 use super::buffers::{
     Slot, SlotPool, SlotSizes, Transfer, pack_eval, pack_queries, prepare, upload,
@@ -15,7 +16,7 @@ use super::pipelines::{Kernel, Pipelines, Shape, dispatch_timed};
 use super::plan::{Budget, plan, plan_at};
 use crate::curves::Curves;
 use crate::error::{Error, Result};
-use crate::samples::{ChunkOut, Sink};
+use crate::samples::{ChunkOut, Samples, Sink};
 use crate::sampling::Placement;
 use crate::sampling::{Derivatives, Extrapolate, Layout, Parameters, Sampling};
 
@@ -635,6 +636,66 @@ pub struct Resident {
     pub derivatives: Option<wgpu::Buffer>,
     /// Second derivatives, when asked for.
     pub second_derivatives: Option<wgpu::Buffer>,
+}
+
+impl Resident {
+    /// Reads the samples back from the device into memory, each array through a
+    /// `MAP_READ` copy, the mappings awaited: the async face's readback.
+    pub async fn read(&self, gpu: &super::Gpu) -> Result<Samples> {
+        let device = &gpu.device;
+        let bytes = (self.layout.floats() * 4) as u64;
+        let arrays = [
+            Some(&self.points),
+            self.derivatives.as_ref(),
+            self.second_derivatives.as_ref(),
+        ];
+        let copies = device.scoped("reading device-resident samples", || {
+            let mut encoder =
+                device
+                    .device
+                    .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                        label: Some("resident readback"),
+                    });
+            let copies: Vec<Option<wgpu::Buffer>> = arrays
+                .iter()
+                .map(|a| {
+                    a.map(|from| {
+                        let to = super::buffers::buffer(
+                            &device.device,
+                            "resident readback",
+                            bytes,
+                            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                        );
+                        encoder.copy_buffer_to_buffer(from, 0, &to, 0, bytes);
+                        to
+                    })
+                })
+                .collect();
+            device.queue.submit([encoder.finish()]);
+            Ok(copies)
+        })?;
+        let mut out = Vec::with_capacity(3);
+        for copy in copies {
+            out.push(match copy {
+                Some(b) if bytes > 0 => Some(
+                    device
+                        .read_async(&b, bytes, "device-resident samples", |v| {
+                            bytemuck::cast_slice::<u8, f32>(v).to_vec()
+                        })
+                        .await?,
+                ),
+                Some(_) => Some(Vec::new()),
+                None => None,
+            });
+        }
+        let mut out = out.into_iter();
+        Ok(Samples {
+            layout: self.layout.clone(),
+            points: out.next().flatten().unwrap_or_default(),
+            derivatives: out.next().flatten(),
+            second_derivatives: out.next().flatten(),
+        })
+    }
 }
 
 /// How long a kernel took: on the host's clock, and on the device's where it keeps one.

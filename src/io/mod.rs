@@ -58,13 +58,25 @@ pub fn read_input(path: &str, defaults: &Defaults) -> Result<Batch> {
         std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?
     };
     let name = if path == "-" { "standard input" } else { path };
+    parse_input(name, &text, json, defaults)
+}
+
+/// Parses the text of an input named `name` (for errors): JSON where `json` says so, CSV
+/// where it says not, else JSON when the text starts with `{`. What [`read_input`] does
+/// once the text is read, and what the web page does with a dropped file.
+pub fn parse_input(
+    name: &str,
+    text: &str,
+    json: Option<bool>,
+    defaults: &Defaults,
+) -> Result<Batch> {
     if text.trim().is_empty() {
         return Err(Error::Parse(format!("{name}: the input is empty")));
     }
     if json.unwrap_or_else(|| text.trim_start().starts_with('{')) {
-        json::parse(&text, defaults).map_err(|e| prefix(name, e))
+        json::parse(text, defaults).map_err(|e| prefix(name, e))
     } else {
-        csv::parse(&text, defaults).map_err(|e| prefix(name, e))
+        csv::parse(text, defaults).map_err(|e| prefix(name, e))
     }
 }
 

@@ -121,16 +121,21 @@ impl Renderer {
         if let Some(bytes) = options.max_binding {
             tiles::check_binding(device, bytes)?;
         }
+        // In a browser a scope's error can only be awaited: there the pipelines' errors go
+        // to the device's uncaptured-error handler (a `Gpu`'s records them as faults,
+        // reported by its next call).
+        #[cfg(not(target_arch = "wasm32"))]
         let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let renderer = Renderer {
             triangles: Triangles::new(device, format),
             tiles: Tiles::new(device, format),
             options: *options,
         };
-        match pollster::block_on(validation.pop()) {
-            Some(e) => Err(Error::gpu_from("creating the render pipelines", e)),
-            None => Ok(renderer),
+        #[cfg(not(target_arch = "wasm32"))]
+        if let Some(e) = super::device::block_on(validation.pop()) {
+            return Err(Error::gpu_from("creating the render pipelines", e));
         }
+        Ok(renderer)
     }
 
     /// Draws the polylines of `draw.points` into `draw.target` (see [`Draw`]). The pass

@@ -384,7 +384,7 @@ fn raster(
     let y = wg.y * 16u + lid.y * 2u;
     let xs = vec4<u32>(x, x + 1u, x, x + 1u);
     let ys = vec4<u32>(y, y, y + 1u, y + 1u);
-    let inside = xs < vec4<u32>(params.width) & ys < vec4<u32>(params.rows);
+    let inside = (xs < vec4<u32>(params.width)) & (ys < vec4<u32>(params.rows));
     let at = ys * params.width + xs;
     var acc = Quad(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(1.0));
     for (var c = 0u; c < 4u; c++) {

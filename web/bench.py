@@ -40,7 +40,7 @@ def main():
         h = page.evaluate("window.hermite")
         if h.get("error"):
             sys.exit(f"the page: {h['error']}")
-        print(json.dumps({"adapter": h["adapter"] and h["adapter"]["name"], **h["report"]}))
+        print(json.dumps({**h["report"], "adapter": h["adapter"] and h["adapter"]["name"]}))
         if h.get("frames"):
             print(json.dumps(h["frames"]))
         if "--screenshot" in sys.argv:

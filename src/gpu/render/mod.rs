@@ -35,7 +35,7 @@ pub use crate::render::{
 
 use super::Gpu;
 use crate::curves::Curves;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::sampling::{Derivatives, Layout};
 use tiles::Tiles;
 use triangles::Triangles;
@@ -111,7 +111,7 @@ impl Renderer {
         };
         #[cfg(not(target_arch = "wasm32"))]
         if let Some(e) = super::device::block_on(validation.pop()) {
-            return Err(Error::gpu_from("creating the render pipelines", e));
+            return Err(crate::Error::gpu_from("creating the render pipelines", e));
         }
         Ok(renderer)
     }

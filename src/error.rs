@@ -160,6 +160,10 @@ pub enum Problem {
     /// Keys that cannot go together.
     #[error("{0}")]
     Conflict(String),
+    /// A piecewise polynomial ([`crate::PPoly`]) or a question put to it that cannot be
+    /// answered: wrong shapes, unsorted breakpoints.
+    #[error("{0}")]
+    Polynomial(String),
 }
 
 /// The largest magnitude a coordinate, slope or scaled slope may have: samples are

@@ -43,6 +43,7 @@ pub mod gpu;
 pub mod io;
 mod knots;
 mod length;
+pub mod ppoly;
 mod samples;
 mod sampling;
 mod solve;
@@ -57,6 +58,7 @@ pub use batch::{Batch, End, MAX_DIM, Side};
 pub use curves::{Curves, Evaluation};
 pub use error::{Error, F32_LIMIT, Problem, Result};
 pub use knots::{Knots, MIN_RELATIVE_GAP};
+pub use ppoly::{PPoly, Roots};
 pub use samples::{ChunkOut, Samples, Sink, Value};
 pub use sampling::{
     Derivatives, Extrapolate, Layout, Parameters, Placement, Sampling, segment_of, tolerance,

@@ -486,25 +486,25 @@ impl Batch {
     }
 }
 
-/// Finds the first non-finite value, or one beyond [`F32_LIMIT`], reporting the index of
-/// the point (or row of `dim` values) it belongs to.
+/// Finds the first non-finite value, reporting the index of the point (or row of `dim`
+/// values) it belongs to. Finite values beyond [`F32_LIMIT`] are the f64 reference's to
+/// handle; the f32 evaluators refuse them ([`beyond_f32`], `Curves::check_f32`).
 pub(crate) fn finite(what: &'static str, values: &[f64], dim: usize) -> Result<(), Problem> {
-    match values
-        .iter()
-        .position(|v| v.is_nan() || v.abs() > F32_LIMIT)
-    {
+    match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
-        Some(i) if values[i].is_finite() => Err(Problem::OutOfRange {
-            what,
-            index: i / dim,
-            value: values[i],
-        }),
         Some(i) => Err(Problem::NotFinite {
             what,
             index: i / dim,
             value: values[i],
         }),
     }
+}
+
+/// The first row of `dim` values with one beyond [`F32_LIMIT`], and that value: samples
+/// computed in f32 would overflow there.
+pub(crate) fn beyond_f32(values: &[f64], dim: usize) -> Option<(usize, f64)> {
+    let i = values.iter().position(|v| v.abs() > F32_LIMIT)?;
+    Some((i / dim, values[i]))
 }
 
 #[cfg(test)]

@@ -20,6 +20,8 @@ pub struct Curves {
     pub(crate) closed: Vec<bool>,
     /// The first (spline, node, value) whose slope the f32 evaluators cannot represent.
     pub(crate) out_of_range: Option<(usize, usize, f64)>,
+    /// The first (spline, point, value) beyond the f32 range (the f64 reference takes it).
+    pub(crate) point_out_of_range: Option<(usize, usize, f64)>,
 }
 
 /// A spline's value and derivatives at one parameter (the first `dim` entries are used).
@@ -34,9 +36,19 @@ pub struct Evaluation {
 }
 
 impl Curves {
-    /// Refuses curves whose slopes (or slopes times knot gaps) overflow f32: the f64
-    /// reference handles them, the f32 evaluators (GPU and fast CPU) call this first.
+    /// Refuses curves whose points, slopes (or slopes times knot gaps) overflow f32: the
+    /// f64 reference handles them, the f32 evaluators (GPU and fast CPU) call this first.
     pub fn check_f32(&self) -> Result<()> {
+        if let Some((spline, point, value)) = self.point_out_of_range {
+            return Err(Error::spline(
+                spline,
+                Problem::OutOfRange {
+                    what: "point",
+                    index: point,
+                    value,
+                },
+            ));
+        }
         match self.out_of_range {
             None => Ok(()),
             Some((spline, node, value)) => Err(Error::spline(

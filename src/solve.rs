@@ -46,6 +46,7 @@ pub fn solve_reusing(batch: Batch, spare: Vec<f64>) -> Curves {
         })
         .flatten()
         .min_by_key(|bad| bad.0);
+    let point_out_of_range = points_beyond_f32(&parts.points, &parts.node_offsets, dim);
     Curves {
         dim,
         closed: parts.kinds.iter().map(|&k| k == Kind::Periodic).collect(),
@@ -54,7 +55,19 @@ pub fn solve_reusing(batch: Batch, spare: Vec<f64>) -> Curves {
         points: parts.points,
         slopes,
         out_of_range,
+        point_out_of_range,
     }
+}
+
+/// The first (spline, point, value) beyond [`F32_LIMIT`] of the points in node layout.
+fn points_beyond_f32(
+    points: &[f64],
+    node_offsets: &[usize],
+    dim: usize,
+) -> Option<(usize, usize, f64)> {
+    let (node, value) = crate::batch::beyond_f32(points, dim)?;
+    let spline = node_offsets.partition_point(|&o| o <= node) - 1;
+    Some((spline, node - node_offsets[spline], value))
 }
 
 /// Like splines solved together: uniform knots, one end condition, one length.

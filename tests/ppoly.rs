@@ -244,3 +244,27 @@ fn high_degree_roots_are_roots() {
         }
     }
 }
+
+/// Values beyond the f32 range: the f64 reference takes them (SciPy's float64 range), the
+/// f32 evaluators refuse them with the one-line error naming the spline and the point.
+#[test]
+fn f64_takes_values_that_f32_refuses() {
+    use hermite::{Batch, Derivatives, End, Knots, Sampling};
+    let mut batch = Batch::new(1).unwrap();
+    batch
+        .push(&[0.0, 1.0, 2.0], End::Natural, &Knots::Uniform)
+        .unwrap();
+    batch
+        .push(&[0.0, 1e200, -3e200, 1e200], End::Natural, &Knots::Uniform)
+        .unwrap();
+    let curves = hermite::solve(batch);
+    let sampling = Sampling::per_segment(4);
+    let reference = hermite::cpu::reference(&curves, &sampling, Derivatives::None).unwrap();
+    assert!(reference.points.iter().all(|v| v.is_finite()));
+    let e = hermite::cpu::evaluate(&curves, &sampling, Derivatives::None).unwrap_err();
+    let text = e.to_string();
+    assert!(
+        text.starts_with("spline 1: point 1 (1e200) is beyond the f32 range"),
+        "{text}"
+    );
+}

@@ -2,10 +2,12 @@
 
 Two sets of names:
 
-* SciPy's classes, with SciPy's signatures and defaults: :class:`CubicSpline`,
-  :class:`CubicHermiteSpline`, :class:`PchipInterpolator` and
-  :class:`Akima1DInterpolator`. They also take ``x`` of shape ``(B, n)``: B splines, each on
-  its own knots, solved and evaluated in one call.
+* SciPy's classes, with SciPy's signatures and defaults: :class:`PPoly` (any degree) and
+  the four splines, which are PPolys as in SciPy: :class:`CubicSpline`,
+  :class:`PchipInterpolator` and :class:`Akima1DInterpolator` subclass
+  :class:`CubicHermiteSpline`, which subclasses :class:`PPoly`. They also take ``x`` of
+  shape ``(B, n)``: B splines, each on its own knots, solved, evaluated, integrated and
+  solved for roots in one call.
 * The ``hermite`` command's ragged batches: :class:`Curves` (points with offsets, as the
   command's NPY files), sampled per segment, within a tolerance or at given parameters, on
   the CPU or the GPU; :func:`adapters` and :func:`check`.
@@ -25,8 +27,10 @@ import numbers
 import numpy as np
 
 from . import _hermite
+from ._ppoly import PPoly
 
 __all__ = [
+    "PPoly",
     "CubicSpline",
     "CubicHermiteSpline",
     "PchipInterpolator",
@@ -67,32 +71,55 @@ def _backend(backend):
     return backend
 
 
-class _PiecewiseCubic:
+class _PiecewiseCubic(PPoly):
     """What the four SciPy classes share: solving B splines and calling them.
 
     ``rule`` is the library's end condition; ``sides`` SciPy's ``bc_type`` pair, converted.
+    The solved splines (``_solved``) are the fast path of ``s(t, nu)`` for ``nu`` 0 to 2;
+    everything else (other orders, calculus, and every call once ``c`` or ``x`` is set) is
+    :class:`PPoly`'s arithmetic on ``c``, computed from the slopes on first use.
     """
 
     _default_extrapolate = True
+    #: Whether complex ``y`` is interpolated (real and imaginary parts), as SciPy does.
+    _complex_ok = True
+    # Class defaults, so that an object made by ``construct_fast`` is a plain PPoly.
+    _solved = None
+    _open_twin = None
+    _complex = False
+    _backend = "cpu"
+    _dtype = np.dtype(np.float64)
 
     def __init__(self, x, y, axis, rule, extrapolate, sides=None, dydx=None, *,
                  backend="cpu", dtype=np.float64):
         self._backend = _backend(backend)
         self._dtype = _dtype(dtype)
         given_y = y
+        if np.asarray(x).dtype.kind == "c":
+            raise ValueError("`x` must contain real values.")
         x = _floats(x, "x")
-        y = _floats(y, "y")
+        y = np.asarray(y)
         if x.ndim not in (1, 2):
             raise ValueError(f"x must be 1-D, or 2-D (B, n) for a batch; got shape {x.shape}")
-        self._batched = x.ndim == 2
-        lead = 1 if self._batched else 0
+        self._batched_input = x.ndim == 2
+        lead = 1 if self._batched_input else 0
         if y.ndim < 1 + lead:
             raise ValueError(f"y of shape {y.shape} has no interpolation axis")
         axis = int(axis)
         if not -y.ndim <= axis < y.ndim:
             raise ValueError(f"axis={axis} is out of bounds for y of {y.ndim} dimensions")
         axis %= y.ndim
-        if self._batched and axis == 0:
+        self._complex = y.dtype.kind == "c" or (dydx is not None and np.iscomplexobj(dydx))
+        if self._complex:
+            if not self._complex_ok:
+                raise ValueError("`y` must contain real values.")
+            # Real and imaginary parts side by side: two more columns per value.
+            y = np.stack([y.real, y.imag], axis=-1)
+            if dydx is not None:
+                dydx = np.asarray(dydx)
+                dydx = np.stack([dydx.real, dydx.imag], axis=-1)
+        y = _floats(y, "y")
+        if self._batched_input and axis == 0:
             raise ValueError(
                 "with x of shape (B, n), y's axis 0 holds the B splines: pass axis=1 "
                 "(or the axis of y along which x runs)"
@@ -105,7 +132,7 @@ class _PiecewiseCubic:
                 f"The length of `y` along `axis`={axis} doesn't match the length of `x`"
             )
         yy = np.moveaxis(y, axis, lead)
-        if self._batched:
+        if self._batched_input:
             if x.shape[0] != yy.shape[0]:
                 raise ValueError(
                     f"x has {x.shape[0]} splines (rows) and y {yy.shape[0]} along axis 0"
@@ -116,8 +143,6 @@ class _PiecewiseCubic:
             rest = yy.shape[1:]
             batch = 1
         k = int(np.prod(rest, dtype=np.int64))
-        if k == 0:
-            raise ValueError(f"y of shape {y.shape} has no values to interpolate")
         self.axis = axis
         self._rest = rest
         self._batch = batch
@@ -144,28 +169,46 @@ class _PiecewiseCubic:
             if d.shape != y.shape:
                 raise ValueError("`dydx` must have the same shape as `y`")
             d3 = np.ascontiguousarray(np.moveaxis(d, axis, lead)).reshape(batch, n, k)
+        solve_rule = rule
+        if rule == "periodic" and n == 2:
+            # SciPy's periodic spline through 2 (equal) points: a constant.
+            solve_rule, d3 = "tangents", np.zeros_like(y3)
         self._x2 = x2
         self._y3 = y3
         self._rule = rule
-        self._solved = _hermite.spline(x2, y3, rule, sides, d3)
-        self._open_twin = None
+        self._x = x
         self._c = None
-        self.x = x
+        if k == 0:
+            # Nothing to interpolate (SciPy's zero-size y): an empty PPoly, no solve.
+            if not np.all(np.isfinite(x2)) or not np.all(np.diff(x2, axis=1) > 0):
+                raise ValueError("`x` must be strictly increasing sequence.")
+            shape = ((batch,) if self._batched_input else ()) + (4, n - 1) + self._public_rest()
+            self._c = np.zeros(shape)
+        else:
+            self._solved = _hermite.spline(x2, y3, solve_rule, sides, d3)
         if extrapolate is None:
             extrapolate = "periodic" if rule == "periodic" else self._default_extrapolate
         self.extrapolate = extrapolate
+
+    def _public_rest(self):
+        """The values per point as the caller sees them (without the complex pair)."""
+        return self._rest[:-1] if self._complex else self._rest
+
+    def _point_axis(self):
+        return self.axis - 1 if self._batched_input else self.axis
+
+    def _derived(self, c, extrapolate):
+        return PPoly.construct_fast(c, self._breaks(), extrapolate, self._point_axis())
 
     def _slopes(self):
         out = np.empty((self._batch, self._x2.shape[1], self._k))
         self._solved.slopes(out)
         return out
 
-    @property
-    def c(self):
+    def _coeffs(self):
         """The coefficients in SciPy's PPoly layout, highest power first: shape
-        ``(4, n - 1, ...)`` (for a batch, ``(B, 4, n - 1, ...)``), so that
-        ``scipy.interpolate.PPoly(s.c, s.x)`` is the same curve (``s.c[b]``, ``s.x[b]``
-        for batch entry b). Computed from the slopes on first use."""
+        ``(4, n - 1, ...)`` (for a batch, ``(B, 4, n - 1, ...)``), computed from the
+        slopes on first use."""
         if self._c is None:
             m = self._slopes()
             y = self._y3
@@ -178,17 +221,68 @@ class _PiecewiseCubic:
             c[:, 2] = m0
             c[:, 3] = y[:, :-1]
             c = c.reshape((self._batch, 4, delta.shape[1]) + self._rest)
-            self._c = c if self._batched else c[0]
-        return self._c
+            if self._complex:
+                c = c[..., 0] + 1j * c[..., 1]
+            self._c = c if self._batched_input else c[0]
+        return PPoly._coeffs(self)
+
+    def _invalidate(self):
+        """Drops the fast path: from now on every call is PPoly's arithmetic on ``c``."""
+        self._solved = None
+        self._open_twin = None
+
+    @property
+    def c(self):
+        """The coefficients in SciPy's PPoly layout, highest power first: shape
+        ``(4, n - 1, ...)`` (for a batch, ``(B, 4, n - 1, ...)``). Settable, as in SciPy:
+        the object is then the piecewise polynomial of the new coefficients."""
+        return self._coeffs()
+
+    @c.setter
+    def c(self, cval):
+        self._invalidate()
+        self._c = np.asarray(cval)
+
+    @property
+    def x(self):
+        """The knots, shape ``(n,)`` (a batch: ``(B, n)``). Settable, as in SciPy."""
+        return self._breaks()
+
+    @x.setter
+    def x(self, xval):
+        self._coeffs()
+        self._invalidate()
+        self._x = np.asarray(xval)
+
+    def extend(self, c, x):
+        """Adds intervals, as :meth:`PPoly.extend`; the object is then a plain piecewise
+        polynomial (PPoly's arithmetic)."""
+        self._coeffs()
+        self._invalidate()
+        PPoly.extend(self, c, x)
 
     def to_ppoly(self):
-        """The same curve as a ``scipy.interpolate.PPoly`` (needs SciPy; not for a batch), for
-        what this class does not offer: integrals, roots, antiderivatives."""
-        if self._batched:
-            raise ValueError("to_ppoly: a batch is B curves; build PPoly(s.c[b], s.x[b])")
-        from scipy.interpolate import PPoly
+        """The same curve as a plain :class:`PPoly` (copies of ``c`` and ``x``)."""
+        return PPoly.construct_fast(self.c.copy(), self.x.copy(), self.extrapolate,
+                                    self._point_axis())
 
-        return PPoly(self.c, self.x, extrapolate=self.extrapolate, axis=self.axis)
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state.pop("_solved", None)
+        state.pop("_open_twin", None)
+        if self._solved is not None:
+            # The solved state: the slopes, from which the splines are made again as
+            # Hermite splines (no end condition solved again).
+            state["_kept_slopes"] = self._slopes()
+        return state
+
+    def __setstate__(self, state):
+        slopes = state.pop("_kept_slopes", None)
+        self.__dict__.update(state)
+        if slopes is not None:
+            self._solved = _hermite.spline(self._x2, self._y3, "tangents", None, slopes)
+            if self._rule == "periodic":
+                self._open_twin = self._solved
 
     def _twin(self):
         """For a periodic spline evaluated with extrapolate True or False: the same curve as
@@ -198,8 +292,27 @@ class _PiecewiseCubic:
             self._open_twin = _hermite.spline(self._x2, self._y3, "tangents", None, self._slopes())
         return self._open_twin
 
+    def _generic(self, x, nu, extrapolate, out, backend, dtype):
+        """A call by PPoly's arithmetic, returned as the fast path would."""
+        if backend == "gpu":
+            raise ValueError(
+                "backend='gpu' evaluates the solved splines only: nu 0, 1 or 2 of an object "
+                "whose c and x were not set"
+            )
+        r = PPoly._evaluate(self, x, nu, extrapolate)
+        if not self._complex:
+            r = r.astype(dtype, copy=False)
+        if out is None:
+            return r
+        if not isinstance(out, np.ndarray) or out.dtype != r.dtype:
+            raise TypeError(f"out must be a numpy array of dtype {r.dtype}")
+        if out.shape != r.shape:
+            raise ValueError(f"out has shape {out.shape}, expected {r.shape}")
+        out[...] = r
+        return out
+
     def __call__(self, x, nu=0, extrapolate=None, *, out=None, backend=None, dtype=None):
-        """Evaluates the ``nu``-th derivative (0, 1 or 2) at ``x``.
+        """Evaluates the ``nu``-th derivative at ``x``.
 
         Shapes as SciPy's: ``x.shape`` put in place of the interpolation axis of ``y``. For
         a batch, ``x`` of shape ``(m,)`` evaluates every spline there and ``(B, m)`` each at
@@ -207,16 +320,28 @@ class _PiecewiseCubic:
         ``extrapolate``: None (this object's), True (the end cubics continue), False (NaN
         outside the knots) or ``'periodic'``.
         Keyword-only: ``out`` an array of the result's shape and dtype to write into;
-        ``backend`` and ``dtype`` override the constructor's.
+        ``backend`` and ``dtype`` override the constructor's. ``nu`` 0, 1 or 2 of a spline
+        as solved is the library's Hermite evaluation (float32 and the GPU too); any other
+        order, or a spline whose ``c`` or ``x`` was set, is :class:`PPoly`'s (float64).
         """
-        if isinstance(nu, bool) or not isinstance(nu, numbers.Integral) or not 0 <= nu <= 2:
-            raise ValueError(f"nu={nu!r}: hermite evaluates nu = 0, 1 or 2")
         backend = _backend(self._backend if backend is None else backend)
         dtype = self._dtype if dtype is None else _dtype(dtype)
         if extrapolate is None:
             extrapolate = self.extrapolate
-        t = _floats(x, "x")
-        if self._batched:
+        fast = (self._solved is not None and not isinstance(nu, (bool, np.bool_))
+                and isinstance(nu, numbers.Integral) and 0 <= nu <= 2)
+        t = np.asarray(x)
+        if t.dtype.kind == "c":
+            raise ValueError("x must be real: complex evaluation points are not supported")
+        t = _floats(t, "x")
+        if fast and not np.all(np.isfinite(t)):
+            # SciPy's values at infinite parameters (the end polynomials there): PPoly's.
+            fast = False
+        if not fast:
+            return self._generic(t, nu, extrapolate, out, backend, dtype)
+        if self._complex and out is not None:
+            raise TypeError("out= is for real splines")
+        if self._batched_input:
             if t.ndim == 1:
                 t2 = t.reshape(1, -1)
             elif t.ndim == 2 and t.shape[0] == self._batch:
@@ -244,7 +369,7 @@ class _PiecewiseCubic:
             raise ValueError(f"extrapolate={extrapolate!r}: expected None, True, False or 'periodic'")
         # The library writes (B, m, k); the result is that array reshaped and its axes
         # moved as SciPy moves them (a view, no copy).
-        if self._batched:
+        if self._batched_input:
             flat_shape = (self._batch, m) + self._rest
         else:
             flat_shape = t.shape + self._rest
@@ -259,23 +384,20 @@ class _PiecewiseCubic:
             buffer = view if direct else np.empty(flat_shape, dtype)
         else:
             buffer = np.empty(flat_shape, dtype)
-        bad = ~np.isfinite(t2)
-        if bad.any():
-            # SciPy gives NaN there; the library refuses non-finite parameters.
-            t2 = np.where(bad, self._x2[:, :1], t2)
         flat = buffer.reshape(self._batch, m, self._k)
         solved.eval(t2, int(nu), mode, flat, backend)
-        if bad.any():
-            flat[np.broadcast_to(bad, (self._batch, m))] = np.nan
         if out is not None:
             if not direct:
                 view[...] = buffer
             return out
-        return self._move(buffer, t.ndim)
+        r = self._move(buffer, t.ndim)
+        if self._complex:
+            r = np.asarray(r[..., 0] + 1j * r[..., 1])
+        return r
 
     def _moves(self, t_ndim):
         """The axes permutation SciPy applies to a result of shape ``t.shape + rest``."""
-        if self._batched:
+        if self._batched_input:
             ndim = 2 + len(self._rest)
             order = list(range(ndim))
             order = [0] + order[2:self.axis + 1] + [1] + order[self.axis + 1:]
@@ -294,9 +416,10 @@ class _PiecewiseCubic:
         return a.transpose(np.argsort(self._moves(t_ndim)))
 
 
-def _side(spec, rest, batch, batched):
-    """One end of SciPy's ``bc_type`` pair as ``(name, values)`` for the library."""
-    k = int(np.prod(rest, dtype=np.int64))
+def _side(spec, rest, batch, batched, complex_pair=False):
+    """One end of SciPy's ``bc_type`` pair as ``(name, values)`` for the library (with
+    ``complex_pair``, each value as its real and imaginary parts, as y is then)."""
+    k = int(np.prod(rest, dtype=np.int64)) * (2 if complex_pair else 1)
     if isinstance(spec, str):
         if spec == "clamped":
             return ("first", np.zeros((1, k)))
@@ -309,19 +432,37 @@ def _side(spec, rest, batch, batched):
         raise ValueError(f"bc_type end {spec!r}: expected a string or (order, value)") from None
     if order not in (1, 2):
         raise ValueError("The specified derivative order must be 1 or 2.")
-    value = _floats(value, "bc_type value")
+    if complex_pair:
+        value = np.asarray(value, dtype=np.complex128)
+        pair = np.stack([value.real, value.imag], axis=-1)
+        value = value.real
+    else:
+        value = pair = _floats(value, "bc_type value")
     if batched and value.shape == (batch,) + tuple(rest):
-        rows = value.reshape(batch, k)
+        rows = pair.reshape(batch, k)
     else:
         if value.shape != tuple(rest):
             raise ValueError(
                 f"`deriv_value` shape {value.shape} is not the expected one {tuple(rest)}."
             )
-        rows = value.reshape(1, k)
-    return ("first" if order == 1 else "second", np.ascontiguousarray(rows))
+        rows = pair.reshape(1, k)
+    return ("first" if order == 1 else "second", np.ascontiguousarray(rows, dtype=np.float64))
 
 
-class CubicSpline(_PiecewiseCubic):
+class CubicHermiteSpline(_PiecewiseCubic):
+    """Piecewise cubic with given first derivatives, as ``scipy.interpolate.CubicHermiteSpline``.
+
+    ``CubicHermiteSpline(x, y, dydx, axis=0, extrapolate=None, *, backend='cpu',
+    dtype=numpy.float64)``: ``dydx`` has y's shape. Batches, calls and the differences from
+    SciPy's are those of :class:`CubicSpline`.
+    """
+
+    def __init__(self, x, y, dydx, axis=0, extrapolate=None, *, backend="cpu", dtype=np.float64):
+        super().__init__(x, y, axis, "tangents", extrapolate, None, dydx, backend=backend,
+                         dtype=dtype)
+
+
+class CubicSpline(CubicHermiteSpline):
     """Cubic spline interpolation, as ``scipy.interpolate.CubicSpline``.
 
     ``CubicSpline(x, y, axis=0, bc_type='not-a-knot', extrapolate=None, *, backend='cpu',
@@ -336,14 +477,17 @@ class CubicSpline(_PiecewiseCubic):
     splines, each on its own knots; ``s(t)`` with t of shape ``(m,)`` evaluates all there,
     ``(B, m)`` each at its own, giving ``(B, m, ...)``.
 
-    How it differs from SciPy's: ``nu`` is 0, 1 or 2 (SciPy also takes 3 and negative
-    orders); there is no ``derivative``, ``antiderivative``, ``integrate``, ``roots`` or
-    ``solve`` (``to_ppoly()`` gives SciPy's ``PPoly`` for those); complex y is refused;
-    ``'periodic'`` needs 2 distinct points (n >= 3; SciPy's n = 2 gives a constant);
-    values beyond about 5e36 (float32's range over 64) and knots closer than 1e-12 of
-    their span are refused with the library's message; errors name the spline
-    (``spline 0: ...``, the batch entry). ``dtype=numpy.float32`` returns float32 from the fast
-    path (within ``F32_TOLERANCE`` of the float64 result) and allows ``backend='gpu'``.
+    It is a :class:`PPoly` (through :class:`CubicHermiteSpline`, as SciPy's): ``nu`` of any
+    order, ``derivative``, ``antiderivative``, ``integrate``, ``solve``, ``roots``,
+    ``extend``, batched too; complex ``y`` interpolates the real and imaginary parts.
+
+    How it differs from SciPy's: knots closer than 1e-12 of their span are refused with the
+    library's message; errors name the spline (``spline 0: ...``, the batch entry).
+    ``dtype=numpy.float32`` returns float32 from the fast path (on the CPU the float64
+    values rounded; within ``F32_TOLERANCE`` of them) and allows ``backend='gpu'``, whose
+    float32 arithmetic refuses values beyond about 5e36 (float32's range over 64); those
+    two are for ``nu`` 0 to 2 of a spline whose ``c`` and ``x`` were not set (the rest is
+    PPoly's float64 arithmetic, rounded).
     """
 
     def __init__(self, x, y, axis=0, bc_type="not-a-knot", extrapolate=None, *,
@@ -364,42 +508,37 @@ class CubicSpline(_PiecewiseCubic):
             sides = (start, end)
         if sides is not None:
             y_arr = np.asarray(y)
+            valued = [s[1] for s in sides if isinstance(s, (tuple, list)) and len(s) == 2]
+            complex_pair = y_arr.dtype.kind == "c" or any(np.iscomplexobj(v) for v in valued)
+            if complex_pair:
+                y = y_arr = y_arr.astype(np.complex128)
             ax = int(axis) % max(y_arr.ndim, 1)
             shape = list(y_arr.shape)
             del shape[ax]
             batched = np.ndim(x) == 2
             rest = shape[1:] if batched else shape
             batch = shape[0] if batched and shape else 1
-            sides = tuple(_side(s, rest, batch, batched) for s in sides)
-        super().__init__(x, y, axis, rule, extrapolate, sides, backend=backend, dtype=dtype)
+            sides = tuple(_side(s, rest, batch, batched, complex_pair) for s in sides)
+        _PiecewiseCubic.__init__(self, x, y, axis, rule, extrapolate, sides, backend=backend,
+                                 dtype=dtype)
         self.bc_type = bc_type
 
 
-class CubicHermiteSpline(_PiecewiseCubic):
-    """Piecewise cubic with given first derivatives, as ``scipy.interpolate.CubicHermiteSpline``.
-
-    ``CubicHermiteSpline(x, y, dydx, axis=0, extrapolate=None, *, backend='cpu',
-    dtype=numpy.float64)``: ``dydx`` has y's shape. Batches, calls and the differences from
-    SciPy's are those of :class:`CubicSpline`.
-    """
-
-    def __init__(self, x, y, dydx, axis=0, extrapolate=None, *, backend="cpu", dtype=np.float64):
-        super().__init__(x, y, axis, "tangents", extrapolate, None, dydx, backend=backend,
-                         dtype=dtype)
-
-
-class PchipInterpolator(_PiecewiseCubic):
+class PchipInterpolator(CubicHermiteSpline):
     """Shape-preserving piecewise cubic (PCHIP), as ``scipy.interpolate.PchipInterpolator``.
 
     ``PchipInterpolator(x, y, axis=0, extrapolate=None, *, backend='cpu', dtype=numpy.float64)``.
     Batches, calls and the differences from SciPy's are those of :class:`CubicSpline`.
     """
 
+    _complex_ok = False
+
     def __init__(self, x, y, axis=0, extrapolate=None, *, backend="cpu", dtype=np.float64):
-        super().__init__(x, y, axis, "pchip", extrapolate, backend=backend, dtype=dtype)
+        _PiecewiseCubic.__init__(self, x, y, axis, "pchip", extrapolate, backend=backend,
+                                 dtype=dtype)
 
 
-class Akima1DInterpolator(_PiecewiseCubic):
+class Akima1DInterpolator(CubicHermiteSpline):
     """Akima's (or the modified Akima, ``method='makima'``) piecewise cubic, as
     ``scipy.interpolate.Akima1DInterpolator``.
 
@@ -409,13 +548,19 @@ class Akima1DInterpolator(_PiecewiseCubic):
     """
 
     _default_extrapolate = False
+    _complex_ok = False
 
     def __init__(self, x, y, axis=0, *, method="akima", extrapolate=None, backend="cpu",
                  dtype=np.float64):
         if method not in ("akima", "makima"):
             raise NotImplementedError(f"`method`={method} is unsupported.")
-        super().__init__(x, y, axis, method, extrapolate, backend=backend, dtype=dtype)
+        _PiecewiseCubic.__init__(self, x, y, axis, method, extrapolate, backend=backend,
+                                 dtype=dtype)
         self.method = method
+
+    def extend(self, c, x):
+        """Not offered, as by SciPy."""
+        raise NotImplementedError("Extending a 1-D Akima interpolator is not yet implemented")
 
 
 class Samples:
@@ -579,6 +724,37 @@ class Curves:
             raise ValueError("parameter offsets must lie within the parameters")
         full = np.append(o, v.size).astype(np.uint64)
         return self._evaluate("at", 0.0, v, full, extrapolate, derivatives, backend, precision)
+
+    def _per_spline(self, v, name):
+        v = np.asarray(v, dtype=np.float64)
+        if v.ndim == 0:
+            return np.full(len(self), float(v))
+        if v.shape != (len(self),):
+            raise ValueError(f"{name} of shape {v.shape}: expected a scalar or shape "
+                             f"({len(self)},), one per spline")
+        return np.ascontiguousarray(v)
+
+    def lengths(self):
+        """Each spline's arc length, (splines,) float64 (the library's
+        ``Curves::lengths``)."""
+        return _hermite.curves_lengths(self._curves)
+
+    def integrate(self, a, b):
+        """Each spline's integral of its coordinates over the knot parameter from ``a`` to
+        ``b`` (scalars or one per spline; the end cubics continue beyond the knots):
+        (splines, dim) float64."""
+        return _hermite.curves_integrate(self._curves, self._per_spline(a, "a"),
+                                         self._per_spline(b, "b"))
+
+    def roots(self, value, dim=0):
+        """Where each spline's coordinate ``dim`` equals ``value`` (a scalar or one per
+        spline), within its knots: the knot parameters as a ragged pair ``(values,
+        offsets)``, spline ``s``'s at ``values[offsets[s]:offsets[s + 1]]`` (a segment lying
+        on ``value`` gives its start, then NaN)."""
+        if isinstance(dim, bool) or not isinstance(dim, numbers.Integral) \
+                or not 0 <= dim < self.dim:
+            raise ValueError(f"dim={dim!r}: the curves have {self.dim} coordinates")
+        return _hermite.curves_roots(self._curves, self._per_spline(value, "value"), int(dim))
 
 
 def adapters():

@@ -35,6 +35,13 @@ pub struct Ragged {
     curves: Curves,
 }
 
+impl Ragged {
+    /// The library's solved curves (for `ppoly`'s calculus).
+    pub(crate) fn solved(&self) -> &Curves {
+        &self.curves
+    }
+}
+
 /// Builds and solves the command's batch: `points` (P, D), `offsets` each spline's first
 /// point (the total appended), `ends` one `--end` text for all or one per spline, `knots`
 /// a name or per-point values (P,), `tangents` (P, D) explicit slopes.

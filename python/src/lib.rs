@@ -7,6 +7,7 @@ mod arrays;
 mod curves;
 mod engine;
 mod errors;
+mod ppoly;
 mod report;
 mod scipy;
 
@@ -19,6 +20,13 @@ fn _hermite(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<curves::Ragged>()?;
     m.add_function(wrap_pyfunction!(scipy::spline, m)?)?;
     m.add_function(wrap_pyfunction!(curves::curves, m)?)?;
+    m.add_function(wrap_pyfunction!(ppoly::ppoly_eval, m)?)?;
+    m.add_function(wrap_pyfunction!(ppoly::ppoly_derivative, m)?)?;
+    m.add_function(wrap_pyfunction!(ppoly::ppoly_integrate, m)?)?;
+    m.add_function(wrap_pyfunction!(ppoly::ppoly_solve, m)?)?;
+    m.add_function(wrap_pyfunction!(ppoly::curves_lengths, m)?)?;
+    m.add_function(wrap_pyfunction!(ppoly::curves_integrate, m)?)?;
+    m.add_function(wrap_pyfunction!(ppoly::curves_roots, m)?)?;
     m.add_function(wrap_pyfunction!(report::info_json, m)?)?;
     m.add_function(wrap_pyfunction!(report::check_json, m)?)?;
     m.add("F32_TOLERANCE", hermite::check::F32_TOLERANCE)?;

@@ -27,8 +27,6 @@ CURVES_CASES = [
      ["spline 1:", "point 1", "not finite", "NaN"]),
     ("infinite point", dict(points=[[0, 0], [np.inf, 1]], offsets=[0]),
      ["spline 0:", "point 1", "not finite", "inf"]),
-    ("beyond f32", dict(points=[[0, 0], [1e37, 1]], offsets=[0]),
-     ["spline 0:", "point 1", "f32 range"]),
     ("one point", dict(points=P2, offsets=[0, 2]), ["spline 1:", "got 1", "at least 2"]),
     ("periodic of one point", dict(points=[[0, 0]], offsets=[0], end="periodic"),
      ["spline 0:", "got 1", "periodic", "at least 2"]),
@@ -79,6 +77,13 @@ def test_curves_refuses(case):
     raises(ValueError, fragments, lambda: hermite.Curves(**kwargs))
 
 
+def test_curves_beyond_f32_are_refused_where_f32_is_computed():
+    # The f64 reference takes f64's whole range; the f32 output refuses it, naming the point.
+    curves = hermite.Curves([[0, 0], [1e37, 1]], [0])
+    assert np.isfinite(curves.sample(2, precision="f64").points).all()
+    raises(ValueError, ["spline 0:", "point 1", "f32 range"], lambda: curves.sample(2))
+
+
 def test_curves_wrong_types():
     raises(TypeError, ["offsets"], lambda: hermite.Curves(P2, [0.0, 1.5]))
     raises(TypeError, ["complex"], lambda: hermite.Curves(P2.astype(complex), [0]))
@@ -119,7 +124,8 @@ def test_scipy_classes_refuse_with_the_spline_named():
     raises(ValueError, ["dydx"],
            lambda: hermite.CubicHermiteSpline(x, x, np.zeros(3)))
     raises(ValueError, ["axis=1"], lambda: hermite.CubicSpline(np.zeros((2, 4)) + x, np.zeros((2, 4))))
-    raises(TypeError, ["complex"], lambda: hermite.CubicSpline(x, x + 1j))
+    raises(ValueError, ["real values"], lambda: hermite.PchipInterpolator(x, x + 1j))
+    raises(ValueError, ["real values"], lambda: hermite.CubicSpline(x + 1j, x))
     raises(TypeError, ["dtype"], lambda: hermite.CubicSpline(x, x, dtype=np.int32))
     raises(NotImplementedError, ["method"], lambda: hermite.Akima1DInterpolator(x, x, method="x"))
     # the batch names the spline (the row of x) at fault
@@ -134,7 +140,8 @@ def test_scipy_classes_refuse_with_the_spline_named():
 
 def test_calls_refuse():
     s = hermite.CubicSpline(np.arange(4.0), np.arange(4.0))
-    raises(ValueError, ["nu=3"], lambda: s(0.5, 3))
+    raises(ValueError, ["negative"], lambda: s(0.5, -1))
+    raises(ValueError, ["nu=0.5"], lambda: s(0.5, 0.5))
     raises(ValueError, ["extrapolate"], lambda: s(0.5, 0, "sometimes"))
     raises(ValueError, ["backend"], lambda: s(0.5, backend="tpu"))
     b = hermite.CubicSpline(np.stack([np.arange(4.0)] * 2), np.zeros((2, 4)), axis=1)

@@ -68,15 +68,10 @@ def test_cubic_spline_every_bc_type_and_trailing_shape(bc, rest, n):
     if bc == "periodic":
         y[-1] = y[0]
     bc_type = bc_for(bc, rest, rng)
-    if bc == "periodic" and n < 3:
-        # A difference from SciPy (which gives a constant): periodic needs 2 distinct points.
-        with pytest.raises(ValueError, match="periodic needs at least 2 points, got 1"):
-            hermite.CubicSpline(x, y, bc_type=bc_type)
-        return
     ours = hermite.CubicSpline(x, y, bc_type=bc_type)
     ref = si.CubicSpline(x, y, bc_type=bc_type)
     t = t_inside_and_out(x, rng)
-    for nu in (0, 1, 2):
+    for nu in (0, 1, 2, 3, 4):
         close(ours(t, nu), ref(t, nu))
     close(ours.c, ref.c, rtol=1e-10)
     assert np.array_equal(ours.x, ref.x)

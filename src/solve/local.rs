@@ -102,7 +102,9 @@ pub(super) fn akima<const D: usize, G: Gaps>(
             let (f1, f2) = weights(i, c);
             let f12 = f1 + f2;
             if f12 > 1e-9 * largest {
-                (f1 * s[i + 1][c] + f2 * s[i + 2][c]) / f12
+                // The weights as fractions first: a product of a weight and a chord
+                // could overflow where the slope does not (SciPy's `test_no_overflow`).
+                (f1 / f12) * s[i + 1][c] + (f2 / f12) * s[i + 2][c]
             } else {
                 0.5 * (s[i + 3][c] + s[i][c])
             }

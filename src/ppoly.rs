@@ -68,26 +68,22 @@ fn falling(x: usize, n: usize) -> f64 {
 /// as SciPy's `evaluate_poly1`.
 pub fn poly(c: &[f64], s: f64, nu: i32) -> f64 {
     let k = c.len();
+    if k == 0 {
+        return 0.0;
+    }
     if nu >= 0 {
         let nu = nu as usize;
         if nu >= k {
             return 0.0;
         }
-        // Horner on the differentiated coefficients.
-        let mut r = 0.0;
-        for (j, &cj) in c[..k - nu].iter().enumerate() {
-            let power = k - 1 - j;
-            r = r * s + cj * falling(power, nu);
-        }
-        r
+        // Horner on the differentiated coefficients (from the leading one, so that an
+        // infinite `s` gives the infinity SciPy's sum of powers gives).
+        let d = |j: usize| c[j] * falling(k - 1 - j, nu);
+        (1..k - nu).fold(d(0), |r, j| r * s + d(j))
     } else {
         let nu = (-nu) as usize;
-        let mut r = 0.0;
-        for (j, &cj) in c.iter().enumerate() {
-            let power = k - 1 - j;
-            r = r * s + cj / falling(power + nu, nu);
-        }
-        r * s.powi(nu as i32)
+        let a = |j: usize| c[j] / falling(k - 1 - j + nu, nu);
+        (1..k).fold(a(0), |r, j| r * s + a(j)) * s.powi(nu as i32)
     }
 }
 

@@ -131,6 +131,8 @@ def test_ppoly_against_scipy_descending_periodic_and_complex():
             for nu in range(6):
                 close(ours(t, nu), ref(t, nu))
             for a, b in [(-3, 8.5), (0.2, 2.9), (2.5, -7.0)]:
+                if ext == "periodic" and xs[0] > xs[-1]:
+                    continue  # SciPy refuses it ("Integral bounds not in order")
                 close(ours.integrate(a, b), ref.integrate(a, b))
             for a, b in zip(ours.roots(), ref.roots()):
                 same_roots(a, b)
@@ -144,7 +146,7 @@ def test_ppoly_against_scipy_descending_periodic_and_complex():
     s = hermite.CubicSpline(x, x ** 2 - 1j * x)
     r = si.CubicSpline(x, x ** 2 - 1j * x)
     np.testing.assert_allclose(s(t), r(t), rtol=1e-13)
-    np.testing.assert_allclose(s.c, r.c, rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(s.c, r.c, rtol=1e-13, atol=1e-13)  # x**2 is up to 9
 
 
 def test_infinite_parameters_and_full_float64_range():

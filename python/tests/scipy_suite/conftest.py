@@ -1,7 +1,9 @@
 """SciPy's own tests, with hermite's classes in SciPy's place.
 
-Before any SciPy test module is imported, hermite's classes (and the alias ``pchip``) are
-put into ``scipy.interpolate``'s public namespace only: SciPy's private modules
+While SciPy's test modules are imported (here, before any test is collected), hermite's
+classes (and the alias ``pchip``) are in ``scipy.interpolate``'s public namespace, and
+only there, so that those modules bind them; then SciPy's own are put back for the rest
+of the session (the other test files compare against them). SciPy's private modules
 (``scipy.interpolate._cubic``, ``_interpolate``, ...) keep SciPy's own classes, so SciPy's
 own functions (``pchip_interpolate``, ``make_interp_spline``, ...) behave as SciPy's. SciPy's
 array-API marks are keyed by class in ``xp_capabilities_table``: hermite's classes get the
@@ -24,7 +26,7 @@ except ImportError:  # pragma: no cover - SciPy without its tests
 
 #: SciPy's public name -> hermite's class standing in for it.
 REPLACED = {
-    "PPoly": getattr(hermite, "PPoly", None),
+    "PPoly": hermite.PPoly,
     "CubicHermiteSpline": hermite.CubicHermiteSpline,
     "CubicSpline": hermite.CubicSpline,
     "PchipInterpolator": hermite.PchipInterpolator,
@@ -32,13 +34,22 @@ REPLACED = {
     "pchip": hermite.PchipInterpolator,
 }
 
+_theirs = {}
 for _name, _cls in REPLACED.items():
-    if _cls is None:  # not in this build of hermite
-        continue
-    _theirs = getattr(si, _name)
-    if _theirs in xp_capabilities_table:
-        xp_capabilities_table[_cls] = xp_capabilities_table[_theirs]
+    _theirs[_name] = getattr(si, _name)
+    if _theirs[_name] in xp_capabilities_table:
+        xp_capabilities_table[_cls] = xp_capabilities_table[_theirs[_name]]
     setattr(si, _name, _cls)
+try:
+    # SciPy's test modules bind the public names when imported: hermite's, from here on.
+    import scipy.interpolate.tests.test_interpolate  # noqa: F401
+    import scipy.interpolate.tests.test_polyint  # noqa: F401
+except ImportError:  # pragma: no cover - SciPy without its tests
+    pass
+finally:
+    # The rest of the session (python/tests/test_scipy.py's references) sees SciPy's own.
+    for _name, _cls in _theirs.items():
+        setattr(si, _name, _cls)
 
 if _scipy_conftest is not None:
     xp = _scipy_conftest.xp  # noqa: F401 - SciPy's fixture, registered here

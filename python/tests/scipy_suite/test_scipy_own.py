@@ -27,7 +27,8 @@ __all__ = [
 
 
 def test_hermite_stands_in_for_scipy_publicly_only():
-    """SciPy's test modules see hermite's classes; SciPy's private modules keep SciPy's."""
+    """SciPy's test modules see hermite's classes; SciPy's private modules and, after
+    their import, its public namespace keep SciPy's."""
     import scipy.interpolate as si
     import scipy.interpolate._cubic as cubic
     import scipy.interpolate._interpolate as interpolate
@@ -39,6 +40,7 @@ def test_hermite_stands_in_for_scipy_publicly_only():
     assert test_polyint.pchip is hermite.PchipInterpolator
     assert test_interpolate.PPoly is hermite.PPoly
     assert test_interpolate.Akima1DInterpolator is hermite.Akima1DInterpolator
-    assert si.CubicHermiteSpline is hermite.CubicHermiteSpline
+    # Only while SciPy's test modules were imported: the rest of the session has SciPy's.
+    assert si.CubicSpline is cubic.CubicSpline
     assert cubic.CubicSpline is not hermite.CubicSpline
     assert interpolate.PPoly is not hermite.PPoly

@@ -150,7 +150,9 @@ fn curves_calculus_agrees_with_scipy() {
 
 #[test]
 fn bad_input_is_refused_with_one_line() {
-    let cases: Vec<(Vec<f64>, Vec<f64>, usize, usize, &str)> = vec![
+    /// Coefficients, breakpoints, order, columns, and a fragment of the refusal.
+    type Case = (Vec<f64>, Vec<f64>, usize, usize, &'static str);
+    let cases: Vec<Case> = vec![
         (vec![1.0], vec![0.0], 1, 1, "at least 2 breakpoints"),
         (vec![], vec![0.0, 1.0], 0, 1, "order"),
         (vec![1.0, 2.0, 3.0], vec![0.0, 1.0], 2, 1, "coefficients"),

@@ -4,8 +4,8 @@
 //! batch entry.
 
 use numpy::{
-    PyArray1, PyArray4, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
-    PyReadonlyArray4, PyReadwriteArray2, PyReadwriteArray3, PyUntypedArrayMethods,
+    PyArray1, PyArray4, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray4,
+    PyReadwriteArray2, PyReadwriteArray3, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
 use rayon::prelude::*;
@@ -15,6 +15,9 @@ use hermite::{Error, PPoly};
 
 use crate::curves::Ragged;
 use crate::errors::{invalid, py_err};
+
+/// Ragged roots: all values, and the offsets of each polynomial's (or spline's) first.
+type RaggedPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<u64>>);
 
 /// The batch read out of NumPy: entry `b`'s piecewise polynomial.
 struct Polys<'a> {
@@ -77,7 +80,7 @@ fn stack<'py>(py: Python<'py>, polys: &[PPoly], n: usize) -> PyResult<Bound<'py,
     for p in polys {
         all.extend_from_slice(p.coefficients());
     }
-    Ok(PyArray1::from_vec(py, all).reshape([polys.len(), k, m, n])?)
+    PyArray1::from_vec(py, all).reshape([polys.len(), k, m, n])
 }
 
 /// Evaluates the `nu`-th derivative at `t` (`(1, r)`: the same points for all, or `(B, r)`)
@@ -204,7 +207,7 @@ pub fn ppoly_solve<'py>(
     y: PyReadonlyArray1<'py, f64>,
     discontinuity: bool,
     extrapolate: bool,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<u64>>)> {
+) -> PyResult<RaggedPair<'py>> {
     let polys = Polys::new(&c, &x)?;
     if y.len() != polys.batch() {
         return Err(invalid(format!(
@@ -270,7 +273,7 @@ pub fn curves_integrate<'py>(
                 .map(|rows| rows.concat())
         })
         .map_err(py_err)?;
-    Ok(PyArray1::from_vec(py, values).reshape([s_count, dim])?)
+    PyArray1::from_vec(py, values).reshape([s_count, dim])
 }
 
 /// Where each spline's coordinate `dim` equals `value[s]`, within its knots: ragged
@@ -281,7 +284,7 @@ pub fn curves_roots<'py>(
     r: &Ragged,
     value: PyReadonlyArray1<'py, f64>,
     dim: usize,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<u64>>)> {
+) -> PyResult<RaggedPair<'py>> {
     let curves = r.solved();
     let s_count = curves.len();
     if value.len() != s_count {

@@ -45,6 +45,7 @@ pub mod io;
 mod knots;
 mod length;
 mod memory;
+pub mod ppoly;
 pub mod render;
 mod samples;
 mod sampling;
@@ -60,6 +61,7 @@ pub use batch::{Batch, End, MAX_DIM, Side};
 pub use curves::{Curves, Evaluation};
 pub use error::{Error, F32_LIMIT, Problem, Result};
 pub use knots::{Knots, MIN_RELATIVE_GAP};
+pub use ppoly::{PPoly, Roots};
 pub use samples::{ChunkOut, Samples, Sink, Value};
 pub use sampling::{
     Derivatives, Extrapolate, Layout, Parameters, Placement, Sampling, segment_of, tolerance,

@@ -41,7 +41,7 @@ impl<T: Copy + Default> Samples<T> {
 /// any of it is touched: where they are given only on request (Linux's `madvise` mode, a
 /// common default), writing a large output then takes a page fault per 2 MiB rather than
 /// per 4 KiB (about 15 % of placing by tolerance at 1e-4 on the benchmark batch).
-pub(crate) fn zeroed_vec<T: Clone + Default>(n: usize) -> Vec<T> {
+pub fn zeroed_vec<T: Clone + Default>(n: usize) -> Vec<T> {
     let v = vec![T::default(); n];
     advise_huge_pages(&v);
     v

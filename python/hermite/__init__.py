@@ -256,9 +256,9 @@ class _PiecewiseCubic:
                 raise ValueError(f"out has shape {out.shape}, expected {expected}")
             view = self._unmove(out, t.ndim)
             direct = view.flags.c_contiguous and view.flags.writeable
-            buffer = view if direct else np.empty(flat_shape, dtype)
+            buffer = view if direct else _hermite.empty_output(flat_shape, dtype.char)
         else:
-            buffer = np.empty(flat_shape, dtype)
+            buffer = _hermite.empty_output(flat_shape, dtype.char)
         bad = ~np.isfinite(t2)
         if bad.any():
             # SciPy gives NaN there; the library refuses non-finite parameters.

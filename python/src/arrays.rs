@@ -1,6 +1,10 @@
-//! The element types the evaluators write, and NumPy arrays made and filled once.
+//! The element types the evaluators write, and NumPy arrays made and filled once: large
+//! ones in memory that is taken back when NumPy frees them (see [`empty`]).
 
-use numpy::{PyArray2, PyArrayMethods};
+use std::sync::Mutex;
+
+use numpy::ndarray::{ArrayViewD, IxDyn};
+use numpy::{PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -80,18 +84,106 @@ impl Float for f32 {
     }
 }
 
+/// An output array from this size on is a [`Block`]'s.
+const POOLED_BYTES: usize = 8 << 20;
+/// How many freed blocks are kept, and their largest total.
+const KEPT: usize = 2;
+const KEPT_BYTES: usize = 2 << 30;
+
+/// Blocks freed by NumPy, newest last, for the next large output.
+static FREED: Mutex<Vec<Vec<u64>>> = Mutex::new(Vec::new());
+
+/// The memory of a large output array, its base object: when NumPy frees the array, the
+/// memory goes back to [`FREED`] instead of to the system, so that the next output of
+/// about its size is written into pages already faulted in, as the library's callers
+/// write into a buffer they reuse, rather than into fresh ones (a page fault and the
+/// kernel's zeroing per page: 385 MB of results cost more to fault in than to compute).
+#[pyclass(frozen, module = "hermite._hermite")]
+pub struct Block(Mutex<Vec<u64>>);
+
+impl Drop for Block {
+    fn drop(&mut self) {
+        let block = std::mem::take(self.0.get_mut().unwrap_or_else(|e| e.into_inner()));
+        let mut freed = FREED.lock().unwrap_or_else(|e| e.into_inner());
+        freed.push(block);
+        while freed.len() > KEPT || freed.iter().map(|b| b.len() * 8).sum::<usize>() > KEPT_BYTES {
+            freed.remove(0); // the oldest goes back to the system
+        }
+    }
+}
+
+/// `words` u64 of memory: the smallest freed block holding them and at most twice as
+/// large, else fresh zeroed memory (advised as huge pages before it is touched).
+fn take(words: usize) -> Vec<u64> {
+    let mut freed = FREED.lock().unwrap_or_else(|e| e.into_inner());
+    let fits = (0..freed.len())
+        .filter(|&i| (words..=2 * words).contains(&freed[i].len()))
+        .min_by_key(|&i| freed[i].len());
+    match fits {
+        Some(i) => freed.swap_remove(i),
+        None => {
+            drop(freed);
+            hermite::testing::zeroed_vec(words)
+        }
+    }
+}
+
+/// A C-contiguous array of `shape`, its contents unspecified (as `numpy.empty`'s): NumPy's
+/// own below [`POOLED_BYTES`], else a [`Block`]'s.
+pub fn empty<'py, T: Float + numpy::Element>(
+    py: Python<'py>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
+    const { assert!(8 % size_of::<T>() == 0 && align_of::<T>() <= 8) };
+    let bytes = shape.iter().product::<usize>() * size_of::<T>();
+    if bytes < POOLED_BYTES {
+        // SAFETY: every element is plain data; the callers write each before it is read,
+        // as after numpy.empty.
+        return Ok(unsafe { PyArrayDyn::<T>::new(py, shape, false) });
+    }
+    let block = Bound::new(py, Block(Mutex::new(take(bytes.div_ceil(8)))))?;
+    let data = block
+        .get()
+        .0
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .as_mut_ptr()
+        .cast::<T>();
+    // SAFETY: the block holds at least `bytes`, aligned for T, and is the array's base
+    // object, so it outlives the array; its Vec is never resized while it is a base.
+    unsafe {
+        let view = ArrayViewD::from_shape_ptr(IxDyn(shape), data);
+        Ok(PyArrayDyn::borrow_from_array(&view, block.into_any()))
+    }
+}
+
+/// `numpy.empty(shape, dtype)` for outputs (`dtype` `'f'` float32 or `'d'` float64), large
+/// ones in memory reused from freed outputs (see [`Block`]).
+#[pyfunction]
+pub fn empty_output<'py>(
+    py: Python<'py>,
+    shape: Vec<usize>,
+    dtype: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    match dtype {
+        "d" => Ok(empty::<f64>(py, &shape)?.into_any()),
+        "f" => Ok(empty::<f32>(py, &shape)?.into_any()),
+        other => Err(invalid(format!("dtype {other:?}: expected 'f' or 'd'"))),
+    }
+}
+
 /// Makes `arrays` fresh `(len, dim)` NumPy arrays of `T` (points, then the derivatives),
 /// lets `fill` write them once with the GIL released, and sets each in `dict` under its name.
-pub fn fill_arrays<T: numpy::Element + Send>(
+pub fn fill_arrays<T: Float + numpy::Element>(
     py: Python<'_>,
     dict: &Bound<'_, PyDict>,
     arrays: usize,
     [len, dim]: [usize; 2],
     fill: impl Send + FnOnce(&mut [T], Option<&mut [T]>, Option<&mut [T]>) -> hermite::Result<()>,
 ) -> PyResult<()> {
-    let outs: Vec<_> = (0..arrays)
-        .map(|_| PyArray2::<T>::zeros(py, [len, dim], false))
-        .collect();
+    let outs = (0..arrays)
+        .map(|_| empty::<T>(py, &[len, dim]))
+        .collect::<PyResult<Vec<_>>>()?;
     {
         let mut rws: Vec<_> = outs.iter().map(|a| a.readwrite()).collect();
         let mut slices = rws

@@ -1,7 +1,7 @@
 //! `hermite._hermite`: the Rust half of the Python package. The pure-Python layer
 //! (`hermite/__init__.py`) checks and shapes the arguments; the functions here read
 //! C-contiguous NumPy arrays in place, solve and evaluate with the GIL released, and write
-//! into arrays NumPy allocated.
+//! into NumPy arrays (large ones in memory reused from freed outputs: `arrays.rs`).
 
 mod arrays;
 mod curves;
@@ -17,8 +17,10 @@ use pyo3::prelude::*;
 fn _hermite(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scipy::Spline>()?;
     m.add_class::<curves::Ragged>()?;
+    m.add_class::<arrays::Block>()?;
     m.add_function(wrap_pyfunction!(scipy::spline, m)?)?;
     m.add_function(wrap_pyfunction!(curves::curves, m)?)?;
+    m.add_function(wrap_pyfunction!(arrays::empty_output, m)?)?;
     m.add_function(wrap_pyfunction!(report::info_json, m)?)?;
     m.add_function(wrap_pyfunction!(report::check_json, m)?)?;
     m.add("F32_TOLERANCE", hermite::check::F32_TOLERANCE)?;

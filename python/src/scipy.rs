@@ -232,21 +232,13 @@ impl Spline {
             },
             slopes: slopes.as_ref().map(|s| s.as_slice()).transpose()?,
         };
-        if let Ok(mut out) = out.extract::<PyReadwriteArrayDyn<'_, f64>>() {
-            check_out(out.shape(), &shape)?;
-            let out = out.as_slice_mut()?;
-            py.detach(|| self.eval_into(&q, engine, &data, out))
-                .map_err(py_err)
-        } else if let Ok(mut out) = out.extract::<PyReadwriteArrayDyn<'_, f32>>() {
-            check_out(out.shape(), &shape)?;
-            let out = out.as_slice_mut()?;
-            py.detach(|| self.eval_into(&q, engine, &data, out))
-                .map_err(py_err)
-        } else {
-            Err(pyo3::exceptions::PyTypeError::new_err(
-                "out must be a writeable C-contiguous float64 or float32 array",
-            ))
-        }
+        self.eval_out::<f64>(py, &q, engine, &data, out, &shape)
+            .or_else(|| self.eval_out::<f32>(py, &q, engine, &data, out, &shape))
+            .unwrap_or_else(|| {
+                Err(pyo3::exceptions::PyTypeError::new_err(
+                    "out must be a writeable C-contiguous float64 or float32 array",
+                ))
+            })
     }
 }
 
@@ -310,6 +302,27 @@ impl Spline {
             });
         }
         Ok(self.slopes.get_or_init(|| array.unbind()))
+    }
+
+    /// Evaluates into `out` when it is an array of `T` (None when it is not), checking
+    /// its shape.
+    fn eval_out<T: Float + numpy::Element>(
+        &self,
+        py: Python<'_>,
+        q: &Query<'_>,
+        engine: Engine,
+        data: &Data<'_>,
+        out: &Bound<'_, PyAny>,
+        shape: &[usize],
+    ) -> Option<PyResult<()>> {
+        let mut out = out.extract::<PyReadwriteArrayDyn<'_, T>>().ok()?;
+        let mut eval = || {
+            check_out(out.shape(), shape)?;
+            let out = out.as_slice_mut()?;
+            py.detach(|| self.eval_into(q, engine, data, out))
+                .map_err(py_err)
+        };
+        Some(eval())
     }
 
     fn eval_into<T: Float>(

@@ -1,15 +1,16 @@
 //! What the command, the tests and the benchmarks share besides the library: reproducible
 //! random batches ([`random`]); with the `cli` feature, the independent CPU picture drawn
 //! by tiny-skia ([`skia`]); the GPU internals the kernel benchmarks drive ([`gpu`]); and
-//! the copy, the size check and the shortest number format the command shares with the
-//! library. Hidden from the documentation: not part of the API.
+//! the copy, the size check, zeroed memory advised as huge pages and the shortest number
+//! format that the command and the Python package share with the library. Hidden from the
+//! documentation: not part of the API.
 
 pub mod random;
 #[cfg(feature = "cli")]
 pub mod skia;
 
 pub use crate::error::shortest;
-pub use crate::samples::{ensure_fits, parallel_copy};
+pub use crate::samples::{ensure_fits, parallel_copy, zeroed_vec};
 
 /// The GPU path's internals that the kernel benchmarks drive directly: the eval kernel's
 /// source for a dim, its Pod twins and packing, and the layout-entry builder.

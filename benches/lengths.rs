@@ -5,7 +5,7 @@
 //! Before timing, they are compared (largest relative difference), and timed in turn seven
 //! times each, interleaved (medians and their ratios: the figures that a busy machine's
 //! load shifts least), then by criterion.
-//! `cargo bench --bench lengths`.
+//! `cargo bench --bench lengths` (`LENGTHS_SPLINES=N` for a smaller batch).
 
 #![expect(
     missing_docs,
@@ -21,6 +21,7 @@ use std::time::Instant;
 
 use hermite::testing::random;
 
+/// The batch's splines unless `LENGTHS_SPLINES` says otherwise.
 const SPLINES: usize = 100_000;
 const POINTS: usize = 16;
 const ACCURACY: f64 = 1e-9;
@@ -45,7 +46,12 @@ fn kurbo_lengths(curves: &Curves, accuracy: f64) -> Vec<f64> {
 }
 
 fn lengths(c: &mut Criterion) {
-    let curves = hermite::solve(random::uniform(2, SPLINES, POINTS, 1));
+    let splines = std::env::var("LENGTHS_SPLINES").map_or(SPLINES, |v| {
+        v.trim()
+            .parse()
+            .unwrap_or_else(|_| panic!("LENGTHS_SPLINES={v} does not parse"))
+    });
+    let curves = hermite::solve(random::uniform(2, splines, POINTS, 1));
     let ours = curves.lengths();
     for accuracy in KURBO {
         let worst = ours

@@ -58,7 +58,9 @@ step "cargo bench --bench lengths"
 cargo bench --locked --quiet "${profile[@]}" --bench lengths -- --test \
   > /dev/null 2> "$work/lengths.txt"
 step "hermite bench --render"
-"$bin" bench --render --json --quiet "${render[@]}" > "$work/render.json"
+# lavapipe on a loaded host can pass the command's wait bound: the row then says so.
+"$bin" bench --render --json --quiet "${render[@]}" > "$work/render.json" \
+  2> "$work/render.err" || { cat "$work/render.err" >&2; : > "$work/render.json"; }
 step "python/bench.py"
 "$py" python/bench.py --markdown --runs "$runs" --hermite-bin "$bin" "${pyquick[@]}" \
   > "$work/python.md"
@@ -84,7 +86,7 @@ for r in lines("flatten.txt"):
 lengths = re.search(r"hermite ([\d.]+) s; kurbo arclen\(1e-9\) ([\d.]+) s, kurbo / hermite "
                     r"([\d.]+); kurbo arclen\(1e-12\) ([\d.]+) s, kurbo / hermite ([\d.]+)",
                     (work / "lengths.txt").read_text()).groups()
-render = lines("render.json")[0]
+render = (lines("render.json") or [None])[0]
 
 M = lambda v: f"{v / 1e9:.2f} G" if v >= 1e9 else f"{v / 1e6:.0f} M"
 s = lambda v: f"{v:.3f} s" if v >= 0.1 else f"{v * 1e3:.1f} ms"
@@ -126,11 +128,16 @@ ours, k9, r9, k12, r12 = map(float, lengths)
 print(f"| arc length of every spline, 1e-12 relative | {s(ours)} | kurbo `arclen`, rayon: "
       f"{s(k9)} at 1e-9 (**{r9:.2f}×**), {s(k12)} at 1e-12, the same accuracy "
       f"(**{r12:.2f}×**) | `cargo bench --bench lengths` |")
-drawn = "" if render["splines"] == cpu["splines"] else f" ({render['splines']} splines)"
-print(f"| draw {render['width']}x{render['height']}, {render['line_width']:g} px strokes{drawn} "
-      f"| `hermite render` end to end: {s(render['render_end_to_end_s'])} | tiny-skia, rayon: "
-      f"{s(render['tiny_skia_s'])} (**{render['tiny_skia_over_render_end_to_end']:.1f}×**) | "
-      f"`hermite bench --render --runs {render['runs']}` |")
+if render is None:
+    failed = (work / "render.err").read_text().strip().splitlines()[-1:] or ["no output"]
+    print(f"| draw | failed: {failed[0]} | | `hermite bench --render` |")
+else:
+    drawn = "" if render["splines"] == cpu["splines"] else f" ({render['splines']} splines)"
+    print(f"| draw {render['width']}x{render['height']}, {render['line_width']:g} px strokes"
+          f"{drawn} | `hermite render` end to end: {s(render['render_end_to_end_s'])} | "
+          f"tiny-skia, rayon: {s(render['tiny_skia_s'])} "
+          f"(**{render['tiny_skia_over_render_end_to_end']:.1f}×**) | "
+          f"`hermite bench --render --runs {render['runs']}` |")
 print()
 print((work / "python.md").read_text().replace(
     "host: ", f"`python python/bench.py --runs {cpu['runs']}`, in the same run, {date}; host: ", 1),

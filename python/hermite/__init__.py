@@ -385,9 +385,9 @@ class _PiecewiseCubic(PPoly):
                 raise ValueError(f"out has shape {out.shape}, expected {expected}")
             view = self._unmove(out, t.ndim)
             direct = view.flags.c_contiguous and view.flags.writeable
-            buffer = view if direct else np.empty(flat_shape, dtype)
+            buffer = view if direct else _hermite.empty_output(flat_shape, dtype.char)
         else:
-            buffer = np.empty(flat_shape, dtype)
+            buffer = _hermite.empty_output(flat_shape, dtype.char)
         flat = buffer.reshape(self._batch, m, self._k)
         solved.eval(t2, int(nu), mode, flat, backend)
         if out is not None:

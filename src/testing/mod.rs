@@ -4,8 +4,8 @@
 //! `hermite check`'s run and `check --json`'s object ([`check`]), which the command prints
 //! and Python's `hermite.check()` returns; with the `cli` feature, the independent CPU
 //! picture drawn by tiny-skia ([`skia`]); the GPU internals the kernel benchmarks drive
-//! ([`gpu`]); and the copy, the size check and the shortest number format the command
-//! shares with the library. Hidden from the documentation: not part of the API.
+//! ([`gpu`]); and the copy, the size check, zeroed memory advised as huge pages and the shortest number
+//! format that the command and the Python package share with the library. Hidden from the documentation: not part of the API.
 
 pub mod check;
 pub mod random;
@@ -15,7 +15,7 @@ pub mod skia;
 pub mod spacing;
 
 pub use crate::error::shortest;
-pub use crate::memory::{ensure_fits, parallel_copy};
+pub use crate::memory::{ensure_fits, parallel_copy, zeroed_vec};
 
 /// The GPU path's internals that the kernel benchmarks drive directly: the eval kernel's
 /// source for a dim, its Pod twins and packing, and the layout-entry builder.

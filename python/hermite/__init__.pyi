@@ -3,13 +3,18 @@
 to ``__init__.py``'s ``__all__``, or a changed signature, fails stubtest until it is written
 here too."""
 
-from typing import Any, Literal, Union
+from typing import Any, Literal, NoReturn, Union
 
 import numpy as np
 import numpy.typing as npt
 
+from ._hermite import _RaggedPair
+from ._ppoly import PPoly as PPoly
+from ._ppoly import _Extrapolate
+
 __version__: str
 __all__ = [
+    "PPoly",
     "CubicSpline",
     "CubicHermiteSpline",
     "PchipInterpolator",
@@ -24,8 +29,6 @@ __all__ = [
 F32_TOLERANCE: float
 
 _Backend = Literal["cpu", "gpu", "auto"]
-# An evaluation's ``extrapolate``: None (the object's own), True, False or ``'periodic'``.
-_Extrapolate = Union[bool, np.bool_, Literal["periodic"], None]
 # float64 or float32, as NumPy names them (``np.float32``, ``"float32"``, a dtype).
 _DType = npt.DTypeLike
 # One end of ``bc_type``: a name, or ``(order, value)`` with order 1 or 2.
@@ -37,12 +40,9 @@ _EndSide = Union[str, dict[str, npt.ArrayLike], tuple[int, npt.ArrayLike]]
 _End = Union[str, tuple[_EndSide, _EndSide]]
 _Precision = Literal["f32", "f64"]
 
-class _PiecewiseCubic:
-    """What the four SciPy classes share."""
+class _PiecewiseCubic(PPoly):
+    """What the four SciPy classes share: solving B splines and calling them."""
 
-    x: npt.NDArray[np.float64]
-    axis: int
-    extrapolate: Union[bool, np.bool_, str]
     def __init__(
         self,
         x: npt.ArrayLike,
@@ -56,9 +56,20 @@ class _PiecewiseCubic:
         backend: _Backend = "cpu",
         dtype: _DType = ...,
     ) -> None: ...
+    # ``c`` and ``x`` as PPoly's (settable; complex y gives complex ``c``).
     @property
-    def c(self) -> npt.NDArray[np.float64]: ...
-    def to_ppoly(self) -> Any: ...
+    def c(self) -> npt.NDArray[Any]: ...
+    @c.setter
+    def c(self, cval: npt.ArrayLike) -> None: ...
+    @property
+    def x(self) -> npt.NDArray[np.float64]: ...
+    @x.setter
+    def x(self, xval: npt.ArrayLike) -> None: ...
+    def extend(self, c: npt.ArrayLike, x: npt.ArrayLike) -> None: ...
+    def to_ppoly(self) -> PPoly: ...
+    def __getstate__(self) -> dict[str, Any]: ...
+    def __setstate__(self, state: dict[str, Any]) -> None: ...
+    # float32 for ``dtype=numpy.float32``, complex128 for complex y: any of them.
     def __call__(
         self,
         x: npt.ArrayLike,
@@ -68,21 +79,7 @@ class _PiecewiseCubic:
         out: Union[npt.NDArray[np.floating[Any]], None] = None,
         backend: Union[_Backend, None] = None,
         dtype: Union[_DType, None] = None,
-    ) -> npt.NDArray[np.floating[Any]]: ...
-
-class CubicSpline(_PiecewiseCubic):
-    bc_type: _BcType
-    def __init__(
-        self,
-        x: npt.ArrayLike,
-        y: npt.ArrayLike,
-        axis: int = 0,
-        bc_type: _BcType = "not-a-knot",
-        extrapolate: _Extrapolate = None,
-        *,
-        backend: _Backend = "cpu",
-        dtype: _DType = ...,
-    ) -> None: ...
+    ) -> npt.NDArray[Any]: ...
 
 class CubicHermiteSpline(_PiecewiseCubic):
     def __init__(
@@ -97,7 +94,21 @@ class CubicHermiteSpline(_PiecewiseCubic):
         dtype: _DType = ...,
     ) -> None: ...
 
-class PchipInterpolator(_PiecewiseCubic):
+class CubicSpline(CubicHermiteSpline):
+    bc_type: _BcType
+    def __init__(
+        self,
+        x: npt.ArrayLike,
+        y: npt.ArrayLike,
+        axis: int = 0,
+        bc_type: _BcType = "not-a-knot",
+        extrapolate: _Extrapolate = None,
+        *,
+        backend: _Backend = "cpu",
+        dtype: _DType = ...,
+    ) -> None: ...
+
+class PchipInterpolator(CubicHermiteSpline):
     def __init__(
         self,
         x: npt.ArrayLike,
@@ -109,7 +120,7 @@ class PchipInterpolator(_PiecewiseCubic):
         dtype: _DType = ...,
     ) -> None: ...
 
-class Akima1DInterpolator(_PiecewiseCubic):
+class Akima1DInterpolator(CubicHermiteSpline):
     method: Literal["akima", "makima"]
     def __init__(
         self,
@@ -122,6 +133,8 @@ class Akima1DInterpolator(_PiecewiseCubic):
         backend: _Backend = "cpu",
         dtype: _DType = ...,
     ) -> None: ...
+    # Not offered, as by SciPy: raises NotImplementedError.
+    def extend(self, c: npt.ArrayLike, x: npt.ArrayLike) -> NoReturn: ...
 
 class Samples:
     """A :class:`Curves` evaluation, laid out as the command's NPY output."""
@@ -172,6 +185,9 @@ class Curves:
         backend: _Backend = "auto",
         precision: _Precision = "f32",
     ) -> Samples: ...
+    def lengths(self) -> npt.NDArray[np.float64]: ...
+    def integrate(self, a: npt.ArrayLike, b: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    def roots(self, value: npt.ArrayLike, dim: int = 0) -> _RaggedPair: ...
 
 def adapters() -> list[dict[str, Any]]: ...
 def check(

@@ -6,7 +6,22 @@ from typing import Any, Union, final
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["Spline", "Ragged", "spline", "curves", "info_json", "check_json", "F32_TOLERANCE"]
+__all__ = [
+    "Spline",
+    "Ragged",
+    "spline",
+    "curves",
+    "ppoly_eval",
+    "ppoly_derivative",
+    "ppoly_integrate",
+    "ppoly_solve",
+    "curves_lengths",
+    "curves_integrate",
+    "curves_roots",
+    "info_json",
+    "check_json",
+    "F32_TOLERANCE",
+]
 
 F32_TOLERANCE: float
 
@@ -55,6 +70,45 @@ def curves(
     knot_values: Union[npt.NDArray[np.float64], None] = None,
     tangents: Union[npt.NDArray[np.float64], None] = None,
 ) -> Ragged: ...
+
+# PPoly's calculus: ``c`` (B, k, m, N) and ``x`` (B, m + 1), float64, highest power first.
+def ppoly_eval(
+    c: npt.NDArray[np.float64],
+    x: npt.NDArray[np.float64],
+    t: npt.NDArray[np.float64],
+    nu: int,
+    extrapolate: bool,
+    out: npt.NDArray[np.float64],
+) -> None: ...
+def ppoly_derivative(
+    c: npt.NDArray[np.float64], x: npt.NDArray[np.float64], nu: int
+) -> npt.NDArray[np.float64]: ...
+def ppoly_integrate(
+    c: npt.NDArray[np.float64],
+    x: npt.NDArray[np.float64],
+    a: npt.NDArray[np.float64],
+    b: npt.NDArray[np.float64],
+    extrapolate: str,
+    out: npt.NDArray[np.float64],
+) -> None: ...
+
+# Ragged roots: all values, and the offsets of each polynomial's (or spline's) first.
+_RaggedPair = tuple[npt.NDArray[np.float64], npt.NDArray[np.uint64]]
+
+def ppoly_solve(
+    c: npt.NDArray[np.float64],
+    x: npt.NDArray[np.float64],
+    y: npt.NDArray[np.float64],
+    discontinuity: bool,
+    extrapolate: bool,
+) -> _RaggedPair: ...
+
+# A ``Ragged``'s calculus, per spline.
+def curves_lengths(r: Ragged) -> npt.NDArray[np.float64]: ...
+def curves_integrate(
+    r: Ragged, a: npt.NDArray[np.float64], b: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]: ...
+def curves_roots(r: Ragged, value: npt.NDArray[np.float64], dim: int) -> _RaggedPair: ...
 def info_json() -> str: ...
 def check_json(
     splines: int, seed: int, samples: int, tolerance: Union[float, None] = None

@@ -1,7 +1,7 @@
 """Packaging: the installed package carries its stubs (``py.typed``, ``__init__.pyi``,
-``_hermite.pyi``), they agree with the running code (mypy's ``stubtest``), type a script using
-the public API under ``mypy --strict`` and reject wrong calls; ``__version__`` is the
-package's metadata."""
+``_hermite.pyi``, ``_ppoly.pyi``), they agree with the running code (mypy's ``stubtest``),
+type a script using the public API under ``mypy --strict`` and reject wrong calls;
+``__version__`` is the package's metadata."""
 
 import importlib.metadata
 import re
@@ -14,7 +14,8 @@ import pytest
 import hermite
 
 HERE = Path(__file__).resolve().parent
-STUBS = ("hermite/py.typed", "hermite/__init__.pyi", "hermite/_hermite.pyi")
+STUBS = ("hermite/py.typed", "hermite/__init__.pyi", "hermite/_hermite.pyi",
+         "hermite/_ppoly.pyi")
 
 
 def run_mypy(args, cwd):

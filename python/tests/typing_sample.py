@@ -29,6 +29,40 @@ def scipy_classes() -> list[npt.NDArray[np.floating[Any]]]:
     return [out, pair(t), hermite_spline(t, nu=2), pchip(t, backend="cpu"), akima(t, 0, "periodic")]
 
 
+def calculus() -> list[npt.NDArray[Any]]:
+    """PPoly's methods, on a PPoly and on a spline (a PPoly too)."""
+    x = np.linspace(0.0, 3.0, 7)
+    spline = hermite.CubicSpline(x, np.sin(x), bc_type="natural")
+    as_ppoly: hermite.PPoly = spline
+    quartic = hermite.PPoly(np.ones((5, 2)), [0.0, 1.0, 2.0], extrapolate="periodic")
+    fast = hermite.PPoly.construct_fast(quartic.c, quartic.x, axis=0)
+    slope: hermite.PPoly = spline.derivative()
+    area: hermite.PPoly = quartic.antiderivative(2)
+    both: npt.NDArray[Any] = spline.integrate(0.0, 2.5, extrapolate=False)
+    zeros: npt.NDArray[Any] = slope.roots()
+    crossings: npt.NDArray[Any] = spline.solve(0.5, discontinuity=False)
+    values, offsets = spline.solve(0.5, ragged=True)
+    first: npt.NDArray[np.float64] = values[offsets[0]:offsets[1]]
+    plain: hermite.PPoly = spline.to_ppoly()
+    plain.extend(np.zeros((4, 1)), [4.0])
+    assert isinstance(as_ppoly, hermite.PPoly) and fast.c.shape == (5, 2)
+    assert np.allclose(first, crossings) and plain.x.shape == (8,)
+    return [quartic(x, nu=3), area(x, 0, True), both, zeros, crossings, plain(x)]
+
+
+def ragged_calculus() -> list[npt.NDArray[np.float64]]:
+    """Curves' calculus, per spline."""
+    points = np.random.default_rng(1).uniform(-1.0, 1.0, (9, 2))
+    curves = hermite.Curves(points, np.array([0, 4]))
+    lengths: npt.NDArray[np.float64] = curves.lengths()
+    integrals: npt.NDArray[np.float64] = curves.integrate(0.0, np.array([1.0, 2.0]))
+    values, offsets = curves.roots(0.0, dim=1)
+    roots: npt.NDArray[np.float64] = values
+    bounds: npt.NDArray[np.uint64] = offsets
+    assert lengths.shape == (2,) and integrals.shape == (2, 2) and bounds.shape == (3,)
+    return [lengths, integrals, roots]
+
+
 def ragged() -> list[hermite.Samples]:
     points = np.random.default_rng(0).uniform(-1.0, 1.0, (9, 2))
     offsets = np.array([0, 4], dtype=np.uint64)
@@ -56,4 +90,5 @@ version: str = hermite.__version__
 tolerance: float = hermite.F32_TOLERANCE
 
 if __name__ == "__main__":
-    print(len(scipy_classes()), len(ragged()), version, tolerance)
+    print(len(scipy_classes()), len(calculus()), len(ragged_calculus()), len(ragged()), version,
+          tolerance)

@@ -7,8 +7,11 @@
 //! ([`gpu`]); and the copy, the size check, zeroed memory advised as huge pages and the shortest number
 //! format that the command and the Python package share with the library. Hidden from the documentation: not part of the API.
 
+// The check and the reports open adapters and wait on them: native only.
+#[cfg(not(target_arch = "wasm32"))]
 pub mod check;
 pub mod random;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod report;
 #[cfg(feature = "cli")]
 pub mod skia;

@@ -9,6 +9,7 @@ import numpy.typing as npt
 __all__ = [
     "Spline",
     "Ragged",
+    "Block",
     "spline",
     "curves",
     "ppoly_eval",
@@ -18,6 +19,7 @@ __all__ = [
     "curves_lengths",
     "curves_integrate",
     "curves_roots",
+    "empty_output",
     "info_json",
     "check_json",
     "F32_TOLERANCE",
@@ -109,6 +111,11 @@ def curves_integrate(
     r: Ragged, a: npt.NDArray[np.float64], b: npt.NDArray[np.float64]
 ) -> npt.NDArray[np.float64]: ...
 def curves_roots(r: Ragged, value: npt.NDArray[np.float64], dim: int) -> _RaggedPair: ...
+@final
+class Block:
+    """The memory under a large output array (its base): taken back for reuse when freed."""
+
+def empty_output(shape: list[int], dtype: str) -> npt.NDArray[Any]: ...
 def info_json() -> str: ...
 def check_json(
     splines: int, seed: int, samples: int, tolerance: Union[float, None] = None

@@ -8,34 +8,17 @@ of ``--runs``, side by side in one run.
 """
 
 import argparse
-import platform
-import statistics
-import time
 
 import numpy as np
 import scipy
 import scipy.interpolate as si
 
+# bench.py takes this folder (hermite's sources, without the extension) off the path before
+# importing hermite, so that the installed package is the one timed; its timer and host line
+# serve both benchmarks.
+from bench import host, median_time
+
 import hermite
-
-
-def median_time(f, runs):
-    times = []
-    for _ in range(runs):
-        start = time.perf_counter()
-        f()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
-
-
-def cpu_name():
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def main():
@@ -77,7 +60,7 @@ def main():
         sp = loop(theirs)
         rows.append((name, h, sp))
     print(f"{B} splines of 4 points, own knots; SciPy {scipy.__version__} loop timed on {L} "
-          f"and scaled; medians of {args.runs}; host: {cpu_name()}")
+          f"and scaled; medians of {args.runs}; host: {host()}")
     print(f"{'operation':28} {'hermite s':>10} {'SciPy loop s':>13} {'ratio':>8}")
     for name, h, sp in rows:
         print(f"{name:28} {h:10.3f} {sp:13.2f} {sp / h:7.0f}x")
